@@ -11,14 +11,14 @@ rebuilt alone.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ._defaults import DEFAULT_SEED, DEFAULT_TRIALS
-from .athlete import load_athlete
 from .metrics import trial_metrics
-from .recording import PLATE_CENTRE_M, write_trial
+from .recording import PLATE_CENTRE_M, measure, write_trial
 from .simulate import simulate_trial
 from .technique import sample_trials
 
@@ -27,14 +27,22 @@ MAX_DRAWS = 100
 #: Where the left heel is aimed, relative to the plate centre (m): the foot then
 #: lies across the middle of the plate.
 HEEL_AIM_M = np.array([-0.12, 0.0])
-#: A delivery is kept when its truth lies inside these (published elite ranges, with a
-#: margin for the noise of the recording).
+#: A delivery is kept when its truth lies inside these (issue 13's screen: published
+#: elite figures, see docs/reference-bowler.md). Forces in body weights (BW) and N,
+#: times in s after the true contact, speeds in m/s, angles in rad, lengths in m, the
+#: free moment in N m; the two ``*_event_lag`` are the C3D's rule events (noisy
+#: recording) minus the true events.
 SCREEN = {
-    "peak_vertical_bw": (5.2, 8.3), "peak_vertical_time": (0.017, 0.043),
-    "peak_braking_bw": (3.1, 5.8), "peak_braking_time": (0.017, 0.043),
-    "release_speed": (33.5, 41.5), "compression": (0.0, 0.048), "slide": (0.0, 0.075),
-    "release_azimuth": (-0.14, 0.14), "hip_sep_change": (0.106, 1.0),
-    "knee_flexion_after_ffc": (6.0, 90.0), "knee_extension_before_release": (6.0, 90.0),
+    "fz_release_bw": (0.5, 20.0), "fz_min_phase": (25.0, 1.0e5), "com_vz_release": (-5.0, 0.0),
+    "peak_vertical_bw": (5.3, 8.1), "peak_vertical_time": (0.020, 0.040),
+    "peak_braking_bw": (3.7, 5.3), "peak_braking_time": (0.020, 0.040),
+    "braking_second_hump_bw": (0.0, 0.5), "propulsive_max_bw": (0.0, 0.02),
+    "knee_extension_loaded": (6.0, 90.0),
+    "ffc_event_lag": (-1 / 300, 1 / 300), "release_event_lag": (-1 / 300, 1 / 300),
+    "release_speed": (35.0, 43.0), "release_azimuth": (-0.14, 0.14),
+    "free_moment_max": (0.0, 150.0), "ffc_to_release": (0.09, 0.12),
+    "hip_sep_change": (0.10, 1.0), "shoulder_sep_change": (0.15, 1.0),
+    "compression": (0.0, 0.048), "slide": (0.0, 0.075),
 }
 
 
@@ -50,8 +58,13 @@ def passes_screen(metrics: dict[str, float]) -> bool:
     return all(lo <= metrics[k] <= hi for k, (lo, hi) in SCREEN.items())
 
 
+def screen_failures(metrics: dict[str, float]) -> list[str]:
+    """The :data:`SCREEN` figures a delivery misses (empty when it passes)."""
+    return [k for k, (lo, hi) in SCREEN.items() if not lo <= metrics[k] <= hi]
+
+
 def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int = DEFAULT_TRIALS,
-                    draws: list[int] | None = None) -> list[dict]:
+                    draws: list[int] | None = None, separation_scale: float = 1.0) -> list[dict]:
     """Simulate deliveries and write the kept ones.
 
     Parameters
@@ -65,7 +78,11 @@ def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int
         Number of deliveries to keep.
     draws : list of int, optional
         Rebuild only these delivery numbers (1-based), kept or not, without screening
-        (quick checks); the manifest then lists only them.
+        (quick checks, family members); the manifest then lists only them.
+    separation_scale : float
+        K of :func:`anglesim.reference.technique.design`: the pelvis and thorax
+        rotations that separate the projected hip and shoulder centres, scaled by K
+        (1: the bundled bowler).
 
     Returns
     -------
@@ -74,27 +91,59 @@ def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    ath = load_athlete()
     params = sample_trials(MAX_DRAWS, seed)
     seeds = np.random.SeedSequence(seed).spawn(MAX_DRAWS)
     todo = range(1, MAX_DRAWS + 1) if draws is None else draws
     rows, tried = [], []
     for num in todo:
-        p = params[num - 1]
+        p = replace(params[num - 1], separation_scale=float(separation_scale))
         target = PLATE_CENTRE_M[:2] + HEEL_AIM_M + np.array([p.plate_target_dx, p.plate_target_dy])
         r = simulate_trial(p, target)
+        meas = measure(r, np.random.default_rng(seeds[num - 1]))
         m = trial_metrics(r)
+        m["ffc_event_lag"] = meas.ffc - r.ffc_time
+        m["release_event_lag"] = meas.release - r.release_time
         tried.append(num)
         if draws is None and not passes_screen(m):
             continue
         name = f"bowl_{num:02d}"
-        truth = write_trial(r, out / f"{name}.c3d", out / f"{name}_truth.npz",
-                            np.random.default_rng(seeds[num - 1]), ath.hand_length, name)
-        rows.append({"name": name, "delivery": num, "c3d": f"{name}.c3d",
-                     "truth": f"{name}_truth.npz", "truth_summary": truth, "metrics": m})
+        truth = write_trial(r, meas, out / f"{name}.c3d", out / f"{name}_truth.npz", name, m)
+        rows.append({"name": name, "delivery": num, "c3d": f"{name}.c3d", "truth": f"{name}_truth.npz",
+                     "truth_summary": truth, "metrics": m, "screen_failures": screen_failures(m)})
         if draws is None and len(rows) == n_trials:
             break
-    manifest = {"seed": seed, "deliveries_simulated": tried, "screen": SCREEN,
+    manifest = {"seed": seed, "separation_scale": float(separation_scale),
+                "deliveries_simulated": tried, "screen": SCREEN,
                 "athlete": "athletes/bowler_measurements.txt", "trials": rows}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
     return rows
+
+
+def build_family_member(out_dir: str | Path, separation_scale: float,
+                        reference_dir: str | Path | None = None) -> list[dict]:
+    """Rebuild the deliveries of a reference set with the separating rotations scaled.
+
+    The known-answer family: the same deliveries (delivery numbers and seed of the
+    manifest in ``reference_dir``, the bundled set by default), each simulated with
+    :func:`anglesim.reference.technique.design`'s ``separation_scale`` K, written to
+    ``out_dir`` like the bundled set (kept whether or not it passes the screen; the
+    manifest lists each one's ``screen_failures``). K = 1 rebuilds the set itself.
+
+    Parameters
+    ----------
+    out_dir : path
+        Where to write ``bowl_NN.c3d``, ``bowl_NN_truth.npz`` and ``manifest.json``.
+    separation_scale : float
+        K (0: hip and shoulder lines stay along the lab y axis; 1: the bundled bowler).
+    reference_dir : path, optional
+        Set whose manifest names the deliveries and seed.
+
+    Returns
+    -------
+    list of dict
+        As :func:`build_reference`.
+    """
+    src = Path(reference_dir) if reference_dir is not None else bundled_reference_dir()
+    man = json.loads((src / "manifest.json").read_text())
+    return build_reference(out_dir, seed=int(man["seed"]), draws=[int(t["delivery"]) for t in man["trials"]],
+                           separation_scale=separation_scale)

@@ -22,6 +22,36 @@ def knee_flexion(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray) -> np.nda
     return 180.0 - np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
 
 
+def plate_free_moment(forces: np.ndarray, points: np.ndarray, torques: np.ndarray) -> np.ndarray:
+    """Free moment about the vertical at the centre of pressure (N m), per sample.
+
+    Parameters
+    ----------
+    forces, points : ndarray (n, k, 3)
+        Ground reaction on the foot at each of k points (N) and where it acts (m, lab).
+    torques : ndarray (n, k)
+        Torsional moments about the vertical applied at the points (N m).
+
+    Returns
+    -------
+    ndarray (n,)
+        ``sum((r - cop) x F)_z + sum(torques)``; NaN where the vertical force is zero.
+    """
+    fz = forces[:, :, 2].sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cop = np.einsum("nk,nkj->nj", forces[:, :, 2], points[:, :, :2]) / fz[:, None]
+    d = points[:, :, :2] - cop[:, None, :]
+    tz = (d[:, :, 0] * forces[:, :, 1] - d[:, :, 1] * forces[:, :, 0]).sum(axis=1) + torques.sum(axis=1)
+    return np.where(fz > 0.0, tz, np.nan)
+
+
+def braking_second_hump(braking: np.ndarray) -> float:
+    """Largest rise of a braking-force history after its main peak above the lowest value
+    reached since the peak (same units): zero for one braking peak that only falls."""
+    b = braking[int(np.argmax(braking)):]
+    return float(np.max(b - np.minimum.accumulate(b)))
+
+
 def trial_metrics(r: TrialResult) -> dict[str, float]:
     """Peak forces (BW) and timing (s after FFC), release speed (m/s), vertical angle and azimuth (rad, from +x towards +y), FFC to release (s),
     front-foot compression and slide (m) while in contact, projected hip and shoulder
@@ -48,7 +78,29 @@ def trial_metrics(r: TrialResult) -> dict[str, float]:
     sho = projected_separation(mk["LSJC"], mk["RSJC"])[ph]
     kn = knee_flexion(mk["LHJC"], mk["LKJC"], mk["LAJC"])[ph]
     ik = int(np.argmax(kn))
+    # from true contact through the true release, at the plate's samples
+    pa = (r.t_analog >= r.ffc_time) & (r.t_analog <= r.release_time + 1e-9)
+    # the lab rules on the noise-free markers and forces (the C3D's events add the noise)
+    i25 = int(np.argmax(F[:, 2] > 25.0))
+    dist = np.linalg.norm(mk["BALL"] - mk["RWJC"], axis=1)
+    out = np.nonzero((dist > r.hand_length) & (r.t_points > r.t_analog[i25]))[0]
+    rule_release = float(r.t_points[out[0]]) if len(out) else float("nan")
+    loaded_phase = (np.arange(len(F)) >= i25) & (r.t_analog <= r.release_time + 1e-9)
+    fz_rel = float(np.interp(r.release_time, r.t_analog, F[:, 2]))
+    brake = -F[:, 0]
+    tz = plate_free_moment(r.point_forces, r.point_pos, r.point_torques)
+    on = F[:, 2] > 25.0
     return {
+        "fz_release_bw": fz_rel / bw, "fz_min_phase": float(F[loaded_phase, 2].min()),
+        "ffc_rule_lag": float(r.t_analog[i25] - r.ffc_time), "release_rule_lag": rule_release - r.release_time,
+        "com_vz_release": float(np.interp(r.release_time, r.t_points, r.com_vel[:, 2])),
+        "com_vz_ffc": float(np.interp(r.ffc_time, r.t_points, r.com_vel[:, 2])),
+        "com_vx_ffc": float(np.interp(r.ffc_time, r.t_points, r.com_vel[:, 0])),
+        "com_vx_release": float(np.interp(r.release_time, r.t_points, r.com_vel[:, 0])),
+        "braking_second_hump_bw": braking_second_hump(brake[pa]) / bw,
+        "propulsive_max_bw": float(max(0.0, -brake[pa].min())) / bw,
+        "free_moment_max": float(np.nanmax(np.abs(tz[on]))) if on.any() else 0.0,
+        "knee_extension_loaded": float(kn[ik] - kn[-1]),
         "knee_ffc": float(kn[0]), "knee_peak": float(kn[ik]),
         "knee_peak_time": float(r.t_points[ph][ik] - r.ffc_time), "knee_release": float(kn[-1]),
         "knee_flexion_after_ffc": float(kn[ik] - kn[0]), "knee_extension_before_release": float(kn[ik] - kn[-1]),

@@ -39,6 +39,11 @@ BALL_RADIUS_M = 0.0364
 MTP_HEIGHT_M = 0.025
 #: Heel contact point behind the ankle joint centre (m, for a 1.94 m athlete).
 HEEL_BEHIND_M = 0.055
+#: Heights over the sole (foot flat, m) of the foot landmark markers ``?HEE`` (back of
+#: the heel), ``?MT1`` (dorsum over the first metatarsal head) and ``?HLX`` (top of the
+#: hallux), each directly above its contact point: the heights of the planar model's
+#: natural lengths in Felton et al.'s Table 2 (heel 5.1-6.1, MTP 6.0, toe 2.6 cm).
+LANDMARK_HEIGHT_M = {"HEE": 0.056, "MT1": 0.060, "HLX": 0.026}
 
 _AXIS = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
 
@@ -154,6 +159,9 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
             f"{S}_heel_contact": (f"rearfoot_{side}", heel),
             f"{S}_mtp_contact": (f"rearfoot_{side}", mtp_c),
             f"{S}_toe_contact": (f"forefoot_{side}", toe_c),
+            f"{S}HEE": (f"rearfoot_{side}", heel + [0.0, 0.0, LANDMARK_HEIGHT_M["HEE"] * scale]),
+            f"{S}MT1": (f"rearfoot_{side}", mtp_c + [0.0, 0.0, LANDMARK_HEIGHT_M["MT1"] * scale]),
+            f"{S}HLX": (f"forefoot_{side}", toe_c + [0.0, 0.0, LANDMARK_HEIGHT_M["HLX"] * scale]),
         })
         geo.lengths[f"x_mtp_{side}"] = x_mtp
         geo.joints += [f"hip_{side}_{a}" for a in SEQ_DEFAULT] + [f"knee_{side}"]
@@ -197,7 +205,6 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
             f'<body name="hand_{side}" pos="0 0 {-fa.length:.6f}">'
             f'<joint name="wrist_{side}" type="hinge" axis="0 -1 0" armature="{ARMATURE}"/>'
             f'{limb_inertial(ha_, None, "")[0]}<geom {cap} fromto="0 0 0 0 0 {-ha_.length:.6f}"/>'
-            f'<site name="hold_{side}" pos="{BALL_RADIUS_M + 0.012:.4f} 0 {-knuckle:.5f}" size="0.005"/>'
             f'</body></body></body>')
 
     pel, tho = B["pelvis"], B["thorax"]

@@ -23,6 +23,7 @@ C3D content:
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -97,19 +98,28 @@ def detect_events(t_points: np.ndarray, markers: dict[str, np.ndarray], t_analog
     return ffc, rel
 
 
-def write_trial(r: TrialResult, c3d_path: str | Path, truth_path: str | Path,
-                rng: np.random.Generator, hand_length: float, name: str) -> dict:
-    """Write one trial's C3D and truth files; returns the truth summary (dict)."""
-    import ezc3d
+@dataclass
+class Measured:
+    """A trial as the lab measured it: noisy markers (m), plate channels and the rule events.
 
+    ``ffc`` and ``release`` are the lab rules' times (s from the first frame).
+    """
+
+    n_frames: int
+    markers: dict[str, np.ndarray]
+    channels: np.ndarray  # (n_analog, 6) Fx Fy Fz (N) Mx My Mz (N mm), reaction on the foot
+    t_analog: np.ndarray
+    ffc: float
+    release: float
+
+
+def measure(r: TrialResult, rng: np.random.Generator) -> Measured:
+    """Add the lab's noise to a simulated trial and find its events by the lab's rules."""
     # C3D wants ANALOG_PER_POINT analog samples per frame: the last simulated frame
     # (which has only its first analog sample) is dropped.
     n = len(r.t_points) - 1
     na = n * ANALOG_PER_POINT
     mk_m = {k: r.markers[k][:n] + rng.normal(0.0, MARKER_NOISE_M, (n, 3)) for k in MARKERS}
-    pts = np.ones((4, len(MARKERS), n))
-    for i, k in enumerate(MARKERS):
-        pts[:3, i, :] = mk_m[k].T * 1000.0
     # The channels carry the reaction on the foot (the negated load on the plate), the
     # convention of the lab files ezc3d reads with an upward vertical force, such as the
     # Kistler recording in ../shared/data, and the one anglesim's reader expects.
@@ -120,7 +130,22 @@ def write_trial(r: TrialResult, c3d_path: str | Path, truth_path: str | Path,
     ch[:, 3:] *= 1000.0  # N m -> N mm
     t_analog = r.t_analog[:na]
     # plate z is down and the channel is the reaction on the foot: -Fz1 is the vertical GRF
-    ffc, rel = detect_events(r.t_points[:n], mk_m, t_analog, -ch[:, 2], hand_length)
+    ffc, rel = detect_events(r.t_points[:n], mk_m, t_analog, -ch[:, 2], r.hand_length)
+    return Measured(n, mk_m, ch, t_analog, ffc, rel)
+
+
+def write_trial(r: TrialResult, meas: Measured, c3d_path: str | Path, truth_path: str | Path,
+                name: str, metrics: dict[str, float] | None = None) -> dict:
+    """Write one measured trial's C3D and truth files; returns the truth summary (dict)."""
+    import ezc3d
+
+    from .metrics import plate_free_moment
+
+    n, na, mk_m, ch = meas.n_frames, len(meas.t_analog), meas.markers, meas.channels
+    ffc, rel = meas.ffc, meas.release
+    pts = np.ones((4, len(MARKERS), n))
+    for i, k in enumerate(MARKERS):
+        pts[:3, i, :] = mk_m[k].T * 1000.0
 
     c = ezc3d.c3d()
     c["parameters"]["POINT"]["RATE"]["value"] = [float(POINT_RATE_HZ)]
@@ -163,6 +188,8 @@ def write_trial(r: TrialResult, c3d_path: str | Path, truth_path: str | Path,
         "ffc_event_s": ffc, "release_event_s": rel,
         "mass_kg": r.mass, "height_m": r.height,
         "n_frames_in_phase": int(ph.sum()),
+        "separation_scale": r.params.separation_scale,
+        "metrics": metrics or {},
     }
     save_npz_deterministic(
         truth_path,
@@ -170,7 +197,9 @@ def write_trial(r: TrialResult, c3d_path: str | Path, truth_path: str | Path,
         markers=np.stack([r.markers[k] for k in MARKERS], axis=1), marker_labels=np.array(MARKERS),
         qpos=r.qpos, qvel=r.qvel, com=r.com, com_vel=r.com_vel, ball_vel=r.ball_vel,
         point_forces=r.point_forces[:na], point_pos=r.point_pos[:na],
-        point_free_moments=r.point_torques[:na], point_labels=np.array(["heel", "mtp", "toe"]),
+        point_free_moments=r.point_torques[:na],
+        free_moment=plate_free_moment(r.point_forces[:na], r.point_pos[:na], r.point_torques[:na]),
+        point_labels=np.array(["heel", "mtp", "toe"]),
         wobble=r.wobble, wobble_labels=np.array(r.wobble_names),
         joint_labels=np.array(r.joint_names), qpos_labels=np.array(r.qpos_labels),
         release_velocity=r.release_velocity, release_velocity_10frame_mean=r.release_velocity_10,

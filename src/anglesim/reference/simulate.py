@@ -59,7 +59,7 @@ class ContactLaw:
     mu: float = 1.0
     kt: float = 1.5e5
     ct: float = 600.0
-    spin_radius: float = 0.082
+    spin_radius: float = 0.03
     kspin: float = 10000.0
     cspin: float = 50.0
     half_width: float = 0.04
@@ -83,10 +83,22 @@ class ServoSettings:
 
 BALL_K = 1.0e5  # N/m: ~2.5 mm stretch at release's centripetal load
 BALL_C = 150.0  # N s/m: about 0.6 of critical for 0.156 kg
+#: The ball is held in the fingers and rolls out to the fingertips before release: its
+#: seat (ball centre, hand frame) is ``BALL_PALMAR_M`` in front of the hand's long axis
+#: and ``s(t)`` along it, where ``s`` puts the ball ``SEAT_GAP_M`` short of the hand
+#: length from the wrist centre at release and ``SEAT_ROLL_M`` further in while held;
+#: the roll-out takes the last ``SEAT_ROLL_S`` before release (``s`` quadratic in
+#: time: it starts at rest and leaves at ``2 SEAT_ROLL_M / SEAT_ROLL_S`` along the
+#: fingers). The lab rule (ball farther from the wrist than the hand length) then
+#: fires within a frame of the true release.
+BALL_PALMAR_M = 0.0484
+SEAT_GAP_M = 0.002
+SEAT_ROLL_M = 0.02
+SEAT_ROLL_S = 0.015
 CONTACT_POINTS = ("L_heel_contact", "L_mtp_contact", "L_toe_contact")
 MARKERS = ("LTOE", "LMTP", "LAJC", "LKJC", "LHJC", "LSJC", "LEJC", "LWJC", "LHND",
            "RTOE", "RMTP", "RAJC", "RKJC", "RHJC", "RSJC", "REJC", "RWJC", "RHND",
-           "HEADTOP", "BALL")
+           "HEADTOP", "BALL", "LHEE", "LMT1", "LHLX", "RHEE", "RMT1", "RHLX")
 
 
 def _wrap(a: float) -> float:
@@ -150,6 +162,7 @@ class TrialResult:
     design_angles: dict[str, np.ndarray] | None = None
     mass: float = 0.0
     height: float = 0.0
+    hand_length: float = 0.0
     qpos_labels: list[str] = field(default_factory=list)
 
 
@@ -178,7 +191,8 @@ class _Runner:
         self.wob_qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.geo.wobble_joints])
         self.pts = [(m.body(self.geo.points[n][0]).id, self.geo.points[n][1]) for n in CONTACT_POINTS]
         self.hand = m.body("hand_r").id
-        self.hold = m.site("hold_r").id
+        s1 = float(np.sqrt((self.ath.hand_length - SEAT_GAP_M) ** 2 - BALL_PALMAR_M**2))
+        self.seat_s = (s1 - SEAT_ROLL_M, s1)
         self.ball = m.body("ball").id
         self.ball_q = m.jnt_qposadr[m.joint("ball").id]
         self.ball_d = m.jnt_dofadr[m.joint("ball").id]
@@ -224,11 +238,20 @@ class _Runner:
         mujoco.mj_objectVelocity(self.m, d, mujoco.mjtObj.mjOBJ_XBODY, body, res, 0)
         return res[:3]
 
+    def seat(self, d: mujoco.MjData, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Lab position and velocity (m, m/s) of the ball's seat in the right hand at ``t``."""
+        s0, s1 = self.seat_s
+        x = min(max((t - self.p.t_release + SEAT_ROLL_S) / SEAT_ROLL_S, 0.0), 1.0)
+        s, sd = s0 + (s1 - s0) * x * x, 2.0 * (s1 - s0) * x / SEAT_ROLL_S
+        R = d.xmat[self.hand].reshape(3, 3)
+        pos = d.xpos[self.hand] + R @ np.array([BALL_PALMAR_M, 0.0, -s])
+        return pos, self._point_vel(d, self.hand, pos) + R @ np.array([0.0, 0.0, -sd])
+
     def _place_ball(self, d: mujoco.MjData) -> None:
-        hp = d.site_xpos[self.hold].copy()
+        hp, hv = self.seat(d, float(d.time))
         d.qpos[self.ball_q:self.ball_q + 3] = hp
         d.qpos[self.ball_q + 3:self.ball_q + 7] = [1, 0, 0, 0]
-        d.qvel[self.ball_d:self.ball_d + 3] = self._point_vel(d, self.hand, hp)
+        d.qvel[self.ball_d:self.ball_d + 3] = hv
         d.qvel[self.ball_d + 3:self.ball_d + 6] = 0.0
         mujoco.mj_forward(self.m, d)
 
@@ -330,10 +353,10 @@ class _Runner:
                 released = True
                 rec["vrel"] = [d.qvel[self.ball_d:self.ball_d + 3].copy()]
             if not released:
-                hp = d.site_xpos[self.hold]
+                hp, hv = self.seat(d, t)
                 bq = d.qpos[self.ball_q:self.ball_q + 3]
                 u = bq - hp
-                ud = d.qvel[self.ball_d:self.ball_d + 3] - self._point_vel(d, self.hand, hp)
+                ud = d.qvel[self.ball_d:self.ball_d + 3] - hv
                 fb = -BALL_K * u - BALL_C * ud
                 mujoco.mj_applyFT(m, d, fb, np.zeros(3), bq.copy(), self.ball, qfrc)
                 mujoco.mj_applyFT(m, d, -fb, np.zeros(3), hp.copy(), self.hand, qfrc)
@@ -410,5 +433,5 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
         release_velocity_10=bv[kb + 1:kb + 11].mean(axis=0), ball_vel=bv,
         wobble=wob, joint_names=run.joints, wobble_names=list(run.geo.wobble_joints),
         design_t=run.tech.t - t0, design_angles=run.tech.angles, mass=run.ath.mass,
-        height=run.ath.height, qpos_labels=qpos_labels(run.m),
+        height=run.ath.height, hand_length=run.ath.hand_length, qpos_labels=qpos_labels(run.m),
     )

@@ -60,10 +60,14 @@ class TrialParameters:
     knee_peak_time: float = 0.045
     knee_release: float = 13.0
     thigh_ffc: float = 45.0
+    thigh_mid_frac: float = 0.7
+    thigh_release: float = 9.0
+    trunk_flex_mid: float = 5.0
     pelvis_yaw_ffc: float = -44.0
     pelvis_yaw_release: float = 22.0
     shoulder_yaw_ffc: float = -98.6
     shoulder_yaw_release: float = -1.4
+    shoulder_counter: float = 3.0
     trunk_flex_release: float = 42.0
     trunk_lat_release: float = -35.0
     arm_release: float = 29.0
@@ -77,6 +81,7 @@ class TrialParameters:
     heel_rise: float = 8.6
     plate_target_dx: float = 0.0
     plate_target_dy: float = 0.0
+    separation_scale: float = 1.0
 
     def as_dict(self) -> dict[str, float]:
         """Parameters as a plain dict."""
@@ -174,6 +179,11 @@ class Technique:
 def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
     """Joint-angle histories of one trial from its parameters.
 
+    ``p.separation_scale`` K scales the rotations of pelvis and thorax that separate
+    the hip and shoulder centres in the lab x-z plane (their yaw from front-on and
+    their roll, i.e. obliquity and lateral flexion); their pitch (trunk flexion) and
+    everything else is kept. At K = 0 both lines stay along the lab y axis.
+
     Parameters
     ----------
     p : TrialParameters
@@ -196,19 +206,21 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
     # Proximal-to-distal sequencing: the pelvis arrives turning fast and slows
     # down through the phase, handing its angular momentum on to the thorax.
     dp = py1 - py0
-    pel = _zyx(key([T0, 0.0, 0.02, 0.5 * tr, tr, T1],
-                   [py0 - p.pelvis_lead, py0, py0 + 0.5 * p.pelvis_lead, py0 + 0.66 * dp, py1, py1 + 3]),
+    k = p.separation_scale
+    pel = _zyx(k * key([T0, 0.0, 0.02, 0.5 * tr, tr, T1],
+                       [py0 - p.pelvis_lead, py0, py0 + 0.5 * p.pelvis_lead, py0 + 0.66 * dp, py1, py1 + 3]),
                key([T0, 0.0, tr, T1], [10, 11, 20, 23]),
-               key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, -3, -4]))
+               k * key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, -3, -4]))
     sy0, sy1 = p.shoulder_yaw_ffc, p.shoulder_yaw_release
-    tho = _zyx(key([T0, 0.0, 0.15 * tr, 0.6 * tr, tr, T1],
-                   [sy0 + 3, sy0, sy0 - 3, sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
+    tho = _zyx(k * key([T0, 0.0, 0.15 * tr, 0.6 * tr, tr, T1],
+                       [sy0 + p.shoulder_counter, sy0, sy0 - p.shoulder_counter,
+                        sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
                key([T0, 0.0, 0.35 * tr, 0.8 * tr, tr, T1],
-                   [-6, -5, 5, 0.7 * p.trunk_flex_release, p.trunk_flex_release,
+                   [-6, -5, p.trunk_flex_mid, 0.7 * p.trunk_flex_release, p.trunk_flex_release,
                     p.trunk_flex_release + 8]),
-               key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
-                   [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
-                    p.trunk_lat_release, p.trunk_lat_release]))
+               k * key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
+                       [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
+                        p.trunk_lat_release, p.trunk_lat_release]))
     angles: dict[str, np.ndarray] = {}
     lum = _relative(pel, tho, SEQ_DEFAULT)
     for i, ax in enumerate(SEQ_DEFAULT):
@@ -222,7 +234,9 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
     # The thigh stays well forward through mid-phase (70 % of its contact angle at
     # half-time; 55 % made the body vault over the leg and the foot leave the plate at
     # 68-76 ms), which keeps the front foot loaded until ~75 ms.
-    thigh_l = (_rz(yaw_f) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1], [th_f + 12, th_f, 0.7 * th_f, 9, 2]))
+    thigh_l = (_rz(yaw_f) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1],
+                                              [th_f + 12, th_f, p.thigh_mid_frac * th_f, p.thigh_release,
+                                               p.thigh_release - 7]))
                * Rot.from_euler("x", np.radians(p.front_leg_across) * np.ones((len(t), 1))))
     # Flexing after contact to a peak, then extending before release (Portus et al.'s
     # "flexor-extender"); shape-preserving so that the peak is the designed one.
