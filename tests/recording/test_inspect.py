@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
 
 import pytest
 
-from anglesim.recording.inspect import add_subcommand, main
+from anglesim.cli import build_parser
+from anglesim.cli import main as anglesim_main
 
 from .test_trial import CONTACT_FRAME, RATE_HZ, RELEASE_FRAME, write_bowling_c3d
+
+
+def main(argv: list[str]) -> int:
+    return anglesim_main(["inspect", *argv])
 
 
 @pytest.fixture(scope="module")
@@ -55,14 +59,12 @@ def test_json_of_a_file_the_model_cannot_use(running_path, capsys):
 
 
 def test_registers_on_a_parser(delivery):
-    parser = argparse.ArgumentParser(prog="anglesim")
-    add_subcommand(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["inspect", str(delivery), "--json", "--measurements", "m.txt"])
+    args = build_parser().parse_args(["inspect", str(delivery), "--json", "--measurements", "m.txt"])
     assert args.command == "inspect" and args.json and args.measurements == "m.txt" and callable(args.func)
 
 
 def test_runs_as_a_module(delivery):
-    done = subprocess.run([sys.executable, "-m", "anglesim.recording.inspect", str(delivery), "--json"],
+    done = subprocess.run([sys.executable, "-m", "anglesim", "inspect", str(delivery), "--json"],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["phase"]["release_frame"] in (RELEASE_FRAME - 1, RELEASE_FRAME, RELEASE_FRAME + 1)

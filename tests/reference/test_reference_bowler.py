@@ -214,11 +214,7 @@ def test_model_masses_come_from_yeadon() -> None:
 
 
 def test_cli_registers_reference_build() -> None:
-    import argparse
+    from anglesim.cli import build_parser
 
-    from anglesim.reference.cli import add_subcommand
-
-    parser = argparse.ArgumentParser()
-    add_subcommand(parser.add_subparsers(dest="cmd"))
-    args = parser.parse_args(["reference", "build", "--seed", "3", "--out", "x"])
+    args = build_parser().parse_args(["reference", "build", "--seed", "3", "--out", "x"])
     assert args.seed == 3 and args.out == "x" and callable(args.func)

@@ -6,7 +6,7 @@ targets) and ``athlete_model("athlete_measurements.txt")`` the matching model
 description. The steps are public too, one module each: ``c3d``/``tables`` (reading),
 ``mapping`` (joint-centre names), ``series`` (the time-series containers), ``events``,
 ``plane`` (projection and drive channels), ``splines``, ``inertia`` (Yeadon segments),
-``athlete``, ``trial`` and ``inspect`` (the ``anglesim inspect`` command).
+``athlete``, ``trial`` and ``inspect`` (what ``anglesim inspect`` reports).
 """
 
 from importlib import import_module

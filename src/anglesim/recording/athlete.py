@@ -33,8 +33,7 @@ mainly matters through the heel's distance behind the ankle (the lever of heel f
 
 from __future__ import annotations
 
-import argparse
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from importlib import resources
 from os import PathLike
 from pathlib import Path
@@ -59,6 +58,7 @@ __all__ = [
     "description_to_dict",
     "heel_point",
     "regenerate_bundled_model",
+    "select_model",
     "write_model",
 ]
 
@@ -338,17 +338,33 @@ def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | 
     return write_model(model, path)
 
 
-def _main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m anglesim.recording.athlete",
-        description="Write the bundled fast_bowler structure with an athlete's Yeadon segment parameters.",
-    )
-    parser.add_argument("output", help="the TOML file to write")
-    parser.add_argument("--measurements", default=None, help="Yeadon measurement file (default: the bundled athlete)")
-    args = parser.parse_args(argv)
-    regenerate_bundled_model(args.output, args.measurements)
-    return 0
+def select_model(
+    description: str | PathLike[str] | None = None,
+    measurement_file: str | PathLike[str] | None = None,
+    trials: Sequence[str] = (),
+    bowling_arm: str = "right",
+) -> ModelDescription:
+    """The model a command or a study runs: the one place that chooses it.
 
+    Parameters
+    ----------
+    description : path, optional
+        A model description TOML; when given it is the model.
+    measurement_file : path, optional
+        The athlete's Yeadon measurement file: without a description, the model is the
+        bundled structure with this athlete's segments (:func:`athlete_model`).
+    trials : sequence of str
+        The trials the model is for: the engine's own ``synthetic`` trials are made with
+        the bundled bowler, so for them alone the measurements do not change the model.
+    bowling_arm : {"right", "left"}
 
-if __name__ == "__main__":
-    raise SystemExit(_main())
+    Returns
+    -------
+    ModelDescription
+        The description, else the athlete's model, else the bundled fast bowler.
+    """
+    if description:
+        return load_model(description)
+    if not measurement_file or (trials and all(str(t).split(":", 1)[0] == "synthetic" for t in trials)):
+        return load_model()  # the bundled description is the bundled athlete's
+    return athlete_model(measurement_file, bowling_arm=bowling_arm)

@@ -7,17 +7,12 @@ whose ``events`` hold ``front_foot_contact`` and ``ball_release`` in seconds fro
 first frame of the file (null where not found). ``--plot OUT.png`` draws the projected
 stick figure at several instants of the phase beside the ground reaction force.
 
-Use ``add_subcommand(subparsers)`` to register the command on an argparse parser, or run
-``python -m anglesim.recording.inspect FILE``. Exit code 0 when the trial could be
-prepared, 2 when it could not (what was found is still printed, with the problem).
+The command itself (its options, printing and exit code) is :mod:`anglesim.cli.inspect`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
 import warnings
 from collections.abc import Sequence
 from os import PathLike
@@ -40,9 +35,7 @@ from anglesim.recording.trial import (
     prepare_trial,
 )
 
-__all__ = ["add_subcommand", "format_summary", "inspect_file", "main", "plot_trial"]
-
-EXIT_OK, EXIT_BAD_INPUT = 0, 2
+__all__ = ["format_summary", "inspect_file", "plot_trial"]
 
 
 def _channel_unit(name: str) -> tuple[str, float]:
@@ -311,85 +304,3 @@ def plot_trial(trial: RecordedTrial, path: str | PathLike[str], instants: int = 
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-def _configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    parser.add_argument("file", metavar="FILE", help="a C3D recording")
-    parser.add_argument("--json", action="store_true", help="print JSON (SI units, radians) instead of a table")
-    parser.add_argument("--plot", metavar="OUT.png", default=None,
-                        help="draw the projected stick figure over the phase beside the force")
-    parser.add_argument("--mapping", metavar="M", default=None,
-                        help="joint-centre mapping TOML (default: anglesim-default.toml)")
-    parser.add_argument("--measurements", metavar="F", default=None,
-                        help="the athlete's Yeadon measurement file (default: the bundled athlete)")
-    parser.add_argument("--bowling-arm", default="right", choices=["right", "left"], help="default: right")
-    parser.set_defaults(func=run)
-    return parser
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
-
-
-def run(args: argparse.Namespace) -> int:
-    """Carry out ``inspect`` for parsed arguments; print; return the exit code."""
-    from anglesim.recording.trial import trial_path
-
-    path = trial_path(args.file)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such C3D file")
-    summary, trial = inspect_file(path, mapping=args.mapping, measurement_file=args.measurements,
-                                  bowling_arm=args.bowling_arm)
-    if args.plot is not None:
-        if trial is None:
-            summary["problems"].append(f"no plot: the trial could not be prepared, so {args.plot} was not drawn")
-        else:
-            summary["plot"] = str(plot_trial(trial, args.plot))
-    if args.json:
-        print(json.dumps(_jsonable(summary), indent=2))
-    else:
-        print(format_summary(summary))
-        if "plot" in summary:
-            print(f"plot        {summary['plot']}")
-    return EXIT_OK if trial is not None else EXIT_BAD_INPUT
-
-
-def add_subcommand(subparsers: Any) -> argparse.ArgumentParser:
-    """Register ``inspect FILE [--json] [--plot OUT.png] [--mapping M] [--measurements F]``.
-
-    Parameters
-    ----------
-    subparsers
-        The object returned by ``ArgumentParser.add_subparsers``; the command's handler
-        is set as ``func`` (it returns the exit code).
-    """
-    parser = subparsers.add_parser(
-        "inspect", help="show what a recording holds and what the model would get from it",
-        description="Print the points, plates, rates, events, phase, ball release velocity and spline "
-                    "residuals of a C3D recording.",
-    )
-    return _configure(parser)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m anglesim.recording.inspect FILE ...``; returns the exit code."""
-    parser = _configure(argparse.ArgumentParser(prog="python -m anglesim.recording.inspect",
-                                                description="Inspect a C3D recording for anglesim."))
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except (ValueError, FileNotFoundError) as error:
-        print(f"inspect: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-
-
-if __name__ == "__main__":
-    sys.exit(main())

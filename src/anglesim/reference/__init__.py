@@ -1,16 +1,20 @@
 """A 3D virtual fast bowler in MuJoCo whose recordings are the project's bundled data.
 
 Needs the optional extra ``anglesim[reference]`` (mujoco). See docs/reference-bowler.md.
+The command is ``anglesim reference build`` (:mod:`anglesim.cli.reference`).
 """
 
 from __future__ import annotations
 
-__all__ = ["build_reference"]
+__all__ = ["DEFAULT_SEED", "DEFAULT_TRIALS", "build_reference"]
+
+#: The seed and the number of trials of the bundled build (kept here, free of heavy imports).
+DEFAULT_SEED = 20190101
+DEFAULT_TRIALS = 6
 
 
 def build_reference(out_dir, seed=None, n_trials=None, draws=None):  # noqa: ANN001, ANN201
     """Simulate and write the reference trials (see :func:`anglesim.reference.build.build_reference`)."""
-    from ._defaults import DEFAULT_SEED, DEFAULT_TRIALS
     from .build import build_reference as _build
 
     return _build(out_dir, seed=DEFAULT_SEED if seed is None else seed,

@@ -31,7 +31,8 @@ def cma_es(objective_many: Callable[[Sequence[np.ndarray]], list[tuple[float, An
     try:
         import cma
     except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise RuntimeError("CMA-ES needs the 'cma' package: pip install 'anglesim[optimizers]'") from exc
+        raise ModuleNotFoundError("CMA-ES needs the 'cma' package: pip install 'anglesim[optimizers]'",
+                                  name="cma") from exc
     lower, upper, start = (np.asarray(a, dtype=float) for a in (lower, upper, start))
     span = np.where(upper > lower, upper - lower, 1.0)
 

@@ -213,8 +213,8 @@ def make_evaluator(problem: Problem, workers: int | None = None, scheduler: str 
         try:
             from distributed import Client
         except ImportError as exc:  # pragma: no cover - depends on the installation
-            raise RuntimeError("a Dask scheduler was given but dask.distributed is not installed: "
-                               "pip install 'anglesim[cluster]'") from exc
+            raise ModuleNotFoundError("a Dask scheduler was given but dask.distributed is not installed: "
+                                      "pip install 'anglesim[cluster]'", name="distributed") from exc
         return DaskEvaluator(problem, Client(scheduler), owns_client=True)
     if workers and workers > 1:
         return PoolEvaluator(problem, workers)

@@ -8,15 +8,17 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.simulation.synthetic import synthetic_recording
 
 
-def resolve_trial(spec: str, model: ModelDescription, measurements: str | None = None) -> RecordedTrial:
-    """One trial from its command-line name (see the module docstring)."""
+def resolve_trial(spec: str, model: ModelDescription, **recording_options: Any) -> RecordedTrial:
+    """One trial from its command-line name (see the module docstring); a recording is
+    prepared with ``recording_options`` (:func:`anglesim.recording.trial.prepare_trial`'s
+    keywords: ``measurement_file``, ``mapping``, ``bowling_arm``, ...)."""
     if spec.startswith("synthetic:"):
         try:
             index = int(spec.split(":", 1)[1])
@@ -25,11 +27,12 @@ def resolve_trial(spec: str, model: ModelDescription, measurements: str | None =
         return synthetic_recording(model, index)
     from anglesim.recording.trial import load_recorded_trial
 
-    return load_recorded_trial(spec, measurement_file=measurements)
+    return load_recorded_trial(spec, **recording_options)
 
 
-def resolve_trials(specs: Sequence[str], model: ModelDescription, measurements: str | None = None) -> list[RecordedTrial]:
-    trials = [resolve_trial(s, model, measurements) for s in specs]
+def resolve_trials(specs: Sequence[str], model: ModelDescription, **recording_options: Any) -> list[RecordedTrial]:
+    """The trials of ``specs`` (:func:`resolve_trial`), each named once."""
+    trials = [resolve_trial(s, model, **recording_options) for s in specs]
     names = [t.name for t in trials]
     if len(set(names)) != len(names):
         raise ValueError(f"a trial is named twice: {', '.join(names)}")

@@ -8,7 +8,7 @@ model input by :mod:`anglesim.recording`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Any, Mapping
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.drive import Drive
@@ -65,8 +65,9 @@ def recorded_trial(recorded: RecordedTrial, model: ModelDescription, variant: st
 
 
 def load_trial(spec: str, model: ModelDescription, variant: str, shared: Mapping[str, float],
-               output_rate_hz: float | None = None, measurements: str | None = None) -> SimulationTrial:
-    """Resolve a trial named on the command line: ``synthetic``, ``reference:N`` or a C3D path.
+               output_rate_hz: float | None = None, **recording_options: Any) -> SimulationTrial:
+    """Resolve a trial named on the command line: ``synthetic``, ``reference:N`` or a C3D path
+    (prepared with ``recording_options``, :func:`anglesim.recording.trial.prepare_trial`'s keywords).
 
     Raises
     ------
@@ -78,4 +79,4 @@ def load_trial(spec: str, model: ModelDescription, variant: str, shared: Mapping
         return synthetic_trial(model, variant, shared, output_rate_hz)
     from anglesim.recording.trial import load_recorded_trial
 
-    return recorded_trial(load_recorded_trial(spec, measurement_file=measurements), model, variant, output_rate_hz)
+    return recorded_trial(load_recorded_trial(spec, **recording_options), model, variant, output_rate_hz)

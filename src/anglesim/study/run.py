@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from anglesim.model.description import ModelDescription, load_model
+from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
+from anglesim.recording.athlete import select_model
 from anglesim.search.fit import FitResult, determine, evaluate
 from anglesim.search.trials import resolve_trials
 from anglesim.simulation.simulate import SimulationResult, Simulator
@@ -46,16 +47,8 @@ class StudyOutcome:
 
 
 def study_model(config: StudyConfig) -> ModelDescription:
-    """A given description, else the athlete's from the measurements (recordings), else
-    the bundled bowler (synthetic trials)."""
-    if config.model:
-        return load_model(config.model)
-    specs = list(config.determination) + [config.evaluation]
-    if not config.measurements or all(s.startswith("synthetic:") for s in specs):
-        return load_model()  # the bundled description is the bundled athlete's
-    from anglesim.recording.athlete import athlete_model
-
-    return athlete_model(config.measurements)
+    """The model of the study (:func:`anglesim.recording.athlete.select_model`)."""
+    return select_model(config.model, config.measurements, [*config.determination, config.evaluation])
 
 
 def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, progress: bool = False,
@@ -67,7 +60,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     model = study_model(config)
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
-    trials = {t.name: t for t in resolve_trials(specs, model, config.measurements)}
+    trials = {t.name: t for t in resolve_trials(specs, model, measurement_file=config.measurements)}
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
     ev_trial = trials[names[-1]]

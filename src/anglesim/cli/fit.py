@@ -1,0 +1,107 @@
+"""``anglesim fit`` and ``anglesim evaluate``: the two searches of SPEC 5."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from anglesim.cli.options import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    add_model_options,
+    add_quiet_option,
+    add_recording_options,
+    model_from_args,
+    trial_from_args,
+    trials_from_args,
+)
+
+
+def run_fit(args: argparse.Namespace) -> int:
+    """Parameter determination on the trials of ``args``; return the exit code."""
+    from anglesim.search.annealing import AnnealingSettings
+    from anglesim.search.fit import determine
+
+    model = model_from_args(args, args.trials)
+    trials = trials_from_args(args, args.trials, model)
+    settings = AnnealingSettings(initial_temperature=args.temperature)
+    fit = determine(model, args.variant, trials, bounds=args.bounds, optimiser=args.optimiser, budget=args.budget,
+                    seed=args.seed, restarts=args.restarts, settings=settings, workers=args.workers,
+                    scheduler=args.scheduler, checkpoint=args.checkpoint, resume=args.resume,
+                    progress=not args.quiet)
+    return _report_fit(fit, args, "fit")
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    """Model evaluation on the trial of ``args``; return the exit code."""
+    from anglesim.model.parameters import check_shared, load_parameters
+    from anglesim.search.annealing import AnnealingSettings
+    from anglesim.search.fit import evaluate
+
+    model = model_from_args(args, [args.trial])
+    trial = trial_from_args(args, args.trial, model)
+    shared = check_shared(model, load_parameters(args.parameters), where=str(args.parameters))
+    fit = evaluate(model, args.variant, trial, shared, bounds=args.bounds, optimiser=args.optimiser,
+                   budget=args.budget, seed=args.seed, settings=AnnealingSettings(initial_temperature=args.temperature),
+                   checkpoint=args.checkpoint, resume=args.resume, progress=not args.quiet, scheduler=args.scheduler)
+    return _report_fit(fit, args, "evaluate")
+
+
+def _report_fit(fit, args: argparse.Namespace, command: str) -> int:  # noqa: ANN001
+    """Write a fit's files, print its table, and choose the exit code."""
+    paths = fit.write(args.out)
+    if not args.quiet:
+        print_fit(fit)
+        print(f"-> {paths['json']}, {paths['parameters']}")
+    if fit.search.status in ("interrupted", "paused"):
+        print(f"anglesim {command}: {fit.search.message}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return EXIT_OK if fit.success else EXIT_FAILED
+
+
+def print_fit(fit) -> None:  # noqa: ANN001
+    """A fit's objective and its per-trial score table."""
+    print(f"{fit.stage} of {fit.variant} on {', '.join(fit.trials)}: objective {fit.objective:.3f} "
+          f"after {fit.nfev} evaluations ({fit.search.message})")
+    print(f"{'trial':<14}{'F1 %':>8}{'F2 %':>8}{'F3 deg':>8}{'F4 %':>8}{'F':>8}  penalties")
+    for s in fit.scores:
+        print(f"{s.trial:<14}{s.F1:8.2f}{s.F2:8.2f}{s.F3:8.2f}{s.F4:8.2f}{s.F:8.2f}  "
+              f"{', '.join(sorted(s.penalties)) or '-'}")
+
+
+def _add_search_options(p: argparse.ArgumentParser, budget: int) -> None:
+    add_model_options(p)
+    add_recording_options(p)
+    p.add_argument("--bounds", default=None, help="bounds TOML (default: the bundled data/bounds/default.toml)")
+    p.add_argument("--optimiser", default="annealing", choices=["annealing", "cma-es"],
+                   help="simulated annealing (Corana et al. 1987) or CMA-ES (default annealing)")
+    p.add_argument("--budget", type=int, default=budget, help=f"objective evaluations per search (default {budget})")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--temperature", type=float, default=2.0, help="annealing's initial temperature, score points")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786): run there")
+    p.add_argument("--checkpoint", default=None, help="checkpoint file, written every minute and on Ctrl-C")
+    p.add_argument("--resume", action="store_true", help="continue the search saved in --checkpoint")
+    p.add_argument("--out", default="fit-output", help="output folder (default ./fit-output)")
+    add_quiet_option(p, "no progress bar, print nothing but errors")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``fit`` and ``evaluate`` to the command line."""
+    fit = sub.add_parser("fit", help="determine one parameter set for several trials at once",
+                         description="Parameter determination (SPEC 5): one common set of viscoelastic "
+                                     "parameters for the trials, each trial's own four values free. Trials: "
+                                     "C3D files, reference:N (the bundled bowler) or synthetic:K.")
+    fit.add_argument("trials", nargs="+", help="the trials fitted together (the paper: three)")
+    _add_search_options(fit, budget=20000)
+    fit.add_argument("--restarts", type=int, default=1, help="independent searches in parallel; the best is kept")
+    fit.add_argument("--workers", type=int, default=None, help="local processes (default: one per restart)")
+    fit.set_defaults(func=run_fit)
+
+    ev = sub.add_parser("evaluate", help="match a further trial with the shared parameters fixed",
+                        description="Model evaluation (SPEC 5): the shared parameters fixed, the trial's own "
+                                    "four values varied within tight bounds.")
+    ev.add_argument("trial", help="the trial to evaluate on")
+    ev.add_argument("--parameters", required=True, help="the shared parameters (a fit's parameters.toml)")
+    _add_search_options(ev, budget=2000)
+    ev.set_defaults(func=run_evaluate)

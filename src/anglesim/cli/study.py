@@ -1,0 +1,65 @@
+"""``anglesim study``: the reference protocol for PM, HM and TM, and its report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from anglesim.cli.options import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, add_quiet_option
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the study of ``args``, write its report; return the exit code."""
+    from dataclasses import replace
+
+    from anglesim.study.config import load_config
+    from anglesim.study.report import write_report
+    from anglesim.study.run import StudyInterrupted, run_study
+
+    config = load_config(args.config)
+    if args.budget is not None:
+        config = config.with_budget(args.budget)
+    changes = {k: v for k, v in (("seed", args.seed), ("optimiser", args.optimiser), ("restarts", args.restarts))
+               if v is not None}
+    if args.trials:
+        specs = [s.strip() for s in args.trials.split(",") if s.strip()]
+        if len(specs) < 2:
+            raise ValueError("--trials needs at least two trials: determination first, evaluation last")
+        changes.update(determination=tuple(specs[:-1]), evaluation=specs[-1], name=f"trials {', '.join(specs)}")
+    config = replace(config, **changes)
+    say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
+    try:
+        outcome = run_study(config, args.out, resume=args.resume, progress=not args.quiet, say=say,
+                            workers=args.workers, scheduler=args.scheduler)
+    except StudyInterrupted as exc:
+        print(f"anglesim study: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    paths = write_report(outcome, args.out)
+    if not args.quiet:
+        print(Path(paths["table1_md"]).read_text())
+        print(f"report: {paths['report']} (and results.json, tables, figures in {args.out})")
+    return EXIT_OK if all(o.determination.success and o.evaluation.success for o in outcome.variants.values()) \
+        else EXIT_FAILED
+
+
+def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``study`` to the command line."""
+    st = sub.add_parser("study", help="run the reference study (PM, HM, TM) and write its report",
+                        description="For PM, HM and TM: determination on three trials, evaluation on a fourth; "
+                                    "then Table 1, Table 2, Figure 4, kinematics, an animation, results.json "
+                                    "and report.html in the output folder.")
+    st.add_argument("config", nargs="?", default=None, help="study TOML (default: the bundled reference bowler)")
+    st.add_argument("--budget", default=None, help="demo (default, < 15 min on 2 cores), paper, tiny, or a number")
+    st.add_argument("--trials", default=None,
+                    help="comma-separated trials, the last for evaluation (default: the config's)")
+    st.add_argument("--optimiser", default=None, choices=["annealing", "cma-es"])
+    st.add_argument("--restarts", type=int, default=None, help="independent searches per determination")
+    st.add_argument("--seed", type=int, default=None)
+    st.add_argument("--workers", type=int, default=None, help="local processes (default: one per restart)")
+    st.add_argument("--scheduler", default=None, help="Dask scheduler address: run the searches there")
+    st.add_argument("--resume", action="store_true", help="continue from the checkpoints in the output folder")
+    st.add_argument("--out", default="study-output", help="output folder (default ./study-output)")
+    add_quiet_option(st, "no progress, print nothing but errors")
+    st.set_defaults(func=run)
+    return st
