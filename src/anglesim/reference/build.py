@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._defaults import DEFAULT_SEED, DEFAULT_TRIALS
+from . import DEFAULT_SEED, DEFAULT_TRIALS
 from .metrics import trial_metrics
 from .recording import PLATE_CENTRE_M, measure, write_trial
 from .simulate import simulate_trial
