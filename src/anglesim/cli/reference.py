@@ -14,9 +14,12 @@ from anglesim.reference import DEFAULT_SEED, DEFAULT_TRIALS
 
 def run_build(args: argparse.Namespace) -> int:
     """Build the reference trials into ``args.out``; print one line a trial."""
-    from anglesim.reference import build_reference
+    from anglesim.reference import build_family_member, build_reference
 
-    rows = build_reference(args.out, seed=args.seed, n_trials=args.trials)
+    if args.separation_scale is None:
+        rows = build_reference(args.out, seed=args.seed, n_trials=args.trials)
+    else:
+        rows = build_family_member(args.out, args.separation_scale)
     for row in rows if not args.quiet else ():
         m = row["metrics"]
         print(f"{row['name']}: Fz {m['peak_vertical_bw']:.2f} BW @ {1000 * m['peak_vertical_time']:.0f} ms, "
@@ -33,6 +36,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"variation/noise seed ({DEFAULT_SEED})")
     b.add_argument("--out", required=True, help="output directory")
     b.add_argument("--trials", type=int, default=DEFAULT_TRIALS, help=f"number of trials ({DEFAULT_TRIALS})")
+    b.add_argument("--separation-scale", type=float, default=None, metavar="K",
+                   help="rebuild the bundled deliveries with the pelvis and shoulder rotations that "
+                        "separate the projected hip and shoulder centres scaled by K (0, 0.5, 1, 1.5)")
     add_quiet_option(b)
     b.set_defaults(func=run_build)
     return ref

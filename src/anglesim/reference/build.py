@@ -53,18 +53,14 @@ def bundled_reference_dir() -> Path:
     return Path(str(resources.files("anglesim.data") / "reference"))
 
 
-def passes_screen(metrics: dict[str, float]) -> bool:
-    """Whether a delivery's realism figures are inside :data:`SCREEN`."""
-    return all(lo <= metrics[k] <= hi for k, (lo, hi) in SCREEN.items())
-
-
-def screen_failures(metrics: dict[str, float]) -> list[str]:
-    """The :data:`SCREEN` figures a delivery misses (empty when it passes)."""
-    return [k for k, (lo, hi) in SCREEN.items() if not lo <= metrics[k] <= hi]
+def screen_failures(metrics: dict[str, float], screen: dict[str, tuple[float, float]] | None = None) -> list[str]:
+    """The figures of ``screen`` (default :data:`SCREEN`) a delivery misses (empty when it passes)."""
+    return [k for k, (lo, hi) in (SCREEN if screen is None else screen).items() if not lo <= metrics[k] <= hi]
 
 
 def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int = DEFAULT_TRIALS,
-                    draws: list[int] | None = None, separation_scale: float = 1.0) -> list[dict]:
+                    draws: list[int] | None = None, separation_scale: float = 1.0,
+                    screen: dict[str, tuple[float, float]] | None = None) -> list[dict]:
     """Simulate deliveries and write the kept ones.
 
     Parameters
@@ -80,9 +76,11 @@ def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int
         Rebuild only these delivery numbers (1-based), kept or not, without screening
         (quick checks, family members); the manifest then lists only them.
     separation_scale : float
-        K of :func:`anglesim.reference.technique.design`: the pelvis and thorax
-        rotations that separate the projected hip and shoulder centres, scaled by K
-        (1: the bundled bowler).
+        K: the athlete's hip and shoulder widths scaled by K, so that the projected
+        hip and shoulder separations scale by K (1: the bundled bowler; see
+        :func:`anglesim.reference.model.build_mjcf`).
+    screen : dict, optional
+        Figure name to (low, high) that a kept delivery lies within (default :data:`SCREEN`).
 
     Returns
     -------
@@ -104,16 +102,17 @@ def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int
         m["ffc_event_lag"] = meas.ffc - r.ffc_time
         m["release_event_lag"] = meas.release - r.release_time
         tried.append(num)
-        if draws is None and not passes_screen(m):
+        failures = screen_failures(m, screen)
+        if draws is None and failures:
             continue
         name = f"bowl_{num:02d}"
         truth = write_trial(r, meas, out / f"{name}.c3d", out / f"{name}_truth.npz", name, m)
         rows.append({"name": name, "delivery": num, "c3d": f"{name}.c3d", "truth": f"{name}_truth.npz",
-                     "truth_summary": truth, "metrics": m, "screen_failures": screen_failures(m)})
+                     "truth_summary": truth, "metrics": m, "screen_failures": failures})
         if draws is None and len(rows) == n_trials:
             break
     manifest = {"seed": seed, "separation_scale": float(separation_scale),
-                "deliveries_simulated": tried, "screen": SCREEN,
+                "deliveries_simulated": tried, "screen": SCREEN if screen is None else screen,
                 "athlete": "athletes/bowler_measurements.txt", "trials": rows}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
     return rows

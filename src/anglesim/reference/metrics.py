@@ -86,12 +86,15 @@ def trial_metrics(r: TrialResult) -> dict[str, float]:
     out = np.nonzero((dist > r.hand_length) & (r.t_points > r.t_analog[i25]))[0]
     rule_release = float(r.t_points[out[0]]) if len(out) else float("nan")
     loaded_phase = (np.arange(len(F)) >= i25) & (r.t_analog <= r.release_time + 1e-9)
+    drop = np.nonzero((np.arange(len(F)) > i25) & (F[:, 2] < 25.0))[0]
+    first_unload = float(ta[drop[0]]) if len(drop) else float(ta[-1])
     fz_rel = float(np.interp(r.release_time, r.t_analog, F[:, 2]))
     brake = -F[:, 0]
     tz = plate_free_moment(r.point_forces, r.point_pos, r.point_torques)
     on = F[:, 2] > 25.0
     return {
         "fz_release_bw": fz_rel / bw, "fz_min_phase": float(F[loaded_phase, 2].min()),
+        "unload_margin": first_unload - (r.release_time - r.ffc_time),
         "ffc_rule_lag": float(r.t_analog[i25] - r.ffc_time), "release_rule_lag": rule_release - r.release_time,
         "com_vz_release": float(np.interp(r.release_time, r.t_points, r.com_vel[:, 2])),
         "com_vz_ffc": float(np.interp(r.ffc_time, r.t_points, r.com_vel[:, 2])),

@@ -100,7 +100,7 @@ def _wobble(host: str, b: Body, kind: str, com: np.ndarray, geo: Geometry) -> tu
     return _inertial(b, (1 - f) * b.mass, com, "z", 1 - f), child
 
 
-def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
+def build_mjcf(ath: Athlete, timestep: float, separation_scale: float = 1.0) -> tuple[str, Geometry]:
     """Generate the MJCF text of the reference bowler.
 
     Parameters
@@ -109,6 +109,11 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
         Segment parameters (from :func:`anglesim.reference.athlete.load_athlete`).
     timestep : float
         Integration step (s).
+    separation_scale : float
+        K of the known-answer family: the distances of the hip centres and of the
+        shoulder centres from the mid-line are scaled by K (masses and inertias kept),
+        so that the hip and shoulder centres' separations, in 3D and in any
+        projection, are K times those of the same pose at K = 1 (0: coincident).
 
     Returns
     -------
@@ -121,7 +126,7 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
     meas = ath.meas
     geo = Geometry()
     scale = ath.height / 1.94
-    hw, sw = ath.hip_half_width, ath.shoulder_half_width
+    hw, sw = separation_scale * ath.hip_half_width, separation_scale * ath.shoulder_half_width
     l_pelvis = B["pelvis"].length  # hip centres to lowest rib: the lumbar joint
     shoulder_z = meas["Ls4L"]  # hip centres to shoulder centres
     head_top_z = meas["Ls5L"] + meas["Ls8L"]
@@ -224,7 +229,7 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
 <geom name="floor" type="plane" size="10 10 0.1" rgba="0.8 0.8 0.8 1"/>
 <body name="pelvis" pos="0 0 1">
 <freejoint name="root"/>{pel_in}
-<geom type="capsule" size="0.06" fromto="0 {hw:.4f} 0 0 {-hw:.4f} 0" rgba="0.5 0.7 0.5 1"/>{pel_w}
+<geom type="capsule" size="0.06" fromto="0 {max(hw, 0.01):.4f} 0 0 {-max(hw, 0.01):.4f} 0" rgba="0.5 0.7 0.5 1"/>{pel_w}
 <body name="thorax" pos="0 0 {l_pelvis:.6f}">{_hinges("lumbar", SEQ_DEFAULT)}{tho_in}
 <geom type="capsule" size="0.08" fromto="0 0 0 0 0 {shoulder_z - l_pelvis:.4f}" rgba="0.5 0.7 0.5 1"/>
 <geom type="sphere" size="0.1" pos="0 0 {head_top_z - l_pelvis - 0.11:.4f}" rgba="0.5 0.7 0.5 1"/>

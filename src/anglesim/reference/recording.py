@@ -203,7 +203,7 @@ def write_trial(r: TrialResult, meas: Measured, c3d_path: str | Path, truth_path
         wobble=r.wobble, wobble_labels=np.array(r.wobble_names),
         joint_labels=np.array(r.joint_names), qpos_labels=np.array(r.qpos_labels),
         release_velocity=r.release_velocity, release_velocity_10frame_mean=r.release_velocity_10,
-        ffc_time=r.ffc_time, release_time=r.release_time,
+        ffc_time=r.ffc_time, release_time=r.release_time, hand_length=r.hand_length,
         summary=np.array(json.dumps(truth)),
     )
     return truth

@@ -23,7 +23,7 @@ spring-damper until the release time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import mujoco
@@ -101,15 +101,32 @@ MARKERS = ("LTOE", "LMTP", "LAJC", "LKJC", "LHJC", "LSJC", "LEJC", "LWJC", "LHND
            "HEADTOP", "BALL", "LHEE", "LMT1", "LHLX", "RHEE", "RMT1", "RHLX")
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (``np.cross`` costs more than the physics here)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _wrap(a: float) -> float:
     return float((a + np.pi) % (2 * np.pi) - np.pi)
 
 
-@lru_cache(maxsize=2)
-def _compiled(measurements: str | None) -> tuple[mujoco.MjModel, Geometry, Athlete]:
+@lru_cache(maxsize=4)
+def _compiled(measurements: str | None, separation_scale: float = 1.0) -> tuple[mujoco.MjModel, Geometry, Athlete]:
     ath = load_athlete(measurements)
-    xml, geo = build_mjcf(ath, 1.0 / SIM_RATE_HZ)
+    xml, geo = build_mjcf(ath, 1.0 / SIM_RATE_HZ, separation_scale)
     return mujoco.MjModel.from_xml_string(xml), geo, ath
+
+
+def _same_foot_placement(p: TrialParameters, ath: Athlete) -> TrialParameters:
+    """The technique with the front leg turned across (``front_leg_across``) so that, at a
+    separation scale K != 1, the front foot lands where it does at K = 1 relative to the
+    pelvis centre (the hip centre moved by (K - 1) times the hip half-width)."""
+    k = float(p.separation_scale)
+    if k == 1.0:
+        return p
+    leg = ath.bodies["thigh_l"].length + ath.bodies["shank_l"].length
+    lateral = leg * np.sin(np.radians(p.front_leg_across)) - (k - 1.0) * ath.hip_half_width
+    return replace(p, front_leg_across=float(np.degrees(np.arcsin(lateral / leg))))
 
 
 def qpos_labels(m: mujoco.MjModel) -> list[str]:
@@ -171,7 +188,7 @@ class _Runner:
 
     def __init__(self, p: TrialParameters, law: ContactLaw, servo: ServoSettings,
                  measurements: str | None) -> None:
-        self.m, self.geo, self.ath = _compiled(measurements)
+        self.m, self.geo, self.ath = _compiled(measurements, float(p.separation_scale))
         self.p, self.law, self.servo = p, law, servo
         m = self.m
         self.dt = 1.0 / SIM_RATE_HZ
@@ -180,7 +197,7 @@ class _Runner:
         self.t_end = p.t_release + 0.095
         self.n_steps = int(round((self.t_end - p.t_start) * SIM_RATE_HZ))
         self.n_steps -= self.n_steps % (STEPS_PER_ANALOG * ANALOG_PER_POINT)
-        self.tech: Technique = design(p, self.t_end + 0.01)
+        self.tech: Technique = design(_same_foot_placement(p, self.ath), self.t_end + 0.01)
         t = p.t_start + np.arange(self.n_steps + 1) * self.dt
         self.joints = list(self.geo.joints)
         spl = self.tech.splines()
@@ -231,7 +248,7 @@ class _Runner:
     def _point_vel(self, d: mujoco.MjData, body: int, pos: np.ndarray) -> np.ndarray:
         res = np.zeros(6)
         mujoco.mj_objectVelocity(self.m, d, mujoco.mjtObj.mjOBJ_XBODY, body, res, 0)
-        return res[3:] + np.cross(res[:3], pos - d.xpos[body])
+        return res[3:] + _cross(res[:3], pos - d.xpos[body])
 
     def _body_omega(self, d: mujoco.MjData, body: int) -> np.ndarray:
         res = np.zeros(6)
@@ -389,7 +406,7 @@ class _Runner:
 
 def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
                    law: ContactLaw = ContactLaw(), servo: ServoSettings = ServoSettings(),
-                   measurements: str | None = None) -> TrialResult:
+                   measurements: str | None = None, stop_after_release: float | None = None) -> TrialResult:
     """Simulate one trial so that the front heel lands at ``plate_target_xy`` at t = 0.
 
     Parameters
@@ -402,6 +419,9 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
         Contact law and servo settings.
     measurements : str, optional
         Yeadon measurement file (default: the bundled bowler).
+    stop_after_release : float, optional
+        End this long (s) after the release instead of at the recording's end (a
+        search's quick look; the ten-frame release velocity is then NaN).
 
     Returns
     -------
@@ -416,7 +436,8 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
     low = int(np.argmin(last[:, 2]))
     heel = last[0]
     shift = np.array([plate_target_xy[0] - heel[0], plate_target_xy[1] - heel[1], -last[low, 2]])
-    rec = run.run(shift, contact=True)
+    stop = None if stop_after_release is None else p.t_release + stop_after_release
+    rec = run.run(shift, contact=True, stop_time=stop)
     t0 = p.t_start
     names = list(MARKERS)
     mk = rec["mk"]
@@ -430,7 +451,8 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
         com=rec["com"], com_vel=rec["comv"], t_analog=rec["ta"] - t0, point_forces=rec["F"],
         point_pos=rec["P"], point_torques=rec["Tz"], ffc_time=(rec["ffc"] - t0) if rec["ffc"] is not None else float("nan"),
         release_time=tr - t0, release_velocity=rec["vrel"][0],
-        release_velocity_10=bv[kb + 1:kb + 11].mean(axis=0), ball_vel=bv,
+        release_velocity_10=bv[kb + 1:kb + 11].mean(axis=0) if len(bv) >= kb + 11 else np.full(3, np.nan),
+        ball_vel=bv,
         wobble=wob, joint_names=run.joints, wobble_names=list(run.geo.wobble_joints),
         design_t=run.tech.t - t0, design_angles=run.tech.angles, mass=run.ath.mass,
         height=run.ath.height, hand_length=run.ath.hand_length, qpos_labels=qpos_labels(run.m),

@@ -63,6 +63,8 @@ class TrialParameters:
     thigh_mid_frac: float = 0.7
     thigh_release: float = 9.0
     trunk_flex_mid: float = 5.0
+    trunk_flex_late_frac: float = 0.7
+    trunk_flex_follow: float = 8.0
     pelvis_yaw_ffc: float = -44.0
     pelvis_yaw_release: float = 22.0
     shoulder_yaw_ffc: float = -98.6
@@ -79,8 +81,13 @@ class TrialParameters:
     toe_up_ffc: float = 12.2
     foot_flat_time: float = 0.012
     heel_rise: float = 8.6
+    back_thigh_release: float = 38.0
+    back_knee_mid: float = 95.0
     plate_target_dx: float = 0.0
     plate_target_dy: float = 0.0
+    #: K of the known-answer family: the athlete's hip and shoulder widths (the
+    #: pelvis and shoulder-girdle lengths) are scaled by K, so the projected hip and
+    #: shoulder separations scale by K (see ``anglesim.reference.model.build_mjcf``).
     separation_scale: float = 1.0
 
     def as_dict(self) -> dict[str, float]:
@@ -179,11 +186,6 @@ class Technique:
 def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
     """Joint-angle histories of one trial from its parameters.
 
-    ``p.separation_scale`` K scales the rotations of pelvis and thorax that separate
-    the hip and shoulder centres in the lab x-z plane (their yaw from front-on and
-    their roll, i.e. obliquity and lateral flexion); their pitch (trunk flexion) and
-    everything else is kept. At K = 0 both lines stay along the lab y axis.
-
     Parameters
     ----------
     p : TrialParameters
@@ -206,21 +208,20 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
     # Proximal-to-distal sequencing: the pelvis arrives turning fast and slows
     # down through the phase, handing its angular momentum on to the thorax.
     dp = py1 - py0
-    k = p.separation_scale
-    pel = _zyx(k * key([T0, 0.0, 0.02, 0.5 * tr, tr, T1],
-                       [py0 - p.pelvis_lead, py0, py0 + 0.5 * p.pelvis_lead, py0 + 0.66 * dp, py1, py1 + 3]),
+    pel = _zyx(key([T0, 0.0, 0.02, 0.5 * tr, tr, T1],
+                   [py0 - p.pelvis_lead, py0, py0 + 0.5 * p.pelvis_lead, py0 + 0.66 * dp, py1, py1 + 3]),
                key([T0, 0.0, tr, T1], [10, 11, 20, 23]),
-               k * key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, -3, -4]))
+               key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, -3, -4]))
     sy0, sy1 = p.shoulder_yaw_ffc, p.shoulder_yaw_release
-    tho = _zyx(k * key([T0, 0.0, 0.15 * tr, 0.6 * tr, tr, T1],
-                       [sy0 + p.shoulder_counter, sy0, sy0 - p.shoulder_counter,
-                        sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
+    tho = _zyx(key([T0, 0.0, 0.15 * tr, 0.6 * tr, tr, T1],
+                   [sy0 + p.shoulder_counter, sy0, sy0 - p.shoulder_counter,
+                    sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
                key([T0, 0.0, 0.35 * tr, 0.8 * tr, tr, T1],
-                   [-6, -5, p.trunk_flex_mid, 0.7 * p.trunk_flex_release, p.trunk_flex_release,
-                    p.trunk_flex_release + 8]),
-               k * key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
-                       [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
-                        p.trunk_lat_release, p.trunk_lat_release]))
+                   [-6, -5, p.trunk_flex_mid, p.trunk_flex_late_frac * p.trunk_flex_release,
+                    p.trunk_flex_release, p.trunk_flex_release + p.trunk_flex_follow]),
+               key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
+                   [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
+                    p.trunk_lat_release, p.trunk_lat_release]))
     angles: dict[str, np.ndarray] = {}
     lum = _relative(pel, tho, SEQ_DEFAULT)
     for i, ax in enumerate(SEQ_DEFAULT):
@@ -258,8 +259,10 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
 
     # -- back (right) leg swinging through ------------------------------------------
     yaw_b = key([T0, 0.0, tr, T1], [-12, -10, -4, 0])  # the back leg swings along the run-up line
-    thigh_r = _rz(yaw_b) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1], [-38, -34, 5, 38, 50]))
-    knee_r = key([T0, 0.0, 0.5 * tr, tr, T1], [38, 50, 95, 80, 60])  # the back foot clears the ground
+    bt = p.back_thigh_release
+    thigh_r = _rz(yaw_b) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1], [-38, -34, 5, bt, bt + 12]))
+    # the back foot clears the ground
+    knee_r = key([T0, 0.0, 0.5 * tr, tr, T1], [38, 50, p.back_knee_mid, 0.84 * p.back_knee_mid, 60])
     shank_r = thigh_r * _ry(knee_r)
     foot_r = shank_r * _ry(key([T0, tr, T1], [30, 25, 20]))
     hip = _relative(pel, thigh_r, SEQ_DEFAULT)

@@ -16,33 +16,41 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 
 from .metrics import trial_metrics
-from .simulate import simulate_trial
+from .simulate import ContactLaw, ServoSettings, simulate_trial
 from .technique import TrialParameters
 
 #: Design parameters searched and their ranges (technique units: deg, s, m/s).
 DESIGN: dict[str, tuple[float, float]] = {
     "approach_speed": (5.0, 6.2), "descent_speed": (0.5, 1.0),
-    "thigh_ffc": (36.0, 52.0), "thigh_mid_frac": (0.5, 1.0), "thigh_release": (0.0, 40.0),
-    "knee_ffc": (5.0, 15.0), "knee_peak": (14.0, 35.0), "knee_peak_time": (0.025, 0.07),
+    "thigh_ffc": (25.0, 52.0), "thigh_mid_frac": (0.5, 1.0), "thigh_release": (0.0, 40.0),
+    "knee_ffc": (5.0, 15.0), "knee_peak": (14.0, 40.0), "knee_peak_time": (0.03, 0.07),
     "knee_release": (5.0, 25.0), "trunk_flex_mid": (-5.0, 30.0), "trunk_flex_release": (25.0, 60.0),
     "pelvis_lead": (5.0, 50.0), "pelvis_yaw_ffc": (-60.0, -30.0), "pelvis_yaw_release": (-10.0, 35.0),
     "shoulder_yaw_ffc": (-112.0, -80.0), "shoulder_yaw_release": (-30.0, 20.0),
     "shoulder_counter": (-5.0, 5.0), "front_leg_across": (0.0, 20.0),
     "foot_flat_time": (0.004, 0.03), "heel_rise": (0.0, 15.0), "toe_up_ffc": (0.0, 20.0),
     "arm_release": (15.0, 40.0), "t_release": (0.092, 0.112),
+    "back_thigh_release": (0.0, 45.0), "back_knee_mid": (60.0, 110.0),
+    "trunk_flex_late_frac": (0.4, 0.97), "trunk_flex_follow": (-10.0, 15.0),
 }
+#: Contact-law parameters searched with the technique (:class:`ContactLaw` fields):
+#: the normal stiffness (N m^-1.5) and damping (s/m) of the heel, MTP and toe points.
+LAW: dict[str, tuple[float, float]] = {"k": (2.0e5, 3.0e6), "c": (0.2, 4.0)}
+#: Servo settings searched (:class:`ServoSettings` fields): the front ankle's
+#: plantar/dorsiflexion quasi-stiffness (N m/rad) and damping (N m s/rad).
+SERVO: dict[str, tuple[float, float]] = {"ankle_kp": (2000.0, 40000.0), "ankle_kd": (2.0, 80.0)}
 
 #: Inner target ranges (SI; forces in BW, times in s after contact) and the scale of a
 #: unit violation; ``None`` is an open end.
 TARGETS: dict[str, tuple[float | None, float | None, float]] = {
     "fz_release_bw": (0.8, None, 0.3), "fz_min_phase": (80.0, None, 100.0),
-    "com_vz_release": (None, -0.05, 0.2),
+    "com_vz_release": (None, -0.05, 0.1), "unload_margin": (0.005, None, 0.01),
     "peak_vertical_bw": (5.9, 7.5, 0.4), "peak_vertical_time": (0.024, 0.036, 0.004),
     "peak_braking_bw": (4.0, 5.0, 0.3), "peak_braking_time": (0.024, 0.036, 0.004),
     "braking_second_hump_bw": (None, 0.25, 0.2), "propulsive_max_bw": (None, 0.03, 0.05),
@@ -55,17 +63,26 @@ TARGETS: dict[str, tuple[float | None, float | None, float]] = {
 }
 
 
-def decode(x: np.ndarray, base: TrialParameters | None = None) -> TrialParameters:
-    """Technique from search coordinates ``x`` in [0, 1] (clipped), one per :data:`DESIGN` entry."""
-    base = TrialParameters() if base is None else base
+#: A candidate is simulated to this long after its release (the figures need no more).
+QUICK_LOOK_S = 0.012
+
+
+def decode(x: np.ndarray) -> tuple[TrialParameters, ContactLaw, ServoSettings]:
+    """Technique, contact law and servo settings from search coordinates ``x`` in [0, 1]
+    (clipped), one per :data:`DESIGN`, :data:`LAW` then :data:`SERVO` entry."""
     xs = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
-    kw = {k: lo + float(v) * (hi - lo) for (k, (lo, hi)), v in zip(DESIGN.items(), xs)}
-    return replace(base, **kw)
+    ranges = {**DESIGN, **LAW, **SERVO}
+    kw = {k: lo + float(v) * (hi - lo) for (k, (lo, hi)), v in zip(ranges.items(), xs)}
+    return (replace(TrialParameters(), **{k: kw[k] for k in DESIGN}),
+            replace(ContactLaw(), **{k: kw[k] for k in LAW}),
+            replace(ServoSettings(), **{k: kw[k] for k in SERVO}))
 
 
-def encode(p: TrialParameters) -> np.ndarray:
-    """Search coordinates of a technique (inverse of :func:`decode`)."""
-    return np.array([(getattr(p, k) - lo) / (hi - lo) for k, (lo, hi) in DESIGN.items()])
+def encode(p: TrialParameters, law: ContactLaw, servo: ServoSettings) -> np.ndarray:
+    """Search coordinates of a technique, law and servo settings (inverse of :func:`decode`)."""
+    return np.array([(getattr(obj, k) - lo) / (hi - lo)
+                     for obj, ranges in ((p, DESIGN), (law, LAW), (servo, SERVO))
+                     for k, (lo, hi) in ranges.items()])
 
 
 def violation(metrics: dict[str, float]) -> float:
@@ -83,16 +100,18 @@ def violation(metrics: dict[str, float]) -> float:
     return total
 
 
-def score(p: TrialParameters, target_xy: np.ndarray) -> tuple[float, dict[str, float]]:
+def score(p: TrialParameters, law: ContactLaw, servo: ServoSettings,
+          target_xy: np.ndarray) -> tuple[float, dict[str, float]]:
     """Violation of one simulated delivery (a diverged one scores 1e4)."""
     try:
-        m = trial_metrics(simulate_trial(p, target_xy))
+        m = trial_metrics(simulate_trial(p, target_xy, law, servo, stop_after_release=QUICK_LOOK_S))
     except FloatingPointError:
         return 1.0e4, {}
     return violation(m), m
 
 
 def tune(seed: int, evals: int, out: str | Path, start: TrialParameters | None = None,
+         start_law: ContactLaw | None = None, start_servo: ServoSettings | None = None,
          sigma0: float = 0.12, popsize: int = 12) -> dict:
     """Run CMA-ES from ``start`` and write the best technique found to ``out`` (JSON).
 
@@ -104,8 +123,8 @@ def tune(seed: int, evals: int, out: str | Path, start: TrialParameters | None =
         Simulations at most.
     out : path
         JSON written after every generation: best score, its parameters and figures.
-    start : TrialParameters, optional
-        Starting technique (default: the current defaults).
+    start, start_law, start_servo : TrialParameters, ContactLaw, ServoSettings, optional
+        Starting point (default: the current defaults).
     sigma0, popsize : float, int
         CMA-ES initial step (in [0, 1] coordinates) and population.
     """
@@ -115,7 +134,8 @@ def tune(seed: int, evals: int, out: str | Path, start: TrialParameters | None =
     from .recording import PLATE_CENTRE_M
 
     target = PLATE_CENTRE_M[:2] + HEEL_AIM_M
-    x0 = np.clip(encode(TrialParameters() if start is None else start), 0.02, 0.98)
+    x0 = np.clip(encode(start or TrialParameters(), start_law or ContactLaw(), start_servo or ServoSettings()),
+                 0.02, 0.98)
     es = cma.CMAEvolutionStrategy(list(x0), sigma0, {
         "seed": seed, "popsize": popsize, "bounds": [0.0, 1.0], "maxfevals": evals, "verbose": -9})
     best: dict = {"score": float("inf")}
@@ -124,12 +144,13 @@ def tune(seed: int, evals: int, out: str | Path, start: TrialParameters | None =
         xs = es.ask()
         fs = []
         for x in xs:
-            p = decode(x)
-            f, m = score(p, target)
+            p, law, servo = decode(x)
+            f, m = score(p, law, servo, target)
             n += 1
             fs.append(f)
             if f < best["score"]:
-                best = {"score": f, "evals": n, "params": p.as_dict(), "metrics": m}
+                best = {"score": f, "evals": n, "params": p.as_dict(), "law": asdict(law),
+                        "servo": asdict(servo), "metrics": m}
         es.tell(xs, fs)
         best["evals_total"] = n
         Path(out).write_text(json.dumps(best, indent=1, sort_keys=True) + "\n")
@@ -148,10 +169,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--start", help="JSON with 'params' to start from")
     a = ap.parse_args(argv)
-    start = None
+    start, law, servo = None, None, None
     if a.start:
-        start = replace(TrialParameters(), **json.loads(Path(a.start).read_text())["params"])
-    tune(a.seed, a.evals, a.out, start)
+        doc = json.loads(Path(a.start).read_text())
+        start = replace(TrialParameters(), **doc["params"])
+        law = replace(ContactLaw(), **doc.get("law", {}))
+        servo = replace(ServoSettings(), **doc.get("servo", {}))
+    tune(a.seed, a.evals, a.out, start, law, servo)
     return 0
 
 
