@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
+from anglesim.model.description import load_model
 import pytest
 
 from anglesim.recording.errors import RecordingError
@@ -176,9 +178,11 @@ def test_segment_orientations_and_joint_angles_of_a_known_figure():
     np.testing.assert_allclose(trunk_length(projected), LENGTHS["trunk"], atol=EXACT)
 
     angles = joint_angles(orientations)
-    expected_joints = ["left_hip", "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle",
-                       "left_mtp", "right_mtp", "left_shoulder", "right_shoulder", "left_elbow",
-                       "right_elbow", "right_wrist"]
+    # The joints of the model description, in its order: the TOML declares them.
+    expected_joints = [j.name for j in load_model().joints]
+    assert sorted(expected_joints) == sorted(["left_hip", "right_hip", "left_knee", "right_knee", "left_ankle",
+                                              "right_ankle", "left_mtp", "right_mtp", "left_shoulder",
+                                              "right_shoulder", "left_elbow", "right_elbow", "right_wrist"])
     assert list(angles) == [f"angle:{j}" for j in expected_joints]
     for joint, (parent, child) in joint_definitions().items():
         relative = SAGITTAL[child] - SAGITTAL[parent]

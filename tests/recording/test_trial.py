@@ -503,13 +503,11 @@ def test_running_stance_has_a_contact_but_no_release(running_path, tmp_path):
         prepare_trial(running_path, mapping=mapping)
 
 
-def test_plate_loaded_under_the_back_foot_is_flagged(tmp_path):
-    from anglesim.recording.trial import FrontFootWarning
-
+def test_plate_loaded_under_the_back_foot_is_refused(tmp_path):
     points, truth = synthetic_points()
     truth = dict(truth, left_ankle_at_contact=points["right_ankle"][CONTACT_FRAME])
     path, _ = write_bowling_c3d(tmp_path / "back_foot.c3d", points=points, truth=truth)
-    with pytest.warns(FrontFootWarning, match="from the right foot"):
+    with pytest.raises(RecordingError, match=r"back_foot.c3d: series 'left foot' .*the sides cross the plate foot"):
         prepare_trial(path)
 
 

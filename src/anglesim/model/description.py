@@ -139,6 +139,31 @@ class Implement:
 
 
 @dataclass(frozen=True)
+class Landmarks:
+    """Which recorded landmarks make the model (docs/model.md, "From a recording").
+
+    Declared in the description's ``[landmarks]`` table, so that the recording side reads
+    any model from its TOML and a mapping, without code of its own per model.
+
+    Attributes
+    ----------
+    segments : dict[str, tuple[str, str]]
+        Segment -> (proximal, distal) landmark names: the segment's orientation is the
+        angle of the projected proximal -> distal vector, a driven length its length. A
+        name ``<base>_mid`` absent from a recording is the midpoint of ``left_<base>`` and
+        ``right_<base>``.
+    massless_segments : dict[str, tuple[str, str]]
+        Massless segment -> landmarks at its ``ends[0]`` and ``ends[1]``.
+    implement : str
+        The landmark of the implement (the ball marker), if any.
+    """
+
+    segments: dict[str, tuple[str, str]]
+    massless_segments: dict[str, tuple[str, str]] = field(default_factory=dict)
+    implement: str | None = None
+
+
+@dataclass(frozen=True)
 class ModelDescription:
     """A validated planar model description. Build with :func:`load_model`."""
 
@@ -153,6 +178,7 @@ class ModelDescription:
     contact_points: tuple[ContactPoint, ...]
     implement: Implement | None
     metadata: dict[str, Any] = field(default_factory=dict)
+    landmarks: Landmarks | None = None
 
     @property
     def athlete_mass_kg(self) -> float:
@@ -259,6 +285,7 @@ def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> ModelDesc
         _contact(e, f"{where}: contact_point #{i + 1}") for i, e in enumerate(raw.get("contact_point", []))
     )
     implement = _implement(raw["implement"], f"{where}: [implement]") if "implement" in raw else None
+    landmarks = _landmarks(raw["landmarks"], f"{where}: [landmarks]") if "landmarks" in raw else None
     description = ModelDescription(
         name=_get(model, "name", str, f"{where}: [model]"),
         source=source,
@@ -271,9 +298,55 @@ def model_from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> ModelDesc
         contact_points=contacts,
         implement=implement,
         metadata={k: v for k, v in model.items() if k not in ("name", "root", "gravity_m_per_s2")},
+        landmarks=landmarks,
     )
     _validate(description, where)
     return description
+
+
+def description_to_dict(description: ModelDescription) -> dict[str, Any]:
+    """The TOML structure of a description (the inverse of ``model_from_dict``)."""
+    model: dict[str, Any] = {"name": description.name, "root": description.root,
+                             "gravity_m_per_s2": description.gravity_m_per_s2}
+    model.update(description.metadata)
+    raw: dict[str, Any] = {"model": model, "segment": []}
+    for s in description.segments.values():
+        entry: dict[str, Any] = {"name": s.name, "mass_kg": s.mass_kg, "com_m": list(s.com_m),
+                                 "inertia_kg_m2": s.inertia_kg_m2, "length_m": s.length_m}
+        if s.driven_length:
+            entry["driven_length"] = True
+            entry["length_inertia"] = s.length_inertia
+        entry["points"] = {k: list(v) for k, v in s.points.items()}
+        raw["segment"].append(entry)
+    if description.massless_segments:
+        raw["massless_segment"] = [{"name": m.name, "on": m.on, "at": m.at, "ends": list(m.ends),
+                                    "driven_in": list(m.driven_in)} for m in description.massless_segments]
+    raw["joint"] = [{"name": j.name, "parent": j.parent, "child": j.child, "at": j.at} for j in description.joints]
+    if description.wobbling_masses:
+        raw["wobbling_mass"] = []
+        for w in description.wobbling_masses:
+            entry = {"name": w.name, "segment": w.segment, "fraction": w.fraction, "group": w.group}
+            if w.attachment_m is not None:
+                entry["attachment_m"] = list(w.attachment_m)
+            if w.inertia_fraction is not None:
+                entry["inertia_fraction"] = w.inertia_fraction
+            raw["wobbling_mass"].append(entry)
+    if description.contact_points:
+        raw["contact_point"] = [{"name": c.name, "segment": c.segment, "point": c.point}
+                                for c in description.contact_points]
+    if description.implement is not None:
+        i = description.implement
+        raw["implement"] = {"name": i.name, "mass_kg": i.mass_kg, "segment": i.segment, "point": i.point,
+                            "stiffness_N_per_m": i.stiffness_N_per_m, "damping_N_s_per_m": i.damping_N_s_per_m}
+    if description.landmarks is not None:
+        lm = description.landmarks
+        raw["landmarks"] = {"segments": {k: list(v) for k, v in lm.segments.items()}}
+        if lm.massless_segments:
+            raw["landmarks"]["massless_segments"] = {k: list(v) for k, v in lm.massless_segments.items()}
+        if lm.implement is not None:
+            raw["landmarks"]["implement"] = lm.implement
+    return raw
+
 
 
 # --- parsing -------------------------------------------------------------------------
@@ -379,6 +452,33 @@ def _implement(entry: Mapping[str, Any], where: str) -> Implement:
         point=_get(entry, "point", str, where),
         stiffness_N_per_m=_get(entry, "stiffness_N_per_m", float, where),
         damping_N_s_per_m=_get(entry, "damping_N_s_per_m", float, where),
+    )
+
+
+def _landmark_pairs(table: Any, where: str, key: str) -> dict[str, tuple[str, str]]:
+    if not isinstance(table, Mapping):
+        raise ModelError(f"{where}: '{key}' must be a table of name = [proximal, distal]")
+    out = {}
+    for name, pair in table.items():
+        if not isinstance(pair, list) or len(pair) != 2 or not all(isinstance(v, str) and v for v in pair):
+            raise ModelError(f"{where}: '{key}.{name}' must be two landmark names, not {pair!r}")
+        out[str(name)] = (pair[0], pair[1])
+    return out
+
+
+def _landmarks(entry: Any, where: str) -> Landmarks:
+    if not isinstance(entry, Mapping):
+        raise ModelError(f"{where}: must be a table")
+    unknown = set(entry) - {"segments", "massless_segments", "implement"}
+    if unknown:
+        raise ModelError(f"{where}: unknown key {sorted(unknown)[0]!r} (allowed: segments, massless_segments, implement)")
+    implement = entry.get("implement")
+    if implement is not None and not isinstance(implement, str):
+        raise ModelError(f"{where}: 'implement' must be a landmark name, not {implement!r}")
+    return Landmarks(
+        segments=_landmark_pairs(entry.get("segments", {}), where, "segments"),
+        massless_segments=_landmark_pairs(entry.get("massless_segments", {}), where, "massless_segments"),
+        implement=implement,
     )
 
 
@@ -490,6 +590,19 @@ def _validate(d: ModelDescription, where: str) -> None:
             raise ModelError(f"{w}: stiffness and damping must not be negative")
     if not d.gravity_m_per_s2 >= 0:
         raise ModelError(f"{where}: [model] gravity_m_per_s2 must not be negative")
+    if d.landmarks is not None:
+        w = f"{where}: [landmarks]"
+        for kind, declared, names in (("segments", d.landmarks.segments, list(seg)),
+                                      ("massless_segments", d.landmarks.massless_segments,
+                                       [m.name for m in d.massless_segments])):
+            absent = [n for n in names if n not in declared]
+            if absent:
+                raise ModelError(f"{w}: {kind} gives no landmarks for {absent[0]!r}")
+            extra = [n for n in declared if n not in names]
+            if extra:
+                raise ModelError(f"{w}: {kind} names {extra[0]!r}, which is not one of the model's {kind}")
+        if d.landmarks.implement is not None and d.implement is None:
+            raise ModelError(f"{w}: 'implement' is given but the model has no [implement]")
 
 
 def wobbling_split(segment: Segment, wobbling: WobblingMass) -> dict[str, Any]:

@@ -43,7 +43,7 @@ from typing import Any
 import tomli_w
 import yeadon
 
-from anglesim.model.description import ModelDescription, ModelError, load_model, model_from_dict
+from anglesim.model.description import ModelDescription, ModelError, description_to_dict, load_model, model_from_dict
 from anglesim.recording.inertia import (
     WOBBLING_MASS_FRACTIONS,
     WOBBLING_MASS_SOURCES,
@@ -101,43 +101,6 @@ def _side(segment_name: str) -> str | None:
 def _kind(segment_name: str) -> str:
     side = _side(segment_name)
     return segment_name[len(side) + 1:] if side else segment_name
-
-
-def description_to_dict(description: ModelDescription) -> dict[str, Any]:
-    """The TOML structure of a description (the inverse of ``model_from_dict``)."""
-    model: dict[str, Any] = {"name": description.name, "root": description.root,
-                             "gravity_m_per_s2": description.gravity_m_per_s2}
-    model.update(description.metadata)
-    raw: dict[str, Any] = {"model": model, "segment": []}
-    for s in description.segments.values():
-        entry: dict[str, Any] = {"name": s.name, "mass_kg": s.mass_kg, "com_m": list(s.com_m),
-                                 "inertia_kg_m2": s.inertia_kg_m2, "length_m": s.length_m}
-        if s.driven_length:
-            entry["driven_length"] = True
-            entry["length_inertia"] = s.length_inertia
-        entry["points"] = {k: list(v) for k, v in s.points.items()}
-        raw["segment"].append(entry)
-    if description.massless_segments:
-        raw["massless_segment"] = [{"name": m.name, "on": m.on, "at": m.at, "ends": list(m.ends),
-                                    "driven_in": list(m.driven_in)} for m in description.massless_segments]
-    raw["joint"] = [{"name": j.name, "parent": j.parent, "child": j.child, "at": j.at} for j in description.joints]
-    if description.wobbling_masses:
-        raw["wobbling_mass"] = []
-        for w in description.wobbling_masses:
-            entry = {"name": w.name, "segment": w.segment, "fraction": w.fraction, "group": w.group}
-            if w.attachment_m is not None:
-                entry["attachment_m"] = list(w.attachment_m)
-            if w.inertia_fraction is not None:
-                entry["inertia_fraction"] = w.inertia_fraction
-            raw["wobbling_mass"].append(entry)
-    if description.contact_points:
-        raw["contact_point"] = [{"name": c.name, "segment": c.segment, "point": c.point}
-                                for c in description.contact_points]
-    if description.implement is not None:
-        i = description.implement
-        raw["implement"] = {"name": i.name, "mass_kg": i.mass_kg, "segment": i.segment, "point": i.point,
-                            "stiffness_N_per_m": i.stiffness_N_per_m, "damping_N_s_per_m": i.damping_N_s_per_m}
-    return raw
 
 
 def _segment_entry(template: Any, planar: PlanarSegment, heel_depth_m: float | None, where: str) -> dict[str, Any]:
@@ -280,6 +243,13 @@ def _toml(raw: Mapping[str, Any]) -> str:
             lines += ["", f"[[{key}]]"] + [f"{k} = {_toml_value(v)}" for k, v in entry.items()]
     if "implement" in raw:
         lines += ["", "[implement]"] + [f"{k} = {_toml_value(v)}" for k, v in raw["implement"].items()]
+    if "landmarks" in raw:
+        landmarks = raw["landmarks"]
+        lines += ["", "[landmarks]"] + [f"{k} = {_toml_value(v)}" for k, v in landmarks.items()
+                                        if not isinstance(v, dict)]
+        for key in ("segments", "massless_segments"):
+            if key in landmarks:
+                lines += ["", f"[landmarks.{key}]"] + [f"{k} = {_toml_value(v)}" for k, v in landmarks[key].items()]
     return "\n".join(lines) + "\n"
 
 
@@ -352,3 +322,38 @@ def _main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(_main())
+
+
+def model_for(measurement_file: str | PathLike[str] | None = None, *, model: str | PathLike[str] | None = None,
+              bowling_arm: str | None = None, front_foot: str | None = None, mass_kg: float | None = None,
+              height_m: float | None = None) -> ModelDescription:
+    """The model description for a recording's options: the athlete's body on the model, handed.
+
+    Parameters
+    ----------
+    measurement_file : path, optional
+        The athlete's Yeadon measurements; with ``mass_kg`` and ``height_m`` instead, the
+        bundled set scaled (:mod:`anglesim.recording.body`, an approximation, said so in
+        the model's ``body`` metadata); with neither, the bundled athlete.
+    model : path, optional
+        A model description TOML. The bundled bowler's structure gets the athlete's
+        Yeadon segments; another model (a javelin thrower, a pitcher) keeps its own
+        segment parameters unless a body is given.
+    bowling_arm, front_foot : {"left", "right"}, optional
+        Mirrored from the model's own by :func:`anglesim.model.handedness.handed`.
+    """
+    from anglesim.model.description import bundled_model_path
+    from anglesim.model.handedness import handed
+    from anglesim.recording.body import body_for
+
+    body = body_for(measurement_file, mass_kg, height_m)
+    own = model is not None and Path(model).resolve() != bundled_model_path().resolve()
+    template = handed(load_model(model), bowling_arm, front_foot)
+    if own and body.source == "bundled":
+        return template
+    arm = str(template.metadata.get("bowling_arm", "right"))
+    result = athlete_model(body.measurement_file, template, bowling_arm=arm)
+    result.metadata["body"] = body.note
+    if body.approximate:
+        result.metadata["segment_parameters"] = f"{result.metadata['segment_parameters']} ({body.note})"
+    return result

@@ -153,6 +153,27 @@ def _read(path: Path) -> Any:
         ) from with_plates
 
 
+def declared_frames(path: Path) -> int | None:
+    """The number of frames a C3D file's header declares (``last - first + 1``), or None.
+
+    ezc3d reads a truncated file without complaint and reports the frames it found, so
+    the declaration is read from the header's own words (16-bit, byte order from the
+    parameter section's processor type: 84 Intel, 85 DEC little-endian, 86 MIPS big).
+    """
+    import struct
+
+    with path.open("rb") as handle:
+        head = handle.read(512)
+        if len(head) < 10:
+            return None
+        block = head[0]
+        handle.seek(max(block - 1, 0) * 512)
+        parameters = handle.read(4)
+    order = ">" if len(parameters) == 4 and parameters[3] == 86 else "<"
+    first, last = struct.unpack(order + "2H", head[6:10])
+    return last - first + 1 if first >= 1 and last >= first else None
+
+
 def _labels(parameters: MappingABC[str, Any], count: int) -> list[str]:
     labels = _strings(_parameter(parameters, "POINT", "LABELS"))
     # More than 255 points continue in LABELS2, LABELS3...
@@ -361,6 +382,13 @@ def read_c3d(
         raise FileNotFoundError(f"{path}: no such C3D file")
     c3d = _read(path)
     raw_points, point_rate = _read_points(c3d, path)
+    declared = declared_frames(path)
+    if declared is not None and declared < 65535 and raw_points.n_frames < declared:
+        raise RecordingError(
+            path, "POINT:FRAMES", (raw_points.n_frames, declared - 1),
+            f"is {declared} in the header but the file stores only {raw_points.n_frames} frames",
+            rate_hz=point_rate, context="the file is truncated",
+        )
     analog_rate = _check_rates(c3d, path, point_rate)
     raw_plates = _read_plates(c3d, path, analog_rate)
 

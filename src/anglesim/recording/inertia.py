@@ -64,7 +64,8 @@ import numpy as np
 import yeadon
 from numpy.typing import ArrayLike
 
-from anglesim.recording.plane import SIDES, add_mid_points, segment_ends
+from anglesim.model.description import ModelDescription
+from anglesim.recording.plane import SIDES, Layout, add_mid_points, segment_ends
 
 __all__ = [
     "WOBBLING_MASS_FRACTIONS",
@@ -77,6 +78,7 @@ __all__ = [
     "yeadon_to_plane",
     "segment_mass_centres",
     "whole_body_mass_centre",
+    "model_mass_centre",
     "scaled_trunk_inertia",
 ]
 
@@ -426,6 +428,48 @@ def whole_body_mass_centre(
     centres = segment_mass_centres(segments, projected)
     total = sum(segment.mass_kg for segment in segments.values())
     return sum(segments[name].mass_kg * centre for name, centre in centres.items()) / total
+
+
+def model_mass_centre(model: ModelDescription, layout: Layout, points: Mapping[str, ArrayLike]) -> np.ndarray:
+    """The athlete's mass centre from a model description's segments and landmarks, frame by frame.
+
+    Each segment's mass centre is ``P + (along / L0) (D - P)`` between its proximal and
+    distal landmarks (``layout``), plus, in the plane only, ``across`` along the axis's
+    anticlockwise normal; in 3D the across offset, which has no direction off the plane,
+    is left out (it is zero for Yeadon's segments). Works alike on 3D lab points (n, 3),
+    for the plane of movement, and on projected points (n, 2).
+
+    Returns
+    -------
+    ndarray, shape (n, 3) or (n, 2)
+        m; the segments' mass-weighted mean (wobbling masses at rest, the implement excluded).
+    """
+    full = add_mid_points({k: np.atleast_2d(np.asarray(v, dtype=float)) for k, v in points.items()})
+
+    def landmark(name: str) -> np.ndarray:
+        if name in full:
+            return full[name]
+        base = name.removesuffix("_mid")
+        if name.endswith("_mid") and f"left_{base}" in full and f"right_{base}" in full:
+            return 0.5 * (full[f"left_{base}"] + full[f"right_{base}"])
+        raise KeyError(f"the mass centre needs the landmark {name!r}")
+
+    total = 0.0
+    weighted = None
+    for name, segment in model.segments.items():
+        proximal, distal = layout.segments[name]
+        p, d = landmark(proximal), landmark(distal)
+        axis = d - p
+        along, across = segment.com_m
+        centre = p + (along / segment.length_m) * axis
+        if axis.shape[1] == 2 and across:
+            size = np.linalg.norm(axis, axis=1, keepdims=True)
+            normal = np.divide(np.stack([-axis[:, 1], axis[:, 0]], axis=1), size,
+                               out=np.zeros_like(axis), where=size > 0.0)
+            centre = centre + across * normal
+        weighted = segment.mass_kg * centre if weighted is None else weighted + segment.mass_kg * centre
+        total += segment.mass_kg
+    return weighted / total
 
 
 def scaled_trunk_inertia(I0: ArrayLike, L0: float, L: ArrayLike) -> np.ndarray:

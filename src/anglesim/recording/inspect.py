@@ -20,6 +20,7 @@ import math
 import sys
 import warnings
 from collections.abc import Sequence
+from dataclasses import replace
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -27,13 +28,15 @@ from typing import Any
 import numpy as np
 
 from anglesim.model.trial import RecordedTrial
+from anglesim.recording.body import Body, body_for
 from anglesim.recording.c3d import read_c3d
 from anglesim.recording.errors import RecordingError
-from anglesim.recording.mapping import default_mapping, load_mapping
+from anglesim.recording.mapping import load_mapping
 from anglesim.recording.plane import segment_ends
+from anglesim.recording.read import RecordingOptions, read_recording, recording_format
 from anglesim.recording.series import Recording
 from anglesim.recording.trial import (
-    athlete_measurements,
+    given_events,
     ball_release_frame,
     contact_frame,
     hand_length,
@@ -54,14 +57,18 @@ def _channel_unit(name: str) -> tuple[str, float]:
     return "mm", 1000.0  # com_x, com_y
 
 
-def _read(path: Path, mapping: str | PathLike[str] | None, problems: list[str]) -> tuple[Recording, bool]:
-    """The recording with anglesim names, or under its own labels when the mapping does not fit."""
-    rules = load_mapping(mapping) if mapping is not None else default_mapping()
+def _read(path: Path, options: RecordingOptions, problems: list[str]) -> tuple[Recording, bool]:
+    """The recording with landmark names, or under its own labels when the mapping does not fit."""
     try:
-        return read_c3d(path, rules), True
+        return read_recording(path, options), True
     except RecordingError as error:
+        if "mapping" not in str(error):
+            raise
         problems.append(str(error))
-        return read_c3d(path), False
+        fmt = recording_format(path, options.format)
+        if fmt == "c3d":
+            return read_c3d(path, vertical_axis=options.vertical_axis), False
+        return read_recording(path, replace(options, mapping=None)), False
 
 
 def _points_summary(recording: Recording) -> dict[str, Any]:
@@ -82,20 +89,31 @@ def _plates_summary(recording: Recording) -> list[dict[str, Any]]:
             for p in recording.plates]
 
 
-def _events(recording: Recording, mapped: bool, measurement_file: Path | None, bowling_arm: str,
+def _events(recording: Recording, mapped: bool, options: RecordingOptions, body: Body | None,
             problems: list[str]) -> dict[str, float | None]:
-    """Contact and release found on their own, so that either shows when the other fails."""
+    """Contact and release, given or found on their own, so that either shows when the other fails."""
     events: dict[str, float | None] = {"front_foot_contact": None, "ball_release": None}
+    labels = load_mapping(options.mapping).events if options.mapping is not None else {}
     try:
-        frame, _ = contact_frame(recording)
-        events["front_foot_contact"] = float(recording.points.time_s[frame])
-    except RecordingError as error:
+        given, _ = given_events(recording, options, labels)
+    except (RecordingError, FileNotFoundError) as error:
         problems.append(str(error))
-        frame = 0
-    if mapped and measurement_file is not None:
+        given = {}
+    events.update(given)
+    frame = 0
+    if events["front_foot_contact"] is None:
         try:
-            hand = hand_length(measurement_file, bowling_arm)
-            release = ball_release_frame(recording, hand, frame, bowling_arm)
+            frame, _ = contact_frame(recording)
+            events["front_foot_contact"] = float(recording.points.time_s[frame])
+        except RecordingError as error:
+            problems.append(str(error))
+    else:
+        frame = int(np.searchsorted(recording.points.time_s, events["front_foot_contact"] - 1e-9))
+    arm = options.bowling_arm or "right"
+    if events["ball_release"] is None and mapped and body is not None and "ball" in recording.points:
+        try:
+            hand = hand_length(body.measurement_file, arm)
+            release = ball_release_frame(recording, hand, frame, f"{arm}_wrist")
             events["ball_release"] = float(recording.points.time_s[release])
         except RecordingError as error:
             problems.append(str(error))
@@ -120,7 +138,8 @@ def _trial_summary(trial: RecordedTrial) -> dict[str, Any]:
         "ball_release_velocity_m_per_s": velocity.tolist(),
         "ball_release_speed_m_per_s": float(np.linalg.norm(velocity)),
         "com_velocity_at_release_m_per_s": np.asarray(trial.com_velocity_at_release_m_per_s).tolist(),
-        "peak_grf_N": {"horizontal": float(np.min(trial.grf_N[:, 0])), "vertical": float(np.max(trial.grf_N[:, 1]))},
+        "peak_grf_N": ({"horizontal": float(np.min(trial.grf_N[:, 0])), "vertical": float(np.max(trial.grf_N[:, 1]))}
+                       if np.all(np.isfinite(trial.grf_N)) else None),
         "initial_conditions": {
             "com_position_m": list(trial.initial.com_position_m),
             "com_velocity_m_per_s": list(trial.initial.com_velocity_m_per_s),
@@ -130,6 +149,13 @@ def _trial_summary(trial: RecordedTrial) -> dict[str, Any]:
         "athlete_mass_kg": trial.athlete_mass_kg,
         "mass_check": meta["mass_check"],
         "plane": meta["plane"],
+        "mid_hip_plane_angle_deg": meta["mid_hip_plane_angle_deg"],
+        "ground": meta["ground"],
+        "body": meta["body"],
+        "events_from": meta["events_from"],
+        "ball_release_velocity_from": meta["ball_release_velocity_from"],
+        "score_components_omitted": meta["score_components_omitted"],
+        "stature_estimate_m": meta["stature_estimate_m"],
         "splines": splines,
     }
 
@@ -139,27 +165,41 @@ def inspect_file(
     *,
     mapping: str | PathLike[str] | None = None,
     measurement_file: str | PathLike[str] | None = None,
-    bowling_arm: str = "right",
+    bowling_arm: str | None = None,
+    options: RecordingOptions | None = None,
 ) -> tuple[dict[str, Any], RecordedTrial | None]:
-    """Everything ``inspect`` reports about one C3D file, JSON-ready, and the trial if it could be prepared.
+    """Everything ``inspect`` reports about one recording, JSON-ready, and the trial if it could be prepared.
+
+    Parameters
+    ----------
+    path : path or ``reference:N``
+        A C3D, TRC or CSV recording.
+    mapping, measurement_file, bowling_arm
+        Shorthands for the same fields of ``options``.
+    options : RecordingOptions, optional
+        Everything a user may say about the recording.
 
     Returns
     -------
     (dict, RecordedTrial or None)
-        The summary (SI units; ``events`` in s from the first frame of the file, None
-        where not found; ``problems``: the messages of what could not be done) and the
+        The summary (SI units; ``events`` in s on the recording's time base, None where
+        not found; ``problems``: the messages of what could not be done) and the
         RecordedTrial, None when :func:`~anglesim.recording.trial.prepare_trial` refused it.
     """
     from anglesim.recording.trial import trial_path
 
+    options = options or RecordingOptions()
+    changes = {k: str(v) if k != "bowling_arm" else v for k, v in
+               (("mapping", mapping), ("measurements", measurement_file), ("bowling_arm", bowling_arm)) if v is not None}
+    options = replace(options, **changes)
     path = trial_path(path)
     problems: list[str] = []
-    recording, mapped = _read(path, mapping, problems)
+    recording, mapped = _read(path, options, problems)
     try:
-        measurements: Path | None = athlete_measurements(measurement_file)
-    except FileNotFoundError as error:
+        body: Body | None = body_for(options.measurements, options.mass_kg, options.height_m)
+    except (FileNotFoundError, RecordingError) as error:
         problems.append(str(error))
-        measurements = None
+        body = None
     summary: dict[str, Any] = {
         "file": str(path),
         "points": _points_summary(recording),
@@ -169,15 +209,16 @@ def inspect_file(
         "vertical_axis_source": recording.vertical_axis_source,
         "subject": {"mass_kg": recording.mass_kg, "height_m": recording.height_m},
         "file_events": {name: list(times) for name, times in recording.events.items()},
-        "events": _events(recording, mapped, measurements, bowling_arm, problems),
+        "events": _events(recording, mapped, options, body, problems),
     }
     trial = None
-    if mapped and measurements is not None and not problems:
+    if mapped and body is not None:
+        problems.clear()  # prepare_trial says what stops it, once
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                trial = prepare_trial(recording, measurements, bowling_arm=bowling_arm)
-            except RecordingError as error:
+                trial = prepare_trial(recording, options=options)
+            except (RecordingError, FileNotFoundError) as error:
                 problems.append(str(error))
         summary["warnings"] = [str(w.message) for w in caught]
     if trial is not None:
@@ -239,7 +280,26 @@ def format_summary(summary: dict[str, Any]) -> str:
                    f"{math.degrees(ic['trunk_orientation_rad']):.1f} deg, "
                    f"{math.degrees(ic['trunk_angular_velocity_rad_per_s']):.0f} deg/s")
         peak = summary["peak_grf_N"]
-        out.append(f"force       peak vertical {peak['vertical']:.0f} N, peak braking {peak['horizontal']:.0f} N")
+        out.append("force       none recorded (F1 left out of the score)" if peak is None else
+                   f"force       peak vertical {peak['vertical']:.0f} N, peak braking {peak['horizontal']:.0f} N")
+        plane = summary["plane"]
+        angles = plane["forward_angle_to_lab_axes_deg"]
+        out.append(f"plane       from the {plane['from'].removeprefix('horizontal displacement of the ')}; forward "
+                   f"({', '.join(f'{v:.3f}' for v in plane['forward'])}), at "
+                   + ", ".join(f"{a:.1f} deg to {k}" for k, a in angles.items())
+                   + ("" if summary["mid_hip_plane_angle_deg"] is None else
+                      f"; the mid-hip's path is {summary['mid_hip_plane_angle_deg']:.1f} deg from it"))
+        ground = summary["ground"]
+        out.append(f"ground      {ground['height_m']:.3f} m on {summary['vertical_axis']} ({ground['from']}); "
+                   f"lowest contact point {1000 * ground['first_sample_penetration_m']:.0f} mm below it at contact"
+                   if ground["first_sample_penetration_m"] else
+                   f"ground      {ground['height_m']:.3f} m on {summary['vertical_axis']} ({ground['from']})")
+        out.append("events from " + "; ".join(f"{k}: {v}" for k, v in summary["events_from"].items()))
+        out.append(f"ball from   {summary['ball_release_velocity_from']}")
+        out.append(f"body        {summary['body']['note']}")
+        if summary["score_components_omitted"]:
+            out.append(f"score       {', '.join(summary['score_components_omitted'])} cannot be computed from this "
+                       "recording and are left out")
         check = summary["mass_check"]
         out.append(f"athlete     {summary['athlete_mass_kg']:.2f} kg (Yeadon segments); file mass: {check['status']}")
         rows = []
@@ -314,7 +374,7 @@ def plot_trial(trial: RecordedTrial, path: str | PathLike[str], instants: int = 
 
 
 def _configure(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    parser.add_argument("file", metavar="FILE", help="a C3D recording")
+    parser.add_argument("file", metavar="FILE", help="a recording (C3D, TRC or CSV) or reference:N")
     parser.add_argument("--json", action="store_true", help="print JSON (SI units, radians) instead of a table")
     parser.add_argument("--plot", metavar="OUT.png", default=None,
                         help="draw the projected stick figure over the phase beside the force")

@@ -13,6 +13,10 @@ A mapping is a TOML file::
     [markers]
     ball = "BALL"
 
+    [events]                     # optional: the lab's own event labels
+    front_foot_contact = "Left Foot Strike"
+    ball_release = "Release"
+
 ``midpoint`` may also take ``offset_m``. Offsets are fixed vectors in the lab
 frame, in metres. A rule naming a label absent from the file is a
 :class:`RecordingError` naming the file, the label and the mapping, unless
@@ -33,6 +37,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .errors import RecordingError
+from .events import EVENT_NAMES
 from .series import PointSeries
 
 __all__ = [
@@ -104,6 +109,10 @@ class Mapping:
         anglesim names that may be absent from a file.
     source : pathlib.Path or None
         The mapping file.
+    events : Mapping[str, str]
+        anglesim event name (``front_foot_contact``, ``ball_release``) -> the lab's own
+        event label, as the recording names it (a C3D event is ``"<context> <label>"``,
+        or the label alone).
     """
 
     joint_centres: MappingABC[str, JointCentreRule]
@@ -111,10 +120,12 @@ class Mapping:
     vertical_axis: int | None = None
     optional: frozenset[str] = frozenset()
     source: Path | None = None
+    events: MappingABC[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joint_centres", MappingProxyType(dict(self.joint_centres)))
         object.__setattr__(self, "markers", MappingProxyType(dict(self.markers)))
+        object.__setattr__(self, "events", MappingProxyType(dict(self.events)))
         object.__setattr__(self, "optional", frozenset(self.optional))
 
     @property
@@ -162,9 +173,16 @@ def _parse_rule(path: Path, name: str, value: object) -> JointCentreRule:
 def parse_mapping(document: MappingABC[str, object], source: str | PathLike[str] | None = None) -> Mapping:
     """Build a Mapping from a TOML document already parsed into a dict."""
     path = Path(source) if source is not None else None
-    unknown = set(document) - {"joint_centres", "markers", "vertical_axis", "optional"}
+    unknown = set(document) - {"joint_centres", "markers", "vertical_axis", "optional", "events"}
     if unknown:
-        raise RecordingError(path, sorted(unknown)[0], None, "is not a mapping key (allowed: joint_centres, markers, vertical_axis, optional)")
+        raise RecordingError(path, sorted(unknown)[0], None,
+                             "is not a mapping key (allowed: joint_centres, markers, vertical_axis, optional, events)")
+    events = document.get("events", {})
+    if not isinstance(events, dict) or not all(isinstance(v, str) for v in events.values()):
+        raise RecordingError(path, "events", None, "must be a table of anglesim event name = \"lab label\"")
+    for name in events:
+        if name not in EVENT_NAMES:
+            raise RecordingError(path, f"events.{name}", None, f"is not an event anglesim uses ({', '.join(EVENT_NAMES)})")
     sections = {}
     for section in ("joint_centres", "markers"):
         table = document.get(section, {})
@@ -184,6 +202,7 @@ def parse_mapping(document: MappingABC[str, object], source: str | PathLike[str]
         vertical_axis=None if vertical is None else axis_index(vertical, path=path),
         optional=frozenset(optional),
         source=path,
+        events=events,
     )
 
 

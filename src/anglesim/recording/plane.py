@@ -7,8 +7,10 @@ centres onto it, and turns the projections into what the model is driven with
 lengths and orientations of the two massless segments (``pelvis``, ``shoulder_girdle``)
 and the head+trunk length ``length:trunk``.
 
-Joint-centre names (the recording vocabulary)
----------------------------------------------
+Landmark names (the recording vocabulary)
+-----------------------------------------
+Which landmarks make which segment ends is declared by the model description's
+``[landmarks]`` table (:class:`Layout`); the bundled bowler's are
 ``<side>_toe, <side>_mtp, <side>_ankle, <side>_knee, <side>_hip, <side>_shoulder,
 <side>_elbow, <side>_wrist, <side>_hand`` for side in ``left``/``right``, and
 ``head_top``. ``hip_mid`` and ``shoulder_mid`` (midpoints of the left and right centres)
@@ -26,16 +28,20 @@ SI: metres, radians.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from anglesim.model.description import ModelDescription, load_model
+from anglesim.model.handedness import handed
 from anglesim.recording.errors import RecordingError
 
 __all__ = [
     "SIDES",
-    "MASSLESS_SEGMENTS",
+    "Layout",
+    "bowler_layout",
     "MovementPlane",
     "movement_plane",
     "project",
@@ -52,92 +58,126 @@ __all__ = [
 
 SIDES = ("left", "right")
 
-# name -> (first end, second end): the separation vector is second - first (docs/model.md:
-# the first end sits at mid - (L/2) e, the second at mid + (L/2) e; ends = [right, left]).
-MASSLESS_SEGMENTS: dict[str, tuple[str, str]] = {
-    "pelvis": ("right_hip", "left_hip"),
-    "shoulder_girdle": ("right_shoulder", "left_shoulder"),
-}
-
 # Below this projected separation (m) the direction of a massless segment is undefined in
 # practice (marker noise is ~mm); its orientation is interpolated there (massless_segments).
 DEFAULT_MIN_SEPARATION_M = 0.01
 
-# Below this horizontal mid-hip displacement (m) the direction of movement is not found
-# from the data; it must be declared.
+# Below this horizontal displacement (m) of the path followed (the whole-body mass centre,
+# or the mid-hip) the direction of movement is not found from the data; it must be declared.
 DEFAULT_MIN_DISPLACEMENT_M = 0.05
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
-def _other_side(side: str) -> str:
-    if side not in SIDES:
-        raise ValueError(f"bowling_arm must be 'left' or 'right', got {side!r}")
-    return "left" if side == "right" else "right"
+@dataclass(frozen=True)
+class Layout:
+    """Which landmarks make which part of a model: the model description's ``[landmarks]``.
+
+    Attributes
+    ----------
+    root : str
+        The root segment (its orientation is the free coordinate, e.g. the trunk).
+    segments : dict of str to (str, str)
+        Segment -> (proximal, distal) landmarks, in the description's order.
+    joints : dict of str to (str, str)
+        Joint -> (parent, child) segments, in the description's order.
+    massless : dict of str to (str, str)
+        Massless segment -> landmarks at ``ends[0]`` and ``ends[1]``.
+    driven_lengths : tuple of str
+        Segments whose length is a drive channel ``length:<name>``.
+    implement : str or None
+        The implement's landmark (``ball``) and ``implement_segment`` the segment holding it.
+    contact_segments : tuple of str
+        Segments carrying contact points (the front foot).
+    """
+
+    root: str
+    segments: Mapping[str, tuple[str, str]]
+    joints: Mapping[str, tuple[str, str]]
+    massless: Mapping[str, tuple[str, str]]
+    driven_lengths: tuple[str, ...] = ()
+    implement: str | None = None
+    implement_segment: str | None = None
+    contact_segments: tuple[str, ...] = ()
+
+    @classmethod
+    def from_model(cls, model: ModelDescription) -> Layout:
+        """The layout a description declares; RecordingError if it has no ``[landmarks]``."""
+        if model.landmarks is None:
+            raise RecordingError(model.source, "[landmarks]", None,
+                                 "is absent from the model description: declare which landmarks make which "
+                                 "segment ends (docs/model.md)")
+        lm = model.landmarks
+        return cls(
+            root=model.root,
+            segments={name: lm.segments[name] for name in model.segments},
+            joints={j.name: (j.parent, j.child) for j in model.joints},
+            massless={m.name: lm.massless_segments[m.name] for m in model.massless_segments},
+            driven_lengths=tuple(s.name for s in model.segments.values() if s.driven_length),
+            implement=lm.implement,
+            implement_segment=model.implement.segment if model.implement is not None else None,
+            contact_segments=tuple(dict.fromkeys(c.segment for c in model.contact_points)),
+        )
+
+    @property
+    def release_landmark(self) -> str | None:
+        """The landmark the ball leaves (the proximal end of the implement's segment: the wrist)."""
+        return None if self.implement_segment is None else self.segments[self.implement_segment][0]
+
+    @property
+    def front_foot_landmarks(self) -> tuple[str, ...]:
+        """The landmarks of the segments carrying contact points (ankle, MTP, toe)."""
+        names = [n for s in self.contact_segments for n in self.segments[s]]
+        return tuple(dict.fromkeys(names))
+
+    def landmark_names(self) -> list[str]:
+        """Every landmark the layout needs, ``<base>_mid`` given as its left and right."""
+        names: list[str] = []
+        for pair in list(self.segments.values()) + list(self.massless.values()):
+            for name in pair:
+                names += [f"left_{name[:-4]}", f"right_{name[:-4]}"] if name.endswith("_mid") else [name]
+        return list(dict.fromkeys(names))
 
 
-def segment_ends(bowling_arm: str = "right") -> dict[str, tuple[str, str]]:
-    """Proximal and distal joint centres of every rigid segment of the bowling model.
+@lru_cache(maxsize=8)
+def bowler_layout(bowling_arm: str = "right", front_foot: str | None = None) -> Layout:
+    """The layout of the bundled fast bowler, mirrored for a left-arm bowler (model.handedness)."""
+    if bowling_arm not in SIDES:
+        raise ValueError(f"bowling_arm must be 'left' or 'right', got {bowling_arm!r}")
+    return Layout.from_model(handed(load_model(), bowling_arm, front_foot))
 
-    The segment's orientation is the angle of the proximal -> distal vector (docs/model.md):
-    trunk mid-hip -> head top, thigh hip -> knee, shank knee -> ankle, rearfoot ankle -> MTP,
-    forefoot MTP -> toe, upper arm shoulder -> elbow, bowling forearm elbow -> wrist,
-    bowling hand wrist -> hand, non-bowling forearm+hand elbow -> hand.
+
+def _layout(layout: Layout | str) -> Layout:
+    return bowler_layout(layout) if isinstance(layout, str) else layout
+
+
+def segment_ends(layout: Layout | str = "right") -> dict[str, tuple[str, str]]:
+    """Proximal and distal landmarks of every rigid segment, as the model declares them.
+
+    The segment's orientation is the angle of the proximal -> distal vector (docs/model.md).
+    For the bundled bowler: trunk mid-hip -> head top, thigh hip -> knee, shank knee -> ankle,
+    rearfoot ankle -> MTP, forefoot MTP -> toe, upper arm shoulder -> elbow, bowling forearm
+    elbow -> wrist, bowling hand wrist -> hand, non-bowling forearm+hand elbow -> hand.
 
     Parameters
     ----------
-    bowling_arm : {"right", "left"}
-        The arm that carries the ball (split into forearm and hand).
+    layout : Layout or {"right", "left"}
+        A model's layout, or the bowling arm of the bundled bowler.
 
     Returns
     -------
     dict of str to (str, str)
-        Segment name -> (proximal, distal) joint-centre names, in the model file's order.
+        Segment name -> (proximal, distal) landmark names, in the model file's order.
     """
-    b, o = bowling_arm, _other_side(bowling_arm)
-    ends: dict[str, tuple[str, str]] = {"trunk": ("hip_mid", "head_top")}
-    for side in SIDES:
-        ends[f"{side}_upper_arm"] = (f"{side}_shoulder", f"{side}_elbow")
-    for side in SIDES:
-        if side == b:
-            ends[f"{b}_forearm"] = (f"{b}_elbow", f"{b}_wrist")
-            ends[f"{b}_hand"] = (f"{b}_wrist", f"{b}_hand")
-        else:
-            ends[f"{o}_forearm_hand"] = (f"{o}_elbow", f"{o}_hand")
-    for part, (proximal, distal) in (("thigh", ("hip", "knee")), ("shank", ("knee", "ankle"))):
-        for side in SIDES:
-            ends[f"{side}_{part}"] = (f"{side}_{proximal}", f"{side}_{distal}")
-    for side in SIDES:
-        ends[f"{side}_rearfoot"] = (f"{side}_ankle", f"{side}_mtp")
-        ends[f"{side}_forefoot"] = (f"{side}_mtp", f"{side}_toe")
-    return ends
+    return dict(_layout(layout).segments)
 
 
-def joint_definitions(bowling_arm: str = "right") -> dict[str, tuple[str, str]]:
-    """The driven joints: joint name -> (parent segment, child segment).
+def joint_definitions(layout: Layout | str = "right") -> dict[str, tuple[str, str]]:
+    """The driven joints: joint name -> (parent segment, child segment), in the model's order.
 
-    The hips and shoulders hang from the trunk (through the massless segments); the angle
-    channel of a joint is ``angle:<joint>`` = child orientation - parent orientation.
+    The angle channel of a joint is ``angle:<joint>`` = child orientation - parent orientation.
     """
-    b, o = bowling_arm, _other_side(bowling_arm)
-    joints: dict[str, tuple[str, str]] = {}
-    for side in SIDES:
-        joints[f"{side}_hip"] = ("trunk", f"{side}_thigh")
-    for side in SIDES:
-        joints[f"{side}_knee"] = (f"{side}_thigh", f"{side}_shank")
-    for side in SIDES:
-        joints[f"{side}_ankle"] = (f"{side}_shank", f"{side}_rearfoot")
-    for side in SIDES:
-        joints[f"{side}_mtp"] = (f"{side}_rearfoot", f"{side}_forefoot")
-    for side in SIDES:
-        joints[f"{side}_shoulder"] = ("trunk", f"{side}_upper_arm")
-    joints[f"{o}_elbow"] = (f"{o}_upper_arm", f"{o}_forearm_hand")
-    joints[f"{b}_elbow"] = (f"{b}_upper_arm", f"{b}_forearm")
-    joints[f"{b}_wrist"] = (f"{b}_forearm", f"{b}_hand")
-    # The model file lists left before right for every joint pair; keep that order.
-    order = [f"{s}_{j}" for j in ("hip", "knee", "ankle", "mtp", "shoulder", "elbow") for s in SIDES]
-    order.append(f"{b}_wrist")
-    return {name: joints[name] for name in order}
+    return dict(_layout(layout).joints)
 
 
 # ---------------------------------------------------------------- the plane
@@ -164,11 +204,34 @@ class MovementPlane:
     forward: np.ndarray
     up: np.ndarray
     declared: bool = False
+    path: str = "mid-hip"
 
     @property
     def lateral(self) -> np.ndarray:
         """Unit normal ``forward x up`` (the side from which angles look anticlockwise)."""
         return np.cross(self.forward, self.up)
+
+    @property
+    def ground_height_m(self) -> float:
+        """Height (m) of the plane's origin, hence of the model's ground, on the lab's vertical axis."""
+        return float(np.dot(self.origin, self.up))
+
+    def at_ground(self, height_m: float) -> MovementPlane:
+        """The same plane with its origin at ``height_m`` on the lab's vertical axis (Y = 0 there)."""
+        horizontal = self.origin - np.dot(self.origin, self.up) * self.up
+        return replace(self, origin=horizontal + float(height_m) * self.up)
+
+    def angles_to_lab_axes_deg(self) -> dict[str, float]:
+        """Angle (degrees, 0-180) between the direction of movement and each lab axis."""
+        return {axis: float(np.degrees(np.arccos(np.clip(self.forward[i], -1.0, 1.0))))
+                for axis, i in _AXES.items()}
+
+    def report(self) -> dict[str, object]:
+        """The plane for reports: origin, axes, what it was found from, its angles to the lab axes."""
+        return {"origin_m": self.origin.tolist(), "forward": self.forward.tolist(), "up": self.up.tolist(),
+                "from": "declared direction" if self.declared else f"horizontal displacement of the {self.path}",
+                "ground_height_m": self.ground_height_m,
+                "forward_angle_to_lab_axes_deg": self.angles_to_lab_axes_deg()}
 
 
 def _vertical_unit(vertical_axis: str | int | ArrayLike) -> np.ndarray:
@@ -211,7 +274,8 @@ def _points_array(points: Mapping[str, ArrayLike], name: str, dims: int) -> np.n
 
 
 def _mid(points: Mapping[str, ArrayLike], name: str, dims: int) -> np.ndarray:
-    if name in points:
+    """Landmark ``name``; a ``<base>_mid`` absent is the midpoint of ``left_<base>`` and ``right_<base>``."""
+    if name in points or not name.endswith("_mid"):
         return _points_array(points, name, dims)
     base = name.removesuffix("_mid")
     return 0.5 * (_points_array(points, f"left_{base}", dims) + _points_array(points, f"right_{base}", dims))
@@ -222,14 +286,20 @@ def movement_plane(
     vertical_axis: str | int | ArrayLike = "z",
     direction: ArrayLike | None = None,
     *,
+    path: ArrayLike | None = None,
+    path_name: str = "whole-body mass centre",
     min_displacement_m: float = DEFAULT_MIN_DISPLACEMENT_M,
 ) -> MovementPlane:
     """The vertical plane containing the direction of movement.
 
-    The direction is the horizontal displacement of the mid-hip (``hip_mid``, or the mean
-    of ``left_hip`` and ``right_hip``) from the first to the last frame given, unless
-    ``direction`` is declared. Pass the frames of the phase to be modelled (a bowler's
-    run-up and delivery stride, not a whole session in which the athlete walks about).
+    The direction is the horizontal displacement of ``path`` (the whole-body mass centre,
+    :func:`anglesim.recording.inertia.mass_centre_3d`) from the first to the last frame
+    given; without a path, that of the mid-hip (``hip_mid``, or the mean of ``left_hip``
+    and ``right_hip``); or ``direction`` when declared. The mass centre is the right
+    path: the mid-hip swings sideways as the pelvis turns (on baseball pitches by
+    30-40 deg from the throwing direction), the mass centre does not. Pass the frames of
+    the phase to be modelled. The origin is the mid-hip's horizontal position at the
+    first frame, at the lab's zero height (:meth:`MovementPlane.at_ground` moves it).
 
     Parameters
     ----------
@@ -241,7 +311,11 @@ def movement_plane(
     direction : array_like, shape (3,), optional
         Declared direction of movement (lab frame); its horizontal part is used.
     min_displacement_m : float, optional
-        Smallest horizontal mid-hip displacement (m) from which a direction is taken.
+        Smallest horizontal displacement of the path (m) from which a direction is taken.
+    path : array_like, shape (n, 3), optional
+        The point whose displacement gives the direction (lab frame, m).
+    path_name : str
+        What ``path`` is, for reports and messages.
 
     Returns
     -------
@@ -255,8 +329,10 @@ def movement_plane(
     """
     up = _vertical_unit(vertical_axis)
     mid_hip = _mid(points, "hip_mid", 3)
+    followed = mid_hip if path is None else np.atleast_2d(np.asarray(path, dtype=float))
+    name = "mid-hip" if path is None else path_name
     if direction is None:
-        displacement = mid_hip[-1] - mid_hip[0]
+        displacement = followed[-1] - followed[0]
         declared = False
     else:
         displacement = np.asarray(direction, dtype=float).reshape(3)
@@ -267,13 +343,13 @@ def movement_plane(
         raise ValueError("the declared direction of movement is vertical")
     if not declared and size < min_displacement_m:
         raise ValueError(
-            f"the mid-hip moves only {size:.3f} m horizontally over the frames given "
+            f"the {name} moves only {size:.3f} m horizontally over the frames given "
             f"(< {min_displacement_m} m): declare the direction of movement"
         )
     forward = horizontal / size
     first = mid_hip[0]
     origin = first - np.dot(first, up) * up
-    return MovementPlane(origin=origin, forward=forward, up=up, declared=declared)
+    return MovementPlane(origin=origin, forward=forward, up=up, declared=declared, path=name)
 
 
 def project(points: Mapping[str, ArrayLike], plane: MovementPlane) -> dict[str, np.ndarray]:
@@ -289,7 +365,7 @@ def project(points: Mapping[str, ArrayLike], plane: MovementPlane) -> dict[str, 
     -------
     dict of str to ndarray, shape (n, 2)
         ``[:, 0]`` = X (m, forward along the movement from the plane's origin),
-        ``[:, 1]`` = Y (m, up, height above the lab's zero).
+        ``[:, 1]`` = Y (m, up, height above the plane's origin: the ground).
     """
     basis = np.stack([plane.forward, plane.up], axis=1)  # (3, 2)
     return {name: (_points_array(points, name, 3) - plane.origin) @ basis for name in points}
@@ -324,14 +400,15 @@ def _direction_angle(vector: np.ndarray) -> np.ndarray:
     return np.arctan2(vector[:, 1], vector[:, 0])
 
 
-def segment_orientations(projected: Mapping[str, ArrayLike], bowling_arm: str = "right") -> dict[str, np.ndarray]:
+def segment_orientations(projected: Mapping[str, ArrayLike], layout: Layout | str = "right") -> dict[str, np.ndarray]:
     """Absolute orientation of every rigid segment (angle of proximal -> distal vector).
 
     Parameters
     ----------
     projected : mapping of str to array_like, shape (n, 2)
-        Projected joint centres (m); see the module docstring for the names.
-    bowling_arm : {"right", "left"}
+        Projected landmarks (m).
+    layout : Layout or {"right", "left"}
+        The model's layout (:class:`Layout`), or the bowling arm of the bundled bowler.
 
     Returns
     -------
@@ -342,47 +419,49 @@ def segment_orientations(projected: Mapping[str, ArrayLike], bowling_arm: str = 
     Raises
     ------
     RecordingError
-        If a joint centre is absent or holds NaN.
+        If a landmark is absent or holds NaN.
     """
     points = add_mid_points(projected)
     out: dict[str, np.ndarray] = {}
-    for segment, (proximal, distal) in segment_ends(bowling_arm).items():
-        vector = _points_array(points, distal, 2) - _points_array(points, proximal, 2)
+    for segment, (proximal, distal) in segment_ends(layout).items():
+        vector = _mid(points, distal, 2) - _mid(points, proximal, 2)
         out[segment] = _continuous(_direction_angle(vector))
     return out
 
 
-def trunk_orientation(projected: Mapping[str, ArrayLike]) -> np.ndarray:
-    """Absolute trunk orientation (rad): the angle of mid-hip -> head top, unwrapped."""
+def _root_vector(projected: Mapping[str, ArrayLike], layout: Layout | str) -> np.ndarray:
     points = add_mid_points(projected)
-    return _continuous(_direction_angle(_points_array(points, "head_top", 2) - _mid(points, "hip_mid", 2)))
+    proximal, distal = _layout(layout).segments[_layout(layout).root]
+    return _mid(points, distal, 2) - _mid(points, proximal, 2)
 
 
-def trunk_length(projected: Mapping[str, ArrayLike]) -> np.ndarray:
-    """Projected head+trunk length (m): mid-hip to head top (channel ``length:trunk``)."""
-    points = add_mid_points(projected)
-    return np.linalg.norm(_points_array(points, "head_top", 2) - _mid(points, "hip_mid", 2), axis=1)
+def trunk_orientation(projected: Mapping[str, ArrayLike], layout: Layout | str = "right") -> np.ndarray:
+    """Absolute orientation (rad) of the root segment (the trunk: mid-hip -> head top), unwrapped."""
+    return _continuous(_direction_angle(_root_vector(projected, layout)))
 
 
-def joint_angles(orientations: Mapping[str, ArrayLike], bowling_arm: str = "right") -> dict[str, np.ndarray]:
+def trunk_length(projected: Mapping[str, ArrayLike], layout: Layout | str = "right") -> np.ndarray:
+    """Projected length (m) of the root segment (the head+trunk: channel ``length:trunk``)."""
+    return np.linalg.norm(_root_vector(projected, layout), axis=1)
+
+
+def joint_angles(orientations: Mapping[str, ArrayLike], layout: Layout | str = "right") -> dict[str, np.ndarray]:
     """Relative joint angles, child minus parent orientation (docs/model.md).
 
     Parameters
     ----------
     orientations : mapping of str to array_like, shape (n,)
         Absolute segment orientations (rad), as from :func:`segment_orientations`.
-    bowling_arm : {"right", "left"}
+    layout : Layout or {"right", "left"}
 
     Returns
     -------
     dict of str to ndarray, shape (n,)
         ``angle:<joint>`` -> relative angle (rad), unwrapped and starting in (-pi, pi], for
-        the joints ``left_hip right_hip left_knee right_knee left_ankle right_ankle left_mtp
-        right_mtp left_shoulder right_shoulder left_elbow right_elbow right_wrist`` (the
-        wrist of the bowling arm).
+        the model's joints in its order.
     """
     out: dict[str, np.ndarray] = {}
-    for joint, (parent, child) in joint_definitions(bowling_arm).items():
+    for joint, (parent, child) in joint_definitions(layout).items():
         for segment in (parent, child):
             if segment not in orientations:
                 raise KeyError(f"joint {joint!r} needs the orientation of segment {segment!r}")
@@ -414,15 +493,17 @@ def _line_orientation(separation: np.ndarray, min_separation_m: float) -> np.nda
 
 def massless_segments(
     projected: Mapping[str, ArrayLike],
+    layout: Layout | str = "right",
     *,
     min_separation_m: float = DEFAULT_MIN_SEPARATION_M,
 ) -> dict[str, np.ndarray]:
-    """Length and orientation channels of the pelvis and shoulder-girdle massless segments.
+    """Length and orientation channels of the massless segments and the driven lengths.
 
-    For a massless segment with ends (first, second) = (right, left) centre, the projected
-    separation is ``s = second - first``. It passes through (or near) zero when the pelvis
-    or shoulders turn through front-on, so the drive uses a **signed length** and a
-    **continuous orientation**:
+    For a massless segment whose ends (``ends[0]``, ``ends[1]``) are at the landmarks
+    (first, second) -- for the bowler (right, left) hip and shoulder centres -- the
+    projected separation is ``s = second - first``. It passes through (or near) zero when
+    the pelvis or shoulders turn through front-on, so the drive uses a **signed length**
+    and a **continuous orientation**:
 
     * the absolute orientation ``phi`` is the direction of the line of ``s`` modulo pi,
       kept continuous over the frames (unwrapped), with ``phi`` equal to the direction of
@@ -430,7 +511,7 @@ def massless_segments(
       starts positive);
     * the length is the projection ``L = s . e`` with ``e = (cos phi, sin phi)``; it is
       negative where the centres have crossed over in the projection;
-    * the channel ``orientation:<name>`` is ``phi - trunk orientation`` (docs/model.md:
+    * the channel ``orientation:<name>`` is ``phi - root orientation`` (docs/model.md:
       relative to the trunk), unwrapped and starting in (-pi, pi].
 
     Then ``mid -/+ (L/2) e`` reproduces the two projected centres exactly wherever
@@ -446,22 +527,24 @@ def massless_segments(
     Parameters
     ----------
     projected : mapping of str to array_like, shape (n, 2)
-        Projected joint centres (m), with ``left_hip``, ``right_hip``, ``left_shoulder``,
-        ``right_shoulder`` and ``head_top``.
+        Projected landmarks (m).
+    layout : Layout or {"right", "left"}
     min_separation_m : float, optional
         Smallest projected separation (m) whose direction is trusted.
 
     Returns
     -------
     dict of str to ndarray, shape (n,)
-        ``length:pelvis`` (m), ``orientation:pelvis`` (rad), ``length:shoulder_girdle``,
-        ``orientation:shoulder_girdle`` and ``length:trunk`` (m, mid-hip to head top).
+        ``length:<massless>`` (m) and ``orientation:<massless>`` (rad) of each massless
+        segment, then ``length:<segment>`` (m, proximal to distal landmark) of each
+        driven-length segment (the bowler's ``length:trunk``, mid-hip to head top).
     """
+    layout = _layout(layout)
     points = add_mid_points(projected)
-    trunk = trunk_orientation(points)
+    trunk = trunk_orientation(points, layout)
     out: dict[str, np.ndarray] = {}
-    for name, (first, second) in MASSLESS_SEGMENTS.items():
-        separation = _points_array(points, second, 2) - _points_array(points, first, 2)
+    for name, (first, second) in layout.massless.items():
+        separation = _mid(points, second, 2) - _mid(points, first, 2)
         phi = _line_orientation(separation, min_separation_m)
         if np.all(np.isnan(phi)):
             phi = trunk - 0.5 * np.pi
@@ -469,25 +552,27 @@ def massless_segments(
         out[f"length:{name}"] = np.einsum("ij,ij->i", separation, unit)
         # Shift by whole turns only: a half-turn would flip the sign of the length.
         out[f"orientation:{name}"] = _continuous(phi - trunk)
-    out["length:trunk"] = trunk_length(points)
+    for name in layout.driven_lengths:
+        proximal, distal = layout.segments[name]
+        out[f"length:{name}"] = np.linalg.norm(_mid(points, distal, 2) - _mid(points, proximal, 2), axis=1)
     return out
 
 
 def drive_channels(
     projected: Mapping[str, ArrayLike],
-    bowling_arm: str = "right",
+    layout: Layout | str = "right",
     *,
     min_separation_m: float = DEFAULT_MIN_SEPARATION_M,
 ) -> dict[str, np.ndarray]:
-    """Every drive channel of the bowling model from projected joint centres.
+    """Every drive channel of the model from projected landmarks.
 
     Returns
     -------
     dict of str to ndarray, shape (n,)
         The ``angle:<joint>`` channels of :func:`joint_angles` followed by those of
-        :func:`massless_segments` (rad and m). The trunk orientation, a free coordinate
+        :func:`massless_segments` (rad and m). The root's orientation, a free coordinate
         and not a drive, is :func:`trunk_orientation`.
     """
-    channels = joint_angles(segment_orientations(projected, bowling_arm), bowling_arm)
-    channels.update(massless_segments(projected, min_separation_m=min_separation_m))
+    channels = joint_angles(segment_orientations(projected, layout), layout)
+    channels.update(massless_segments(projected, layout, min_separation_m=min_separation_m))
     return channels

@@ -238,6 +238,11 @@ def read_trc(path: str | PathLike[str]) -> PointSeries:
                      for j, field in enumerate(fields[:expected])])
     if not data:
         raise RecordingError(path, "data", None, "is empty: the TRC file has no frames")
+    declared = header.get("NumFrames", "")
+    if declared.isdigit() and int(declared) > len(data):
+        raise RecordingError(path, "NumFrames", (len(data), int(declared) - 1),
+                             f"declares {int(declared)} frames but the file stores {len(data)}",
+                             context="the file is truncated")
     table = np.array(data)
     time, rate = _regular_time(table[:, 1], rate, path, "Time")
     points = {name: table[:, 2 + 3 * m : 5 + 3 * m] * scale for m, name in enumerate(names)}
@@ -262,10 +267,13 @@ def read_mot(path: str | PathLike[str], *, vertical_axis: str | int = "y") -> li
     ``<pre>ground_torque_<mid>{x,y,z}`` (free moment at the centre of
     pressure, N m); OpenSim's usual prefixes are ``""``, ``"1_"``, ``"2_"``.
 
+    The same columns in a CSV file (``.csv``: optional ``#`` comment lines, a header row
+    with ``time`` or ``time_s``, comma-separated rows) are read alike.
+
     Parameters
     ----------
     path
-        The MOT file (header up to ``endheader``, then a ``time`` column).
+        The MOT file (header up to ``endheader``, then a ``time`` column), or a CSV.
     vertical_axis
         Lab vertical axis; OpenSim's is Y.
 
@@ -277,20 +285,35 @@ def read_mot(path: str | PathLike[str], *, vertical_axis: str | int = "y") -> li
     """
     path = Path(path)
     lines = path.read_text(encoding="utf-8-sig").splitlines()
-    try:
-        end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
-    except StopIteration:
-        raise RecordingError(path, "header", None, "has no 'endheader' line") from None
-    body = [line for line in lines[end + 1 :] if line.strip()]
-    if not body:
-        raise RecordingError(path, "header", None, "is followed by no column names")
-    header = [name.strip() for name in re.split(r"\t|\s+", body[0].strip())]
+    comma = path.suffix.lower() == ".csv"
+    if comma:
+        # The CSV form: optional '#' comment lines, a header row, comma-separated rows.
+        body = [line for line in lines if line.strip() and not line.lstrip().startswith("#")]
+        if not body:
+            raise RecordingError(path, "header", None, "is missing: the file has no rows")
+    else:
+        try:
+            end = next(i for i, line in enumerate(lines) if line.strip().lower() == "endheader")
+        except StopIteration:
+            raise RecordingError(path, "header", None, "has no 'endheader' line") from None
+        body = [line for line in lines[end + 1 :] if line.strip()]
+        if not body:
+            raise RecordingError(path, "header", None, "is followed by no column names")
+        options = _comment_options([f"# {line}" for line in lines[:end]])
+        declared = options.get("nrows", options.get("datarows"))
+        if declared is not None and declared.strip().isdigit() and int(declared) > len(body) - 1:
+            raise RecordingError(path, "nRows", (len(body) - 1, int(declared) - 1),
+                                 f"declares {int(declared)} rows but the file stores {len(body) - 1}",
+                                 context="the file is truncated")
+    header = [name.strip() for name in (body[0].split(",") if comma else re.split(r"\t|\s+", body[0].strip()))]
+    if "time_s" in header and "time" not in header:
+        header[header.index("time_s")] = "time"
     if "time" not in header:
         raise RecordingError(path, "time", None, "column is missing")
     columns = {name: i for i, name in enumerate(header)}
     rows = []
     for k, line in enumerate(body[1:]):
-        fields = line.split("\t") if "\t" in line else line.split()
+        fields = line.split(",") if comma else line.split("\t") if "\t" in line else line.split()
         if len(fields) < len(header):
             raise RecordingError(path, header[len(fields)], k, f"is missing: the row has {len(fields)} of {len(header)} values")
         rows.append([_number(f, path, header[j], k) for j, f in enumerate(fields[: len(header)])])

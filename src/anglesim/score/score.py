@@ -10,7 +10,10 @@
 - F4: ``|dvx| + |dvy|`` of the ball's release velocity, % of its recorded resultant.
 
 Simulated values "at release" are taken at the simulation's release time (a fitted
-per-trial value), recorded ones at the recorded release. Penalties are added to ``F``;
+per-trial value), recorded ones at the recorded release. A recording without force
+plates has no F1, one without a ball marker or a given release velocity no F4: those
+components are left out (``omitted``), ``F`` is the RMS of the others, and the score says
+which it lacks (a study refuses to compare variants on fewer components unless told). Penalties are added to ``F``;
 each is reported by name when it fires. The paper gives their triggers, not their size:
 each fired penalty adds ``PENALTY_BASE`` points, and the displacement penalties one point
 more per millimetre beyond their limit, so that a search is both kept out and led back.
@@ -61,6 +64,7 @@ class TrialScore:
     F4: float
     F: float
     penalties: dict[str, float] = field(default_factory=dict)
+    omitted: tuple[str, ...] = ()
 
     @property
     def penalty(self) -> float:
@@ -72,7 +76,20 @@ class TrialScore:
 
     def as_dict(self) -> dict:
         return {"trial": self.trial, "F1": self.F1, "F2": self.F2, "F3": self.F3, "F4": self.F4, "F": self.F,
-                "penalties": dict(self.penalties), "score": self.score}
+                "penalties": dict(self.penalties), "score": self.score, "omitted": list(self.omitted)}
+
+
+COMPONENTS = ("F1", "F2", "F3", "F4")
+
+
+def omitted_components(recorded: RecordedTrial) -> tuple[str, ...]:
+    """The components a recording cannot give: F1 without forces, F4 without a ball release velocity."""
+    out = []
+    if not np.all(np.isfinite(np.asarray(recorded.grf_N, dtype=float))):
+        out.append("F1")
+    if not np.all(np.isfinite(np.asarray(recorded.ball_release_velocity_m_per_s, dtype=float))):
+        out.append("F4")
+    return tuple(out)
 
 
 def rms(a: np.ndarray) -> float:
@@ -136,26 +153,32 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, wobbling_grou
     recorded : RecordedTrial
     wobbling_groups : mapping wobbling-mass name -> group (shank, thigh, trunk)
     """
+    omitted = omitted_components(recorded)
     if not result.success:
         return TrialScore(recorded.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
-                          {"diverged": 0.0})
+                          {"diverged": 0.0}, omitted)
     n = min(result.time_s.size, recorded.times_s.size)
     if abs(result.time_s[0] - recorded.times_s[0]) > 1e-9 or abs(result.time_s[n - 1] - recorded.times_s[n - 1]) > 1e-9:
         raise ValueError(f"trial {recorded.name}: the simulation is not sampled at the recording's frames")
-    peak = float(np.max(recorded.grf_N[:n, 1]))
-    f1 = 0.5 * (rms(result.grf_N[:n, 0] - recorded.grf_N[:n, 0]) + rms(result.grf_N[:n, 1] - recorded.grf_N[:n, 1]))
-    F1 = f1 / peak * 100.0
+    F1 = math.nan
+    if "F1" not in omitted:
+        peak = float(np.max(recorded.grf_N[:n, 1]))
+        f1 = 0.5 * (rms(result.grf_N[:n, 0] - recorded.grf_N[:n, 0]) + rms(result.grf_N[:n, 1] - recorded.grf_N[:n, 1]))
+        F1 = f1 / peak * 100.0
     t_r = result.ball_release_time_s
     t_com = t_r if math.isfinite(t_r) and result.time_s[0] <= t_r <= result.time_s[-1] else recorded.ball_release_time_s
     F2 = velocity_difference_percent(result.com_velocity_at(t_com), recorded.com_velocity_at_release_m_per_s)
     F3 = math.degrees(rms(result.trunk_orientation_rad[:n] - recorded.trunk_orientation_rad[:n]))
-    release_v = result.ball_release_velocity_m_per_s
-    if np.all(np.isfinite(release_v)):
-        F4 = velocity_difference_percent(release_v, recorded.ball_release_velocity_m_per_s)
-    else:
-        F4 = 100.0  # never released within the phase: the whole release velocity is missed
-    F = math.sqrt((F1**2 + F2**2 + F3**2 + F4**2) / 4.0)
-    return TrialScore(recorded.name, F1, F2, F3, F4, F, _penalties(result, wobbling_groups))
+    F4 = math.nan
+    if "F4" not in omitted:
+        release_v = result.ball_release_velocity_m_per_s
+        if np.all(np.isfinite(release_v)):
+            F4 = velocity_difference_percent(release_v, recorded.ball_release_velocity_m_per_s)
+        else:
+            F4 = 100.0  # never released within the phase: the whole release velocity is missed
+    used = [v for name, v in zip(COMPONENTS, (F1, F2, F3, F4)) if name not in omitted]
+    F = math.sqrt(sum(v**2 for v in used) / len(used))
+    return TrialScore(recorded.name, F1, F2, F3, F4, F, _penalties(result, wobbling_groups), omitted)
 
 
 def combine(scores: Sequence[TrialScore]) -> float:

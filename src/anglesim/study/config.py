@@ -12,6 +12,7 @@ A TOML file::
     restarts = 2             # independent searches per determination, in parallel
     seed = 0
     measurements = ""        # Yeadon file; empty: the bundled athlete's
+    allow_partial_score = false  # compare variants on fewer components than F1-F4 (no plate, no ball)
 
 Budgets: ``demo`` finishes the whole study within 15 minutes on a 2-core machine;
 ``paper`` is a search of the size this field runs (Corana et al.'s recommended
@@ -67,6 +68,7 @@ class StudyConfig:
     seed: int = 0
     measurements: str | None = None
     model: str | None = None
+    allow_partial_score: bool = False
     source: str = "defaults"
 
     def with_budget(self, name_or_number: str | int) -> "StudyConfig":
@@ -94,7 +96,7 @@ def load_config(path: str | Path | None) -> StudyConfig:
     path = Path(path)
     raw: dict[str, Any] = read_toml(path, ValueError, "study configuration").get("study", {})
     known = {"name", "determination", "evaluation", "variants", "budget", "optimiser", "restarts", "seed",
-             "measurements", "model"}
+             "measurements", "model", "allow_partial_score"}
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ValueError(f"{path}: unknown key(s) in [study]: {', '.join(unknown)}")
@@ -111,6 +113,10 @@ def load_config(path: str | Path | None) -> StudyConfig:
             changes[key] = int(raw[key])
     if "budget" in raw:
         changes["budget"] = parse_budget(raw["budget"])
+    if "allow_partial_score" in raw:
+        if not isinstance(raw["allow_partial_score"], bool):
+            raise ValueError(f"{path}: allow_partial_score must be true or false")
+        changes["allow_partial_score"] = raw["allow_partial_score"]
     cfg = replace(cfg, **changes)
     bad = [v for v in cfg.variants if v not in VARIANTS]
     if bad:

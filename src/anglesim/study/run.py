@@ -58,6 +58,25 @@ def study_model(config: StudyConfig) -> ModelDescription:
     return athlete_model(config.measurements)
 
 
+def refuse_partial_scores(trials, allowed: bool) -> None:
+    """Refuse to compare variants on fewer score components than the paper's four, unless allowed.
+
+    Raises
+    ------
+    ValueError
+        Naming each trial and the components it lacks (F1 without force plates, F4
+        without a ball release velocity), and the setting that allows it.
+    """
+    from anglesim.score.score import omitted_components
+
+    lacking = {t.name: omitted_components(t) for t in trials}
+    lacking = {name: c for name, c in lacking.items() if c}
+    if lacking and not allowed:
+        listed = "; ".join(f"{name} has no {', '.join(c)}" for name, c in lacking.items())
+        raise ValueError(f"the variants would be compared on fewer score components than the paper's F1-F4 "
+                         f"({listed}); set allow_partial_score = true in [study] to compare them anyway")
+
+
 def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, progress: bool = False,
               say: Callable[[str], None] = lambda s: None, workers: int | None = None,
               scheduler: str | None = None) -> StudyOutcome:
@@ -68,6 +87,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
     trials = {t.name: t for t in resolve_trials(specs, model, config.measurements)}
+    refuse_partial_scores(trials.values(), config.allow_partial_score)
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
     ev_trial = trials[names[-1]]

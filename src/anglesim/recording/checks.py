@@ -1,0 +1,236 @@
+"""Implausible recordings refused: each check names the file, the series and the frames.
+
+Run by :func:`~anglesim.recording.trial.prepare_trial` over the frames it uses (the
+phase and the splines' margins) before anything is fitted. Each failure is a
+:class:`~anglesim.recording.errors.RecordingError` (exit 2 on the command line):
+
+=========================  ==================================================================
+check                      refused when
+=========================  ==================================================================
+segment lengths            a rigid segment's 3D length (its two landmarks' distance) differs
+                           from its median over the frames by more than
+                           ``SEGMENT_LENGTH_TOLERANCE`` (10 %) of that median; driven-length
+                           segments (the trunk) are exempt
+vertical axis              the head is not above the feet along the declared vertical: the
+                           mean of (top landmark - feet) . up is below ``UPRIGHT_FRACTION``
+                           (0.5) of their mean distance (an axis that points down, or two
+                           axes swapped); a plate whose largest loading force is along
+                           another axis
+frozen or zero markers     a landmark at exactly (0, 0, 0) at any frame (the writer's
+                           "missing"), or holding exactly the same coordinates for
+                           ``FROZEN_FRAMES`` (5) frames in a row (real markers always move
+                           by some micrometres)
+sides crossing             at front-foot contact the centre of pressure is nearer the other
+                           foot than the declared front foot (left and right swapped, or the
+                           wrong front foot declared)
+body size                  the stature estimated from the median segment lengths (shank +
+                           thigh + hip to head top, plus an ankle height of 3.9 % of stature)
+                           is below 1 m or above 2.5 m: the length units are wrong
+=========================  ==================================================================
+
+Frames stored fewer than declared (C3D header, TRC ``NumFrames``, MOT ``nRows``) and point
+and analog rates that disagree are refused where the files are read (``c3d``, ``tables``,
+``read``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .errors import RecordingError
+from .plane import Layout, add_mid_points
+from .series import ForceSeries
+
+__all__ = [
+    "FROZEN_FRAMES",
+    "SEGMENT_LENGTH_TOLERANCE",
+    "STATURE_RANGE_M",
+    "UPRIGHT_FRACTION",
+    "check_front_foot",
+    "check_frozen",
+    "check_segment_lengths",
+    "check_stature",
+    "check_vertical",
+    "stature_estimate",
+]
+
+#: A rigid segment's length may differ from its median by this fraction (marker noise and
+#: skin movement stay well inside it; swapped labels, a jumping marker do not).
+SEGMENT_LENGTH_TOLERANCE = 0.10
+
+#: The head must be above the feet by at least this fraction of their distance, on average.
+UPRIGHT_FRACTION = 0.5
+
+#: Identical coordinates in this many consecutive frames make a marker frozen.
+FROZEN_FRAMES = 5
+
+#: A human body's stature (m) lies in this range.
+STATURE_RANGE_M = (1.0, 2.5)
+
+#: Ankle height as a fraction of stature (Winter 2009, Table 4.1).
+_ANKLE_FRACTION = 0.039
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    padded = np.concatenate(([False], mask, [False]))
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _point(points: Mapping[str, np.ndarray], name: str) -> np.ndarray:
+    return np.asarray(points[name], dtype=float)
+
+
+def check_segment_lengths(points: Mapping[str, np.ndarray], layout: Layout, source: Path | None,
+                          first_frame: int = 0, tolerance: float = SEGMENT_LENGTH_TOLERANCE) -> dict[str, float]:
+    """Refuse rigid segments whose 3D length is not constant; return the median lengths (m).
+
+    Parameters
+    ----------
+    points : mapping of str to ndarray, shape (n, 3)
+        Landmarks over the frames checked (m).
+    layout : Layout
+    source : path or None
+        The file, for messages.
+    first_frame : int
+        File frame number of ``points``' first row.
+    tolerance : float
+        Largest relative deviation from the median length.
+    """
+    full = add_mid_points(points)
+    lengths: dict[str, float] = {}
+    for segment, (proximal, distal) in layout.segments.items():
+        if proximal not in full or distal not in full:
+            continue
+        length = np.linalg.norm(_point(full, distal) - _point(full, proximal), axis=1)
+        median = float(np.nanmedian(length))
+        lengths[segment] = median
+        if segment in layout.driven_lengths or not median > 0:
+            continue
+        deviation = np.abs(length - median) / median
+        bad = np.flatnonzero(deviation > tolerance)
+        if bad.size:
+            worst = int(bad[np.argmax(deviation[bad])])
+            raise RecordingError(
+                source, f"{segment} length ({proximal} to {distal})",
+                (first_frame + int(bad[0]), first_frame + int(bad[-1])),
+                f"is not constant: {length[worst]:.3f} m at frame {first_frame + worst} against a median "
+                f"{median:.3f} m ({100 * deviation[worst]:.0f} % off, tolerance {100 * tolerance:g} %)",
+                context=f"{bad.size} frame(s); swapped or mislabelled markers, or a marker jumping",
+            )
+    return lengths
+
+
+def check_frozen(points: Mapping[str, np.ndarray], names: Sequence[str], source: Path | None,
+                 first_frame: int = 0, frames: int = FROZEN_FRAMES) -> None:
+    """Refuse a landmark at exactly zero, or frozen for ``frames`` consecutive frames."""
+    for name in names:
+        values = _point(points, name)
+        zero = np.all(values == 0.0, axis=1)
+        if zero.any():
+            runs = _runs(zero)
+            a, b = runs[0]
+            raise RecordingError(source, name, (first_frame + a, first_frame + b),
+                                 "is exactly at (0, 0, 0)", context="the writer's mark of a missing marker; "
+                                 "a gap must be NaN (or a negative residual in C3D)")
+        same = np.all(np.diff(values, axis=0) == 0.0, axis=1)
+        for a, b in _runs(same):
+            if b - a + 2 >= frames:
+                raise RecordingError(source, name, (first_frame + a, first_frame + b + 1),
+                                     f"is frozen: the same coordinates in {b - a + 2} consecutive frames",
+                                     context="a marker that stopped being tracked")
+
+
+def check_vertical(points: Mapping[str, np.ndarray], layout: Layout, up: np.ndarray, axis_text: str,
+                   source: Path | None, plates: Sequence[ForceSeries] = (), first_frame: int = 0) -> None:
+    """Refuse a vertical axis that the body or a plate contradicts (module docstring)."""
+    full = add_mid_points(points)
+    root_top = layout.segments[layout.root][1]
+    feet = [n for n in layout.landmark_names() if n.endswith(("_ankle", "_mtp", "_toe", "_heel")) and n in full]
+    if root_top in full and feet:
+        top = _point(full, root_top)
+        low = np.mean([_point(full, n) for n in feet], axis=0)
+        rise = (top - low) @ up
+        distance = np.linalg.norm(top - low, axis=1)
+        mean_rise, mean_distance = float(np.mean(rise)), float(np.mean(distance))
+        if mean_rise < UPRIGHT_FRACTION * mean_distance:
+            worst = int(np.argmin(rise))
+            raise RecordingError(
+                source, f"vertical axis {axis_text}", (first_frame, first_frame + rise.size - 1),
+                f"is against the body: {root_top} is on average {mean_rise:+.2f} m above the feet along it, "
+                f"of {mean_distance:.2f} m between them (least {rise[worst]:+.2f} m at frame {first_frame + worst})",
+                context="an axis pointing down or two axes swapped; declare the vertical axis",
+            )
+    for plate in plates:
+        loaded = np.linalg.norm(np.nan_to_num(plate.force_N), axis=1)
+        if loaded.size == 0 or loaded.max() <= 100.0:
+            continue
+        heavy = loaded > 0.5 * loaded.max()
+        largest = int(np.argmax(np.abs(np.nan_to_num(plate.force_N[heavy])).mean(axis=0)))
+        if largest != int(np.argmax(np.abs(up))):
+            first = int(np.flatnonzero(heavy)[0])
+            raise RecordingError(
+                plate.source, f"{plate.name} force", plate.first_index + first,
+                f"is largest along {'xyz'[largest]} under load, not along the vertical axis {axis_text}",
+                context="the plate and the declared vertical axis disagree",
+            )
+
+
+def stature_estimate(lengths: Mapping[str, float]) -> float | None:
+    """Stature (m) from median segment lengths: shank + thigh + root (hip to head top), plus ankle height.
+
+    Uses the longest of the left and right shank and thigh; None without them.
+    """
+    def side(kind: str) -> float | None:
+        values = [v for k, v in lengths.items() if k.endswith(f"_{kind}")]
+        return max(values) if values else None
+
+    shank, thigh = side("shank"), side("thigh")
+    trunk = lengths.get("trunk")
+    if shank is None or thigh is None or trunk is None:
+        return None
+    return (shank + thigh + trunk) / (1.0 - _ANKLE_FRACTION)
+
+
+def check_stature(lengths: Mapping[str, float], source: Path | None, units_note: str = "") -> float | None:
+    """Refuse a body shorter than 1 m or taller than 2.5 m; return the estimate (m)."""
+    stature = stature_estimate(lengths)
+    if stature is not None and not STATURE_RANGE_M[0] <= stature <= STATURE_RANGE_M[1]:
+        raise RecordingError(
+            source, "length units", None,
+            f"make the body {stature:.3g} m tall (shank + thigh + hip to head top), outside "
+            f"{STATURE_RANGE_M[0]:g}-{STATURE_RANGE_M[1]:g} m",
+            context=f"{units_note or 'units as read'}; are the units mm, cm or m?",
+        )
+    return stature
+
+
+def check_front_foot(points: Mapping[str, np.ndarray], frame: int, cop: np.ndarray, up: np.ndarray,
+                     front_foot: str, source: Path | None, file_frame: int) -> dict[str, object]:
+    """Refuse a contact whose centre of pressure is nearer the other foot than the front foot.
+
+    Returns the horizontal distances (m) of the centre of pressure from each foot (mean of
+    its ankle, MTP and toe landmarks).
+    """
+    distances: dict[str, float] = {}
+    for side in ("left", "right"):
+        names = [f"{side}_{p}" for p in ("ankle", "mtp", "toe") if f"{side}_{p}" in points]
+        if not names:
+            continue
+        foot = np.mean([_point(points, n)[frame] for n in names], axis=0)
+        offset = foot - cop
+        distances[side] = float(np.linalg.norm(offset - np.dot(offset, up) * up))
+    other = "right" if front_foot == "left" else "left"
+    check: dict[str, object] = {"cop_to_foot_m": distances, "front_foot": front_foot}
+    if front_foot in distances and other in distances and np.isfinite(distances[front_foot]) \
+            and distances[other] < distances[front_foot]:
+        raise RecordingError(
+            source, f"{front_foot} foot", file_frame,
+            f"is {distances[front_foot]:.2f} m from the centre of pressure at front-foot contact, the {other} foot "
+            f"{distances[other]:.2f} m: the sides cross the plate foot",
+            context=f"left and right labels swapped, or the front foot is the {other} (declare it)",
+        )
+    return check
