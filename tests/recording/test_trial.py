@@ -499,8 +499,11 @@ def test_running_stance_has_a_contact_but_no_release(running_path, tmp_path):
     recording = read_c3d(running_path, mapping)
     frame, onset = contact_frame(recording)
     assert onset == pytest.approx(0.037, abs=0.003) and frame == 8  # 200 Hz frames: 0.040 s
-    with pytest.raises(RecordingError, match="Running_0002.c3d: series 'ball' never gets farther"):
+    # The runner lands on the right foot: declared the left, the sides cross the plate foot.
+    with pytest.raises(RecordingError, match="Running_0002.c3d: series 'left foot' .* the sides cross the plate foot"):
         prepare_trial(running_path, mapping=mapping)
+    with pytest.raises(RecordingError, match="Running_0002.c3d: series 'ball' never gets farther"):
+        prepare_trial(running_path, mapping=mapping, front_foot="right")
 
 
 def test_plate_loaded_under_the_back_foot_is_refused(tmp_path):

@@ -9,7 +9,9 @@ check                      refused when
 =========================  ==================================================================
 segment lengths            a rigid segment's 3D length (its two landmarks' distance) differs
                            from its median over the frames by more than
-                           ``SEGMENT_LENGTH_TOLERANCE`` (10 %) of that median; driven-length
+                           ``SEGMENT_LENGTH_TOLERANCE`` (10 %) of that median, or
+                           ``SEGMENT_LENGTH_FLOOR_M`` (20 mm) on short segments (markers on a
+                           foot move by a centimetre against each other); driven-length
                            segments (the trunk) are exempt
 vertical axis              the head is not above the feet along the declared vertical: the
                            mean of (top landmark - feet) . up is below ``UPRIGHT_FRACTION``
@@ -46,6 +48,7 @@ from .series import ForceSeries
 
 __all__ = [
     "FROZEN_FRAMES",
+    "SEGMENT_LENGTH_FLOOR_M",
     "SEGMENT_LENGTH_TOLERANCE",
     "STATURE_RANGE_M",
     "UPRIGHT_FRACTION",
@@ -60,6 +63,9 @@ __all__ = [
 #: A rigid segment's length may differ from its median by this fraction (marker noise and
 #: skin movement stay well inside it; swapped labels, a jumping marker do not).
 SEGMENT_LENGTH_TOLERANCE = 0.10
+#: ... but never less than this (m): skin markers on short segments (a rearfoot of 0.14 m)
+#: move against each other by up to about 15 mm in real running (pyorerun's Running_0002).
+SEGMENT_LENGTH_FLOOR_M = 0.02
 
 #: The head must be above the feet by at least this fraction of their distance, on average.
 UPRIGHT_FRACTION = 0.5
@@ -111,14 +117,16 @@ def check_segment_lengths(points: Mapping[str, np.ndarray], layout: Layout, sour
         if segment in layout.driven_lengths or not median > 0:
             continue
         deviation = np.abs(length - median) / median
-        bad = np.flatnonzero(deviation > tolerance)
+        allowed = max(tolerance, SEGMENT_LENGTH_FLOOR_M / median)
+        bad = np.flatnonzero(deviation > allowed)
         if bad.size:
             worst = int(bad[np.argmax(deviation[bad])])
             raise RecordingError(
                 source, f"{segment} length ({proximal} to {distal})",
                 (first_frame + int(bad[0]), first_frame + int(bad[-1])),
                 f"is not constant: {length[worst]:.3f} m at frame {first_frame + worst} against a median "
-                f"{median:.3f} m ({100 * deviation[worst]:.0f} % off, tolerance {100 * tolerance:g} %)",
+                f"{median:.3f} m ({100 * deviation[worst]:.0f} % off, tolerance {100 * tolerance:g} % or "
+                f"{1000 * SEGMENT_LENGTH_FLOOR_M:g} mm)",
                 context=f"{bad.size} frame(s); swapped or mislabelled markers, or a marker jumping",
             )
     return lengths

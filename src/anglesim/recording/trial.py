@@ -492,6 +492,27 @@ def prepare_trial(
         raise RecordingError(source, "front_foot_contact", None,
                              "is not given and cannot be found: the recording has no force plate",
                              context="give the event (an events file, or the C3D EVENT group named by the mapping)")
+    up = np.zeros(3)
+    up[recording.vertical_axis] = 1.0
+    axis_text = "xyz"[recording.vertical_axis]
+    total = recording.total_grf() if has_plates else None
+    if total is not None:
+        cop = total.resample([float(times[contact])]).cop_m[0]
+        front_foot_check = check_front_foot(points.points, contact, cop, up, foot, source,
+                                            points.first_index + contact)
+    else:
+        front_foot_check = {"front_foot": foot, "status": "no plate"}
+    # Plausibility (checks module), before the release rule and anything fitted: over the
+    # frames from the earliest spline frame to the end of the recording.
+    start = max(0, contact - spline_margin_frames)
+    checked = {name: np.asarray(points[name][start:]) for name in names}
+    if has_ball:
+        checked[ball_name] = np.asarray(points[ball_name][start:])
+    check_frozen(checked, list(checked), source, points.first_index + start)
+    check_vertical(checked, layout, up, axis_text, source, recording.plates, points.first_index + start)
+    lengths = check_segment_lengths(checked, layout, source, points.first_index + start)
+    stature = check_stature(lengths, source, points.units_note)
+
     if "ball_release" in given:
         release = _frame_at(recording, given["ball_release"], "ball_release", origin["ball_release"])
         if release <= contact:
@@ -520,17 +541,6 @@ def prepare_trial(
     lo, hi = _spline_window(complete, phase.contact, phase.end, spline_margin_frames)
     window = {name: np.asarray(points[name][lo:hi + 1]) for name in names}
     in_phase = slice(phase.contact - lo, phase.end - lo + 1)
-    up = np.zeros(3)
-    up[recording.vertical_axis] = 1.0
-    axis_text = "xyz"[recording.vertical_axis]
-
-    # Plausibility (checks module): before anything is fitted.
-    first_file_frame = points.first_index + lo
-    check_frozen({**window, **({ball_name: np.asarray(points[ball_name][lo:hi + 1])} if has_ball else {})},
-                 needed, source, first_file_frame)
-    check_vertical(window, layout, up, axis_text, source, recording.plates, first_file_frame)
-    lengths = check_segment_lengths(window, layout, source, first_file_frame)
-    stature = check_stature(lengths, source, points.units_note)
 
     com_3d = model_mass_centre(model, layout, {n: v[in_phase] for n, v in window.items()})
     direction = (None if options.plane_direction is None
@@ -545,7 +555,6 @@ def prepare_trial(
                                    min_displacement_m=0.0) if "left_hip" in window and "right_hip" in window else None
 
     # The ground: given, the plates' surface, or the lowest model contact point at contact.
-    total = recording.total_grf() if has_plates else None
     at_contact = _contact_points_height(model, layout, project(window, plane), phase.contact - lo)
     lowest = min(at_contact.values()) if at_contact else None
     if options.ground_height is not None:
@@ -583,12 +592,8 @@ def prepare_trial(
     t_start, t_release, t_end = float(times[phase.contact]), float(times[phase.release]), float(times[phase.end])
     if total is not None:
         grf = _in_plane(total.resample(phase_times).force_N, plane)
-        cop = total.resample([t_start]).cop_m[0]
-        front_foot_check = check_front_foot(points.points, phase.contact, cop, up, foot, source,
-                                            points.first_index + phase.contact)
     else:
         grf = np.full((phase_times.size, 2), np.nan)
-        front_foot_check = {"front_foot": foot, "status": "no plate"}
 
     # The ball's release velocity: given, from the ball marker, or a given speed along the hand.
     if options.ball_release_velocity is not None:

@@ -1,0 +1,162 @@
+"""Implausible recordings are refused, each with a message naming the file, the series and the frames.
+
+Each case is a bundled reference trial spoiled the way a lab's export goes wrong; the
+command line exits 2 (bad input) with the message (``anglesim inspect``), and the Python
+API raises the RecordingError that carries it.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from anglesim.cli import main
+from anglesim.recording.errors import RecordingError
+from anglesim.recording.read import RecordingOptions
+from anglesim.recording.trial import prepare_trial, trial_path
+
+from .lab_files import reference_recording, rewrite_c3d, write_mot, write_trc
+
+REFERENCE = trial_path("reference:1")
+
+
+def _inspect(capsys, *args: str) -> tuple[int, str]:
+    code = main(["inspect", *map(str, args)])
+    captured = capsys.readouterr()
+    return code, captured.out + captured.err
+
+
+def _c3d(tmp_path: Path, name: str, change) -> Path:
+    return rewrite_c3d(REFERENCE, tmp_path / name, change)
+
+
+def _trc_and_mot(tmp_path: Path, *, units: str = "m", scale: float = 1.0, points_change=None, plates=None):
+    reference = reference_recording(1)
+    points = {n: np.array(reference.points[n]) for n in reference.points.names}
+    if points_change is not None:
+        points_change(points)
+    trc = write_trc(tmp_path / "bowl.trc", reference.points.time_s, points, rate_hz=reference.points.rate_hz,
+                    units=units, scale=scale)
+    mot = write_mot(tmp_path / "bowl_grf.mot", plates if plates is not None else reference.plates)
+    return trc, mot
+
+
+def test_the_reference_trial_itself_passes(capsys):
+    code, text = _inspect(capsys, "reference:1")
+    assert code == 0, text
+
+
+def test_segment_lengths_not_constant_left_and_right_knees_swapped(tmp_path, capsys):
+    def swap(labels, data):
+        left, right = labels["LKJC"], labels["RKJC"]
+        data[:, [left, right], :] = data[:, [right, left], :]
+
+    code, text = _inspect(capsys, _c3d(tmp_path, "knees.c3d", swap))
+    assert code == 2
+    assert re.search(r"knees.c3d: series '(left|right)_thigh length \((left|right)_hip to (left|right)_knee\)' "
+                     r"is not constant", text)
+    assert "at frames " in text and "tolerance 10 %" in text
+
+
+def test_a_vertical_axis_pointing_down_is_refused(tmp_path, capsys):
+    def upside_down(labels, data):
+        data[2] *= -1.0
+
+    code, text = _inspect(capsys, _c3d(tmp_path, "down.c3d", upside_down))
+    assert code == 2
+    assert "down.c3d: series 'vertical axis z' is against the body: head_top is on average -" in text
+    assert "at frames " in text
+
+
+def test_two_axes_swapped_against_the_plate_are_refused(tmp_path, capsys):
+    def swapped(labels, data):
+        data[[1, 2]] = data[[2, 1]]
+
+    code, text = _inspect(capsys, _c3d(tmp_path, "swapped.c3d", swapped))
+    assert code == 2
+    assert "swapped.c3d: series 'vertical axis z' is against the body" in text
+
+
+def test_a_plate_whose_force_is_along_another_axis_is_refused(tmp_path):
+    from dataclasses import replace
+
+    reference = reference_recording(1)
+    plates = [replace(p, force_N=p.force_N[:, [0, 2, 1]]) for p in reference.plates]
+    trc, mot = _trc_and_mot(tmp_path, plates=plates)
+    with pytest.raises(RecordingError, match=r"bowl_grf.mot: series 'plate 0 (vertical )?force' is "
+                                             r"(largest along y under load|negative along axis z)"):
+        prepare_trial(trc, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
+
+
+def test_a_frozen_marker_is_refused(tmp_path, capsys):
+    def freeze(labels, data):
+        data[:3, labels["LKJC"], 20:31] = data[:3, labels["LKJC"], 20:21]
+
+    code, text = _inspect(capsys, _c3d(tmp_path, "frozen.c3d", freeze))
+    assert code == 2
+    assert "frozen.c3d: series 'left_knee' is frozen: the same coordinates in 11 consecutive frames at frames 20-30" in text
+
+
+def test_a_marker_at_zero_is_refused(tmp_path):
+    trc, mot = _trc_and_mot(tmp_path, points_change=lambda p: p["left_elbow"].__setitem__(slice(25, 28), 0.0))
+    with pytest.raises(RecordingError, match=r"bowl.trc: series 'left_elbow' is exactly at \(0, 0, 0\) at frames 25-27"):
+        prepare_trial(trc, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
+
+
+def test_left_and_right_crossing_the_plate_foot_are_refused(tmp_path, capsys):
+    from anglesim.recording.mapping import default_mapping_path
+
+    swapped = tmp_path / "sides_swapped.toml"
+    text = default_mapping_path().read_text()
+    swapped.write_text(text.replace("left_", "LEFT_").replace("right_", "left_").replace("LEFT_", "right_"))
+    code, out = _inspect(capsys, REFERENCE, "--mapping", swapped)
+    assert code == 2
+    assert "bowl_01.c3d: series 'left foot' is" in out and "the sides cross the plate foot at frame 8" in out
+
+
+def test_frames_stored_fewer_than_declared_are_refused(tmp_path, capsys):
+    data = REFERENCE.read_bytes()
+    truncated = tmp_path / "truncated.c3d"
+    truncated.write_bytes(data[: int(0.8 * len(data))])
+    code, text = _inspect(capsys, truncated)
+    assert code == 2
+    assert "truncated.c3d: series 'POINT:FRAMES' is 66 in the header but the file stores only 52 frames at frames 52-65" in text
+
+    reference = reference_recording(1)
+    points = {n: np.array(reference.points[n]) for n in reference.points.names}
+    trc = write_trc(tmp_path / "short.trc", reference.points.time_s, points, rate_hz=300.0, num_frames=80)
+    with pytest.raises(RecordingError, match=r"short.trc: series 'NumFrames' declares 80 frames but the file stores 66 "
+                                             r"at frames 66-79"):
+        prepare_trial(trc, options=RecordingOptions(vertical_axis="z"))
+    mot = write_mot(tmp_path / "short.mot", reference.plates, rows=400)
+    with pytest.raises(RecordingError, match=r"short.mot: series 'nRows' declares 400 rows but the file stores 264"):
+        prepare_trial(trc.with_name("bowl.trc") if False else write_trc(tmp_path / "ok.trc", reference.points.time_s,
+                                                                         points, rate_hz=300.0),
+                      options=RecordingOptions(vertical_axis="z", forces=str(mot)))
+
+
+def test_rates_disagreeing_between_points_and_analogs_are_refused(tmp_path):
+    from dataclasses import replace
+
+    reference = reference_recording(1)
+    plate = reference.plates[0]
+    times = np.arange(0.0, plate.time_s[-1], 1.0 / 1000.0)
+    resampled = [plate.resample(times)]
+    resampled = [replace(resampled[0], rate_hz=1000.0)]
+    trc, mot = _trc_and_mot(tmp_path, plates=resampled)
+    with pytest.raises(RecordingError, match=r"bowl_grf.mot: series 'time' is sampled at 1000 Hz, not an integer "
+                                             r"multiple of the points' 300 Hz"):
+        prepare_trial(trc, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
+
+
+def test_units_that_make_the_body_too_short_or_too_tall_are_refused(tmp_path):
+    trc, mot = _trc_and_mot(tmp_path, units="mm")  # metres written, millimetres declared
+    with pytest.raises(RecordingError, match=r"bowl.trc: series 'length units' make the body 0.00\d+ m tall .*outside "
+                                             r"1-2.5 m"):
+        prepare_trial(trc, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
+    tall, mot = _trc_and_mot(tmp_path, units="m", scale=1.5)  # a body one and a half times too tall
+    with pytest.raises(RecordingError, match=r"series 'length units' make the body 2.89 m tall"):
+        prepare_trial(tall, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
