@@ -20,7 +20,7 @@ import time
 from anglesim.model.description import load_model
 from anglesim.search.annealing import AnnealingSettings
 from anglesim.search.fit import determine
-from anglesim.search.trials import resolve_trials
+from anglesim.simulation.trials import load_trials
 
 TRIALS = ("reference:1", "reference:2", "reference:3")
 
@@ -31,7 +31,7 @@ def _rate(fit, seconds: float) -> float:
 
 def main(budget: int = 4000) -> int:
     model = load_model()
-    trials = resolve_trials(TRIALS, model)
+    trials = load_trials(TRIALS, model=model)
     determine(model, "TM", trials, budget=5)  # loads the compiled kernel
     t0 = time.perf_counter()
     fit = determine(model, "TM", trials, budget=1500, seed=0)

@@ -22,8 +22,8 @@ import numpy as np
 
 from anglesim.model.description import load_model
 from anglesim.model.parameters import paper_parameters
-from anglesim.recording.trial import load_recorded_trial
-from anglesim.simulation.trials import recorded_trial
+from anglesim.simulation.simulate import Simulator
+from anglesim.simulation.trials import load_trial
 
 
 def _median_ms(fn, repeats: int) -> float:
@@ -38,9 +38,9 @@ def _median_ms(fn, repeats: int) -> float:
 def main() -> int:
     model = load_model()
     shared = paper_parameters("TM")
-    trial = recorded_trial(load_recorded_trial("reference:1"), model, "TM")
-    sim = trial.simulator()
-    per_trial = dict(trial.per_trial)
+    trial = load_trial("reference:1")
+    sim = Simulator.for_trial(model, "TM", trial)
+    per_trial = trial.values
     t0 = time.perf_counter()
     sim.run(shared, per_trial)  # loads (or compiles) the kernel
     first = time.perf_counter() - t0
@@ -56,12 +56,12 @@ def main() -> int:
     n_sets = 256
     sets = [{k: v * rng.uniform(0.8, 1.2) for k, v in shared.items()} for _ in range(n_sets)]
     trials = [per_trial] * n_sets
-    sim.run_many(sets[:2], trials[:2])
+    sim.run_many_arrays(sets[:2], trials[:2])
     for threads in (1, 2):
         if threads > numba.config.NUMBA_NUM_THREADS:
             continue
         numba.set_num_threads(threads)
-        ms_batch = _median_ms(lambda: sim.run_many(sets, trials), 5)
+        ms_batch = _median_ms(lambda: sim.run_many_arrays(sets, trials), 5)
         print(f"simulations_per_second_{threads}_thread{'s' if threads > 1 else ''}: {n_sets / ms_batch * 1000:.0f}")
     return 0
 

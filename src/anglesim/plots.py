@@ -18,6 +18,8 @@ import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
 from anglesim.simulation.mechanics import stick_figure  # noqa: E402
+from anglesim.model.trial import RecordedTrial  # noqa: E402
+from anglesim.simulation.run import Simulation  # noqa: E402
 from anglesim.simulation.simulate import SimulationResult, Simulator  # noqa: E402
 
 VARIANT_COLOURS = {"PM": "#d95f02", "HM": "#7570b3", "TM": "#1b9e77"}
@@ -58,6 +60,25 @@ def plot_ground_reaction(results: Mapping[str, SimulationResult], path: str | Pa
     if title:
         fig.suptitle(title)
     return _save(fig, path)
+
+
+def ground_reaction(simulated: Simulation | Mapping[str, Simulation], trial: RecordedTrial | None,
+                    path: str | Path) -> Path:
+    """The simulated ground reaction force beside the recorded one of ``trial``.
+
+    Parameters
+    ----------
+    simulated : Simulation or mapping variant -> Simulation
+        What :func:`anglesim.simulation.run.simulate` returned (one, or one per variant).
+    trial : RecordedTrial or None
+        The recording whose force is drawn dashed (None: the simulation alone).
+    path : path
+        The PNG to write.
+    """
+    runs = {simulated.result.variant: simulated} if isinstance(simulated, Simulation) else dict(simulated)
+    recorded = None if trial is None else (trial.times_s, trial.grf_N)
+    title = "" if trial is None else f"trial {trial.name}"
+    return plot_ground_reaction({v: s.result for v, s in runs.items()}, path, recorded=recorded, title=title)
 
 
 def plot_contact_forces(result: SimulationResult, path: str | Path) -> Path:

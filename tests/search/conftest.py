@@ -5,8 +5,7 @@ from __future__ import annotations
 import pytest
 
 from anglesim.model.description import load_model
-from anglesim.simulation.synthetic import penalty_free_parameters, recorded_from_simulation
-from anglesim.simulation.trials import synthetic_trial
+from anglesim.simulation.synthetic import penalty_free_parameters, recorded_from_simulation, synthetic_simulator
 
 FREE = ("heel.vertical_stiffness", "heel.natural_length", "mtp.vertical_stiffness", "mtp.natural_length")
 
@@ -23,10 +22,9 @@ def truth():
 
 @pytest.fixture(scope="session")
 def synthetic_recording(bowler, truth):
-    trial = synthetic_trial(bowler, "TM", truth)
-    sim = trial.simulator()
-    result = sim.run(truth, trial.per_trial)
-    return recorded_from_simulation(sim, result, "synthetic1", seed=1), dict(trial.per_trial)
+    sim = synthetic_simulator(bowler, "TM", truth)
+    result = sim.run(truth)
+    return recorded_from_simulation(sim, result, "synthetic1", seed=1), dict(sim.defaults)
 
 
 @pytest.fixture(scope="session")

@@ -14,7 +14,7 @@ REQUIRED_COLUMNS = ["time_s", "com_x_m", "com_y_m", "com_vx_m_per_s", "com_vy_m_
 
 
 def test_simulate_writes_timeseries_and_summary(tmp_path, capsys):
-    code = main(["simulate", "--trial", "synthetic", "--variant", "TM", "--no-plots", "--out", str(tmp_path)])
+    code = main(["simulate", "--trial", "synthetic:1", "--variant", "TM", "--no-plots", "--out", str(tmp_path)])
     assert code == 0
     with (tmp_path / "timeseries.csv").open() as f:
         rows = list(csv.DictReader(f))
@@ -31,7 +31,7 @@ def test_simulate_writes_timeseries_and_summary(tmp_path, capsys):
 
 
 def test_simulate_all_variants_with_plots(tmp_path):
-    assert main(["simulate", "--trial", "synthetic", "--variant", "all", "--out", str(tmp_path), "--quiet"]) == 0
+    assert main(["simulate", "--trial", "synthetic:1", "--variant", "all", "--out", str(tmp_path), "--quiet"]) == 0
     for v in ("PM", "HM", "TM"):
         assert (tmp_path / v / "timeseries.csv").exists()
         assert (tmp_path / v / "stick_figure.gif").stat().st_size > 10_000
@@ -42,5 +42,5 @@ def test_simulate_all_variants_with_plots(tmp_path):
 def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
     bad = tmp_path / "p.toml"
     bad.write_text("[toe]\nvertical_stiffness = 1.0\n")
-    assert main(["simulate", "--trial", "synthetic", "--parameters", str(bad), "--out", str(tmp_path / "o"), "--no-plots"]) == 2
+    assert main(["simulate", "--trial", "synthetic:1", "--parameters", str(bad), "--out", str(tmp_path / "o"), "--no-plots"]) == 2
     assert "missing parameter(s)" in capsys.readouterr().err

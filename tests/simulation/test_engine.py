@@ -83,9 +83,8 @@ def test_many_parameter_sets_at_once_equal_one_at_a_time(bowler, drive):
     sets = [dict(base, **{"toe.vertical_stiffness": base["toe.vertical_stiffness"] * f}) for f in (0.8, 1.0, 1.3)]
     trials = [{"ball_release_time": RELEASE_S + dt, "initial_com_velocity_x": 4.5 + dt * 10} for dt in (0, .002, .004)]
     batch = sim.run_many(sets, trials)
-    for i, (s, t) in enumerate(zip(sets, trials)):
+    for s, t, many in zip(sets, trials, batch, strict=True):
         one = sim.run(s, t)
-        many = sim.result_from_arrays(batch, i)
         np.testing.assert_allclose(many.grf_N, one.grf_N, rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(many.ball_release_velocity_m_per_s, one.ball_release_velocity_m_per_s, rtol=1e-12)
 
@@ -93,7 +92,7 @@ def test_many_parameter_sets_at_once_equal_one_at_a_time(bowler, drive):
 def test_initial_conditions_are_the_athletes(bowler, drive):
     sim = _sim(bowler, drive)
     r = sim.run(paper_parameters("TM"), {"initial_com_velocity_x": 5.1, "initial_com_velocity_y": -0.7,
-                                         "initial_trunk_angular_velocity": -4.0})
+                                         "initial_trunk_angular_velocity": -4.0, "ball_release_time": RELEASE_S})
     assert r.com_position_m[0] == pytest.approx(sim.initial.com_position_m, abs=1e-12)
     assert r.com_velocity_m_per_s[0] == pytest.approx([5.1, -0.7], abs=1e-12)
     assert r.trunk_angular_velocity_rad_per_s[0] == pytest.approx(-4.0)
@@ -112,5 +111,13 @@ def test_a_drive_that_does_not_cover_the_phase_is_refused(bowler, drive):
 
 def test_unknown_per_trial_value_is_refused(bowler, drive):
     sim = _sim(bowler, drive)
-    with pytest.raises(ValueError, match="unknown per-trial parameter 'release'"):
+    with pytest.raises(ValueError, match="unknown per-trial value\\(s\\) 'release'"):
         sim.run(paper_parameters("TM"), {"release": 0.1})
+
+
+def test_a_run_of_a_model_with_a_ball_must_say_when_it_is_released(bowler, drive):
+    sim = _sim(bowler, drive)  # built without a trial's recorded values
+    with pytest.raises(ValueError, match="no ball release time"):
+        sim.run(paper_parameters("TM"))
+    held = sim.run(paper_parameters("TM"), {"ball_release_time": math.inf})
+    assert "held throughout" in held.message and not np.isfinite(held.ball_release_velocity_m_per_s).any()

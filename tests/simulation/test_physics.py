@@ -112,7 +112,7 @@ def test_energy_change_equals_the_work_of_the_drive(bowler, drive, variant):
     """
     model, shared = conservative(bowler, paper_parameters(variant))
     sim = _simulator(model, drive, variant, shared, clearance_m=3.0, rate_hz=3000.0, max_step_s=2e-5)
-    r = sim.run(shared, {})  # the ball held throughout: its spring stores energy
+    r = sim.run(shared, {"ball_release_time": math.inf})  # the ball held throughout: its spring stores energy
     assert r.success
     energy = mechanics.mechanical_energy(sim, r, shared)
     loads = mechanics.joint_loads(sim, r)

@@ -61,16 +61,16 @@ def model_from_args(args: argparse.Namespace, trials: Sequence[str] = ()):  # no
 def trial_from_args(args: argparse.Namespace, spec: str, model: Any):  # noqa: ANN201
     """The recorded trial ``spec`` names (``reference:N``, ``synthetic:K`` or a file),
     prepared with the parsed recording options."""
-    from anglesim.search.trials import resolve_trial
+    from anglesim.simulation.trials import load_trial
 
-    return resolve_trial(spec, model, **recording_options(args))
+    return load_trial(spec, model=model, **recording_options(args))
 
 
 def trials_from_args(args: argparse.Namespace, specs: Sequence[str], model: Any) -> list:
     """The trials of ``specs`` (:func:`trial_from_args`), each named once."""
-    from anglesim.search.trials import resolve_trials
+    from anglesim.simulation.trials import load_trials
 
-    return resolve_trials(specs, model, **recording_options(args))
+    return load_trials(specs, model=model, **recording_options(args))
 
 
 def missing_extra(error: ModuleNotFoundError) -> str | None:

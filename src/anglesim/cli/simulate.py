@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import json
+import math
 from pathlib import Path
 
 from anglesim.cli.options import (
@@ -14,59 +14,56 @@ from anglesim.cli.options import (
     add_quiet_option,
     add_recording_options,
     model_from_args,
-    recording_options,
+    trial_from_args,
 )
 
 
 def run(args: argparse.Namespace) -> int:
     """Simulate the trial for each variant asked; write and print; return the exit code."""
     from anglesim.model.description import VARIANTS
-    from anglesim.model.parameters import check_shared, load_parameters, paper_parameters
-    from anglesim.simulation.output import write_result
-    from anglesim.simulation.trials import load_trial
+    from anglesim.simulation.run import simulate
 
     model = model_from_args(args, [args.trial])
+    trial = trial_from_args(args, args.trial, model)
     variants = VARIANTS if args.variant == "all" else (args.variant,)
+    values = None if args.release_time is None else {"ball_release_time": args.release_time}
+    interval = None if args.output_rate is None else 1.0 / args.output_rate
     out = Path(args.out)
-    results = {}
-    sims = {}
-    failed = False
+    done = {}
     for variant in variants:
-        shared = paper_parameters(variant) if args.parameters == "paper" else load_parameters(args.parameters)
-        shared = check_shared(model, shared, where=str(args.parameters))
-        trial = load_trial(args.trial, model, variant, shared, output_rate_hz=args.output_rate,
-                           **recording_options(args))
-        sim = trial.simulator(max_step_s=args.max_step)
-        per_trial = dict(trial.per_trial)
-        if args.release_time is not None:
-            per_trial["ball_release_time"] = args.release_time
-        result = sim.run(shared, per_trial)
+        simulation = simulate(model, trial, variant, parameters=args.parameters, values=values,
+                              output_interval_s=interval, max_step_s=args.max_step)
         folder = out / variant if len(variants) > 1 else out
-        paths = write_result(sim, result, folder, extra={"trial": trial.name, "parameters": str(args.parameters)})
-        results[variant], sims[variant] = result, sim
-        failed |= not result.success
+        simulation.write(folder, extra={"parameters": str(args.parameters)})
+        done[variant] = simulation
         if not args.quiet:
-            s = json.loads(paths["summary"].read_text())
-            speed = s["ball_release_speed_m_per_s"]
-            print(f"{variant}: {result.message}; peak vertical force "
-                  f"{s['peak_vertical_grf_body_weights']:.2f} BW at {s['peak_vertical_grf_time_s'] * 1000:.0f} ms; "
-                  f"ball release speed {'-' if speed is None else f'{speed:.1f} m/s'} -> {folder}")
+            speed = simulation.ball_release_speed
+            s = simulation.summary()
+            print(f"{variant}: {simulation.message}; peak vertical force {simulation.peak_vertical_force_bw:.2f} BW "
+                  f"at {s['peak_vertical_grf_time_s'] * 1000:.0f} ms; ball release speed "
+                  f"{'-' if not math.isfinite(speed) else f'{speed:.1f} m/s'} -> {folder}")
     if args.plots:
-        from anglesim import plots
-        from anglesim.simulation.mechanics import joint_loads
+        _plots(done, trial, out, args)
+    return EXIT_OK if all(s.success for s in done.values()) else EXIT_FAILED
 
-        plots.plot_ground_reaction(results, out / "ground_reaction_force.png", title=f"trial {args.trial}")
-        plots.plot_kinematics(results, out / "kinematics.png")
-        for variant, r in results.items():
-            folder = out / variant if len(variants) > 1 else out
-            plots.plot_contact_forces(r, folder / "contact_forces.png")
-            if r.success:
-                loads = joint_loads(sims[variant], r)
-                plots.plot_joint_moments(sims[variant], loads.moment_Nm, r.time_s, folder / "joint_moments.png")
-            plots.animate_stick_figure(sims[variant], r, folder / "stick_figure.gif", every=2)
-        if not args.quiet:
-            print(f"plots -> {out}")
-    return EXIT_FAILED if failed else EXIT_OK
+
+def _plots(done: dict, trial, out: Path, args: argparse.Namespace) -> None:  # noqa: ANN001
+    from anglesim import plots
+    from anglesim.simulation.mechanics import joint_loads
+
+    results = {variant: s.result for variant, s in done.items()}
+    plots.plot_ground_reaction(results, out / "ground_reaction_force.png", recorded=(trial.times_s, trial.grf_N),
+                               title=f"trial {args.trial}")
+    plots.plot_kinematics(results, out / "kinematics.png")
+    for variant, s in done.items():
+        folder = out / variant if len(done) > 1 else out
+        plots.plot_contact_forces(s.result, folder / "contact_forces.png")
+        if s.success:
+            loads = joint_loads(s.simulator, s.result)
+            plots.plot_joint_moments(s.simulator, loads.moment_Nm, s.result.time_s, folder / "joint_moments.png")
+        plots.animate_stick_figure(s.simulator, s.result, folder / "stick_figure.gif", every=2)
+    if not args.quiet:
+        print(f"plots -> {out}")
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -75,8 +72,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                        description="Simulate one trial for a model variant and parameter file; write "
                                    "timeseries.csv and summary.json (one folder per variant with --variant all).")
     p.add_argument("--trial", default="reference:1",
-                   help="a trial of the bundled reference bowler ('reference:1', default), a C3D file, or "
-                        "'synthetic' (a formula-built phase)")
+                   help="a trial: reference:N (the bundled bowler; default reference:1), synthetic:K (the "
+                        "engine's own, with known parameters) or a C3D file")
     add_recording_options(p)
     add_model_options(p, (*VARIANT_CHOICES, "all"))
     p.add_argument("--parameters", default="paper",

@@ -9,8 +9,10 @@ the file).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Mapping
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -33,6 +35,67 @@ class InitialConditions:
     com_velocity_m_per_s: tuple[float, float]
     trunk_orientation_rad: float
     trunk_angular_velocity_rad_per_s: float
+
+
+@dataclass(frozen=True)
+class TrialValues(Mapping[str, float]):
+    """A trial's own four values, which a fit adjusts and a simulation starts from.
+
+    They default to the recorded ones (:attr:`RecordedTrial.values`). The object is also a
+    read-only mapping by these names, which are the names of the per-trial parameters in
+    bounds and parameter files.
+
+    Attributes
+    ----------
+    initial_com_velocity_x, initial_com_velocity_y : float
+        The athlete's mass-centre velocity at the first simulated instant, m/s.
+    initial_trunk_angular_velocity : float
+        The trunk's angular velocity then, rad/s.
+    ball_release_time : float
+        When the hand lets the ball go, s in the drive's time base (``inf``: held
+        throughout).
+    """
+
+    initial_com_velocity_x: float
+    initial_com_velocity_y: float
+    initial_trunk_angular_velocity: float
+    ball_release_time: float
+
+    def __getitem__(self, name: str) -> float:
+        if name not in TRIAL_VALUE_NAMES:
+            raise KeyError(name)
+        return getattr(self, name)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(TRIAL_VALUE_NAMES)
+
+    def __len__(self) -> int:
+        return len(TRIAL_VALUE_NAMES)
+
+    def with_changes(self, changes: Mapping[str, float] | None) -> "TrialValues":
+        """These values with some of them replaced (by name); an unknown name is refused.
+
+        Raises
+        ------
+        KeyError
+            Naming the value that is not one of the four.
+        """
+        changes = dict(changes or {})
+        unknown = sorted(set(changes) - set(TRIAL_VALUE_NAMES))
+        if unknown:
+            raise KeyError(f"unknown per-trial value(s) {', '.join(map(repr, unknown))}: "
+                           f"the values are {', '.join(TRIAL_VALUE_NAMES)}")
+        return replace(self, **{k: float(v) for k, v in changes.items()})
+
+    @classmethod
+    def starting_from(cls, initial: InitialConditions, ball_release_time: float = math.inf) -> "TrialValues":
+        """The values that the initial conditions (and a release time, s) give."""
+        v = initial.com_velocity_m_per_s
+        return cls(float(v[0]), float(v[1]), float(initial.trunk_angular_velocity_rad_per_s),
+                   float(ball_release_time))
+
+
+TRIAL_VALUE_NAMES = tuple(f.name for f in fields(TrialValues))
 
 
 @dataclass(frozen=True)
@@ -84,3 +147,8 @@ class RecordedTrial:
     events: Mapping[str, float] = field(default_factory=dict)
     spline_report: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     metadata: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def values(self) -> TrialValues:
+        """The trial's own four values as recorded: where a simulation and a fit start."""
+        return TrialValues.starting_from(self.initial, self.ball_release_time_s)

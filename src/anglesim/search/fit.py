@@ -23,7 +23,7 @@ from typing import Any, Mapping, Sequence
 
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.parameters import dump_parameters
-from anglesim.model.trial import RecordedTrial
+from anglesim.model.trial import RecordedTrial, TrialValues
 from anglesim.score.score import TrialScore
 from anglesim.search.annealing import AnnealingSettings, anneal
 from anglesim.search.cmaes import cma_es
@@ -43,7 +43,7 @@ class FitResult:
     stage : {"determination", "evaluation"}
     shared : dict
         The shared viscoelastic parameters (fitted, or fixed for an evaluation).
-    per_trial : dict trial -> dict
+    per_trial : dict trial -> TrialValues
         Each trial's own four values.
     scores : list of TrialScore
         Each trial's F1–F4, F and penalties at the best point.
@@ -57,7 +57,7 @@ class FitResult:
     stage: str
     trials: list[str]
     shared: dict[str, float]
-    per_trial: dict[str, dict[str, float]]
+    per_trial: dict[str, TrialValues]
     scores: list[TrialScore]
     objective: float
     search: SearchResult
@@ -66,6 +66,11 @@ class FitResult:
     @property
     def success(self) -> bool:
         return self.search.success
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The shared parameters: what :func:`evaluate` and a simulation take."""
+        return self.shared
 
     @property
     def nfev(self) -> int:
@@ -80,7 +85,7 @@ class FitResult:
             "variant": self.variant, "stage": self.stage, "trials": self.trials, "objective": self.objective,
             "success": self.success, "message": self.search.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
-            "shared": self.shared, "per_trial": self.per_trial, "scores": [s.as_dict() for s in self.scores],
+            "shared": self.shared, "per_trial": {k: dict(v) for k, v in self.per_trial.items()}, "scores": [s.as_dict() for s in self.scores],
             "penalties": self.penalties,
             "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "message": r.message}
                          for r in self.restarts],

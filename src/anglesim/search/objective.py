@@ -59,8 +59,7 @@ class TrialScorer:
     def __init__(self, problem: Problem):
         self.problem = problem
         self.simulators = [
-            Simulator(problem.model, problem.variant, t.drive, t.t_start, t.t_end, t.initial, t.frame_interval_s,
-                      max_step_s=problem.max_step_s)
+            Simulator.for_trial(problem.model, problem.variant, t, max_step_s=problem.max_step_s)
             for t in problem.trials
         ]
         self.groups = {w.name: w.group for w in problem.model.wobbling_masses}

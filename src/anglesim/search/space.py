@@ -23,7 +23,7 @@ import numpy as np
 from anglesim.files import read_toml
 from anglesim.model.description import ModelDescription
 from anglesim.model.parameters import TRIAL_PARAMETERS, ParameterError, shared_parameter_names
-from anglesim.model.trial import RecordedTrial
+from anglesim.model.trial import TRIAL_VALUE_NAMES, RecordedTrial, TrialValues
 
 
 def default_bounds_path() -> Path:
@@ -107,11 +107,11 @@ class ParameterSpace:
         """Named values from a vector of the free ones."""
         return dict(zip(self.names, map(float, self.full(free))))
 
-    def split(self, free: np.ndarray) -> tuple[dict[str, float], list[dict[str, float]]]:
-        """Shared values and one per-trial mapping per trial."""
+    def split(self, free: np.ndarray) -> tuple[dict[str, float], list[TrialValues]]:
+        """Shared values and each trial's own values."""
         named = self.values(free)
         shared = {k: v for k, v in named.items() if ":" not in k}
-        per_trial = [{k.split(":", 1)[1]: v for k, v in named.items() if k.startswith(f"{t}:")} for t in self.trials]
+        per_trial = [TrialValues(**{p: named[f"{t}:{p}"] for p in TRIAL_VALUE_NAMES}) for t in self.trials]
         return shared, per_trial
 
     def check_start(self) -> None:
@@ -121,13 +121,6 @@ class ParameterSpace:
                 raise ParameterError(f"bounds of {n}: lower {lo} {u} is above upper {hi} {u}")
             if not lo <= s <= hi:
                 raise ParameterError(f"bounds of {n} ({lo} to {hi} {u}) exclude its start {s} {u}")
-
-
-def _per_trial_start(trial: RecordedTrial) -> dict[str, float]:
-    v = trial.initial.com_velocity_m_per_s
-    return {"initial_com_velocity_x": float(v[0]), "initial_com_velocity_y": float(v[1]),
-            "initial_trunk_angular_velocity": float(trial.initial.trunk_angular_velocity_rad_per_s),
-            "ball_release_time": float(trial.ball_release_time_s)}
 
 
 def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds: Mapping[str, Any] | None = None,
@@ -181,7 +174,7 @@ def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds
             raise ParameterError(f"{source}: {n}: a log scale needs lower + log_offset > 0")
         offsets.append(offset)
     for t in trials:
-        recorded = _per_trial_start(t)
+        recorded = t.values
         for p, unit in TRIAL_PARAMETERS.items():
             spec = dict(per_trial_kinds.get(p, {}))
             spec.update(overrides.get(p, {}))

@@ -19,7 +19,7 @@ import numpy as np
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.drive import Drive
 from anglesim.model.parameters import ParameterError, check_shared
-from anglesim.model.trial import InitialConditions
+from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
 
@@ -105,6 +105,11 @@ def parameter_arrays(model: ModelDescription, shared: Mapping[str, float]) -> tu
     return contact, wob
 
 
+def _release(values: TrialValues) -> float:
+    """The release time a run uses, s: a model without a ball has none (inf)."""
+    return math.inf if math.isnan(values.ball_release_time) else float(values.ball_release_time)
+
+
 class Simulator:
     """One trial of one model variant, ready to simulate any parameter set.
 
@@ -125,10 +130,15 @@ class Simulator:
         Largest RK4 step, s. The step is ``output_interval_s / k`` for the smallest whole
         ``k`` within it; a parameter set whose dampers need a smaller step gets one
         (tabulated once and kept).
+    defaults : TrialValues, optional
+        The per-trial values a run takes where it gives none: the trial's recorded ones
+        (:meth:`for_trial` passes them). Without them the velocities are those of
+        ``initial`` and a run of a model with a ball must say when it is released.
     """
 
     def __init__(self, model: ModelDescription, variant: str, drive: Drive, t_start: float, t_end: float,
-                 initial: InitialConditions, output_interval_s: float, max_step_s: float = DEFAULT_MAX_STEP_S):
+                 initial: InitialConditions, output_interval_s: float, max_step_s: float = DEFAULT_MAX_STEP_S,
+                 defaults: TrialValues | None = None):
         check_variant(variant)
         if not t_end > t_start:
             raise ValueError(f"the phase must end after it starts ({t_start} to {t_end} s)")
@@ -138,6 +148,7 @@ class Simulator:
         self.variant = variant
         self.drive = drive
         self.initial = initial
+        self.defaults = defaults if defaults is not None else TrialValues.starting_from(initial, math.nan)
         self.t_start = float(t_start)
         self.n_out = int(round((t_end - t_start) / output_interval_s)) + 1
         self.output_interval_s = float(output_interval_s)
@@ -155,6 +166,16 @@ class Simulator:
         self.output_shape = shape(model, variant, drive, self.output_times)
         self.rigid_mass = self.output_shape.rigid_mass
         self._table(self.base_substeps)
+
+    @classmethod
+    def for_trial(cls, model: ModelDescription, variant: str, trial: RecordedTrial,
+                  output_interval_s: float | None = None, max_step_s: float = DEFAULT_MAX_STEP_S) -> "Simulator":
+        """The simulator of a recorded trial: its drive, phase and initial conditions,
+        output at its frames (or every ``output_interval_s``), and its recorded per-trial
+        values (release time included) as the defaults of a run."""
+        return cls(model, variant, trial.drive, trial.t_start, trial.t_end, trial.initial,
+                   trial.frame_interval_s if output_interval_s is None else output_interval_s,
+                   max_step_s=max_step_s, defaults=trial.values)
 
     # -- tabulation -------------------------------------------------------------------
 
@@ -224,6 +245,25 @@ class Simulator:
 
     # -- running ----------------------------------------------------------------------
 
+    def trial_values(self, values: Mapping[str, float] | None = None) -> TrialValues:
+        """The per-trial values of a run: ``values`` (all four, or some by name) over the
+        simulator's defaults.
+
+        Raises
+        ------
+        ParameterError
+            An unknown name, or no release time for a model with a ball (pass
+            ``ball_release_time=math.inf`` to hold it throughout).
+        """
+        try:
+            out = values if isinstance(values, TrialValues) else self.defaults.with_changes(values)
+        except KeyError as exc:
+            raise ParameterError(exc.args[0]) from None
+        if math.isnan(out.ball_release_time) and self.model.implement is not None:
+            raise ParameterError("no ball release time: give ball_release_time (s; math.inf holds the ball "
+                                 "throughout), or build the simulator with Simulator.for_trial")
+        return out
+
     def run(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
             substeps: int | None = None) -> SimulationResult:
         """Simulate one parameter set.
@@ -232,28 +272,23 @@ class Simulator:
         ----------
         shared : mapping
             The shared viscoelastic parameters (``anglesim.model.parameters``).
-        trial : mapping, optional
-            Per-trial values: ``initial_com_velocity_x``, ``initial_com_velocity_y``,
-            ``initial_trunk_angular_velocity``, ``ball_release_time`` (s, drive time).
-            Missing ones take the initial conditions given to the simulator and a
-            release after the phase.
+        trial : TrialValues or mapping, optional
+            The per-trial values (:meth:`trial_values`): ``initial_com_velocity_x``,
+            ``initial_com_velocity_y`` (m/s), ``initial_trunk_angular_velocity`` (rad/s),
+            ``ball_release_time`` (s, drive time). Those left out take the simulator's
+            defaults (a recorded trial's own values).
         substeps : int, optional
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
         """
         shared = check_shared(self.model, shared)
-        trial = dict(trial or {})
-        for key in trial:
-            if key not in ("initial_com_velocity_x", "initial_com_velocity_y", "initial_trunk_angular_velocity",
-                           "ball_release_time"):
-                raise ParameterError(f"unknown per-trial parameter {key!r}")
+        values = self.trial_values(trial)
         k = substeps or self.substeps_for(shared)
         table, _ = self._table(k)
         h = self.output_interval_s / k
-        vc = self.initial.com_velocity_m_per_s
-        vc = (trial.get("initial_com_velocity_x", vc[0]), trial.get("initial_com_velocity_y", vc[1]))
-        y0 = self.initial_state(vc, trial.get("initial_trunk_angular_velocity"))
-        release = float(trial.get("ball_release_time", math.inf))
+        y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
+                                values.initial_trunk_angular_velocity)
+        release = _release(values)
         contact, wob = parameter_arrays(self.model, shared)
         nc, nw = contact.shape[0], wob.shape[0]
         out_y = np.empty((self.n_out, y0.size))
@@ -270,27 +305,34 @@ class Simulator:
         return self._result(out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts, status, written, k, release,
                             contact[:, engine.L0])
 
-    def run_many(self, shared_sets: Sequence[Mapping[str, float]], trials: Sequence[Mapping[str, float]]) -> dict:
-        """Simulate many parameter sets in parallel (numba threads), for throughput.
+    def run_many(self, shared_sets: Sequence[Mapping[str, float]],
+                 trials: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
+        """Simulate many parameter sets in parallel (numba threads); one result each.
 
-        All sets run at the step the stiffest of them needs. Returns the raw arrays
-        (``state``, ``state_rate``, ``forces``, ``status``) with the parameter set as the
-        leading axis; :meth:`result_from_arrays` turns one of them into a result.
+        ``trials`` holds each set's per-trial values (as :meth:`run`'s ``trial``). All
+        sets run at the step the stiffest of them needs.
         """
+        arrays = self.run_many_arrays(shared_sets, trials)
+        return [self.result_from_arrays(arrays, i) for i in range(len(shared_sets))]
+
+    def run_many_arrays(self, shared_sets: Sequence[Mapping[str, float]],
+                        trials: Sequence[Mapping[str, float] | None]) -> dict:
+        """:meth:`run_many` as raw arrays, for throughput: ``state``, ``state_rate``,
+        ``forces``, ``status``... with the parameter set as the leading axis;
+        :meth:`result_from_arrays` turns one of them into a result."""
         if len(shared_sets) != len(trials):
             raise ValueError("one per-trial mapping is needed for each parameter set")
         checked = [check_shared(self.model, s) for s in shared_sets]
+        values = [self.trial_values(t) for t in trials]
         k = max(self.substeps_for(s) for s in checked)
         table, _ = self._table(k)
         h = self.output_interval_s / k
         arrays = [parameter_arrays(self.model, s) for s in checked]
         contact = np.ascontiguousarray(np.stack([a[0] for a in arrays]))
         wob = np.ascontiguousarray(np.stack([a[1] for a in arrays]))
-        vc0 = self.initial.com_velocity_m_per_s
-        y0s = np.stack([self.initial_state((t.get("initial_com_velocity_x", vc0[0]),
-                                            t.get("initial_com_velocity_y", vc0[1])),
-                                           t.get("initial_trunk_angular_velocity")) for t in trials])
-        release = np.array([float(t.get("ball_release_time", math.inf)) - self.t_start for t in trials])
+        y0s = np.stack([self.initial_state((v.initial_com_velocity_x, v.initial_com_velocity_y),
+                                           v.initial_trunk_angular_velocity) for v in values])
+        release = np.array([_release(v) for v in values]) - self.t_start
         n_sets, ny = y0s.shape
         nc, nw = contact.shape[1], wob.shape[1]
         out = {

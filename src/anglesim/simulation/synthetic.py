@@ -22,7 +22,7 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.drive import FunctionDrive, Triple
 from anglesim.simulation.kinematics import shape
 from anglesim.simulation.simulate import SimulationResult, Simulator
-from anglesim.model.trial import InitialConditions, RecordedTrial
+from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues
 
 PHASE_S = 0.15
 RELEASE_S = 0.11
@@ -136,6 +136,17 @@ def synthetic_initial_conditions(model: ModelDescription, variant: str, drive: F
     return InitialConditions((float(com[0]), float(com[1])), (4.5, -1.0), th, -5.0)
 
 
+def synthetic_simulator(model: ModelDescription, variant: str, shared: dict[str, float],
+                        output_interval_s: float = 1.0 / 300.0) -> Simulator:
+    """The synthetic phase ready to simulate: the front foot lands 4 mm after the start
+    (for the natural lengths of ``shared``), the ball leaves the hand at ``RELEASE_S``."""
+    drive = synthetic_drive(model)
+    natural = {c.name: shared[f"{c.name}.natural_length"] for c in model.contact_points}
+    ic = synthetic_initial_conditions(model, variant, drive, natural)
+    return Simulator(model, variant, drive, 0.0, PHASE_S, ic, output_interval_s,
+                     defaults=TrialValues.starting_from(ic, RELEASE_S))
+
+
 def recorded_from_simulation(sim: Simulator, result: SimulationResult, name: str, seed: int = 0,
                              force_noise_N: float = 15.0, angle_noise_rad: float = math.radians(0.2),
                              velocity_noise_m_per_s: float = 0.02) -> RecordedTrial:
@@ -188,8 +199,6 @@ def synthetic_recording(model: ModelDescription, index: int, variant: str = "TM"
     arm speed, approach velocity, release time) and recording-like noise seeded by the
     index. Its true parameters are known, which makes it the test bed of fits.
     """
-    from anglesim.simulation.simulate import Simulator
-
     if index < 1:
         raise ValueError(f"synthetic trials are numbered from 1, not {index}")
     rng = np.random.default_rng(1000 + index)

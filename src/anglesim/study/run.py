@@ -17,8 +17,8 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.athlete import select_model
 from anglesim.search.fit import FitResult, determine, evaluate
-from anglesim.search.trials import resolve_trials
 from anglesim.simulation.simulate import SimulationResult, Simulator
+from anglesim.simulation.trials import load_trials
 from anglesim.study.config import StudyConfig
 
 
@@ -60,7 +60,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     model = study_model(config)
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
-    trials = {t.name: t for t in resolve_trials(specs, model, measurement_file=config.measurements)}
+    trials = {t.name: t for t in load_trials(specs, model=model, measurement_file=config.measurements)}
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
     ev_trial = trials[names[-1]]
@@ -87,7 +87,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
         for fit in (det, ev):
             for name, values in fit.per_trial.items():
                 t = trials[name]
-                sim = Simulator(model, variant, t.drive, t.t_start, t.t_end, t.initial, t.frame_interval_s)
+                sim = Simulator.for_trial(model, variant, t)
                 outcome.simulators[name] = sim
                 outcome.simulations[name] = sim.run(fit.shared, values)
         variants[variant] = outcome
