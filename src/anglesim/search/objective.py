@@ -59,8 +59,7 @@ class TrialScorer:
     def __init__(self, problem: Problem):
         self.problem = problem
         self.simulators = [
-            Simulator(problem.model, problem.variant, t.drive, t.t_start, t.t_end, t.initial, t.frame_interval_s,
-                      max_step_s=problem.max_step_s)
+            Simulator.for_trial(problem.model, problem.variant, t, max_step_s=problem.max_step_s)
             for t in problem.trials
         ]
         self.groups = {w.name: w.group for w in problem.model.wobbling_masses}
@@ -213,8 +212,8 @@ def make_evaluator(problem: Problem, workers: int | None = None, scheduler: str 
         try:
             from distributed import Client
         except ImportError as exc:  # pragma: no cover - depends on the installation
-            raise RuntimeError("a Dask scheduler was given but dask.distributed is not installed: "
-                               "pip install 'anglesim[cluster]'") from exc
+            raise ModuleNotFoundError("a Dask scheduler was given but dask.distributed is not installed: "
+                                      "pip install 'anglesim[cluster]'", name="distributed") from exc
         return DaskEvaluator(problem, Client(scheduler), owns_client=True)
     if workers and workers > 1:
         return PoolEvaluator(problem, workers)

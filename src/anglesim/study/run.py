@@ -13,11 +13,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from anglesim.model.description import ModelDescription, load_model
+from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
+from anglesim.recording.athlete import select_model
 from anglesim.search.fit import FitResult, determine, evaluate
-from anglesim.search.trials import resolve_trials
 from anglesim.simulation.simulate import SimulationResult, Simulator
+from anglesim.simulation.trials import load_trials
 from anglesim.study.config import StudyConfig
 
 
@@ -46,16 +47,8 @@ class StudyOutcome:
 
 
 def study_model(config: StudyConfig) -> ModelDescription:
-    """A given description, else the athlete's from the measurements (recordings), else
-    the bundled bowler (synthetic trials)."""
-    if config.model:
-        return load_model(config.model)
-    specs = list(config.determination) + [config.evaluation]
-    if not config.measurements or all(s.startswith("synthetic:") for s in specs):
-        return load_model()  # the bundled description is the bundled athlete's
-    from anglesim.recording.athlete import athlete_model
-
-    return athlete_model(config.measurements)
+    """The model of the study (:func:`anglesim.recording.athlete.select_model`)."""
+    return select_model(config.model, config.measurements, [*config.determination, config.evaluation])
 
 
 def refuse_partial_scores(trials, allowed: bool) -> None:
@@ -86,7 +79,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     model = study_model(config)
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
-    trials = {t.name: t for t in resolve_trials(specs, model, config.measurements)}
+    trials = {t.name: t for t in load_trials(specs, model=model, measurement_file=config.measurements)}
     refuse_partial_scores(trials.values(), config.allow_partial_score)
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
@@ -114,7 +107,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
         for fit in (det, ev):
             for name, values in fit.per_trial.items():
                 t = trials[name]
-                sim = Simulator(model, variant, t.drive, t.t_start, t.t_end, t.initial, t.frame_interval_s)
+                sim = Simulator.for_trial(model, variant, t)
                 outcome.simulators[name] = sim
                 outcome.simulations[name] = sim.run(fit.shared, values)
         variants[variant] = outcome
