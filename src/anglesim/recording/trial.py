@@ -605,12 +605,14 @@ def prepare_trial(
         ball_velocity_plane = _in_plane(lab, plane)
         ball_from = f"the {ball_name} marker over {phase_after_release_frames} frames"
     elif options.ball_speed is not None and model.implement is not None:
+        # The ball leaves along the hand's path: the direction of the hand end's velocity
+        # at the release frame (central difference), the size given.
         hand_end = layout.segments[model.implement.segment][1]
-        lab = ball_release_velocity(points[hand_end], times, t_release, phase_after_release_frames,
-                                    source=source, series=hand_end)
+        k = phase.release
+        lab = (np.asarray(points[hand_end][k + 1]) - np.asarray(points[hand_end][k - 1])) / (times[k + 1] - times[k - 1])
         along = _in_plane(lab, plane)
         ball_velocity_plane = float(options.ball_speed) * along / np.linalg.norm(along)
-        ball_from = f"the given speed along {hand_end}'s velocity over {phase_after_release_frames} frames"
+        ball_from = f"the given speed along {hand_end}'s velocity at the release frame"
     else:
         ball_velocity_plane = np.full(2, np.nan)
         ball_from = "none (no ball marker and no velocity given)"
