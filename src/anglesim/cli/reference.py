@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 
 from anglesim.cli.options import EXIT_OK, add_quiet_option
-from anglesim.reference import DEFAULT_SEED, DEFAULT_TRIALS
+from anglesim.reference.defaults import DEFAULT_SEED, DEFAULT_TRIALS
 
 
 def run_build(args: argparse.Namespace) -> int:

@@ -6,11 +6,9 @@ The command is ``anglesim reference build`` (:mod:`anglesim.cli.reference`).
 
 from __future__ import annotations
 
-__all__ = ["DEFAULT_SEED", "DEFAULT_TRIALS", "build_reference"]
+from .defaults import DEFAULT_SEED, DEFAULT_TRIALS
 
-#: The seed and the number of trials of the bundled build (kept here, free of heavy imports).
-DEFAULT_SEED = 20190101
-DEFAULT_TRIALS = 6
+__all__ = ["DEFAULT_SEED", "DEFAULT_TRIALS", "build_reference"]
 
 
 def build_reference(out_dir, seed=None, n_trials=None, draws=None):  # noqa: ANN001, ANN201

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import DEFAULT_SEED, DEFAULT_TRIALS
+from .defaults import DEFAULT_SEED, DEFAULT_TRIALS
 from .athlete import load_athlete
 from .metrics import trial_metrics
 from .recording import PLATE_CENTRE_M, write_trial

@@ -112,6 +112,16 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
     dy[5] = (tau - row[1] * w - row[2]) / row[0]
 
 
+def derivatives(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass,
+                ball_mass, s7, d8, g, dy, forces) -> None:
+    """The state's derivatives at one instant (the kernel's own right-hand side), into
+    ``dy``; ``forces`` gets each contact's force, each wobbling force on its mass and the
+    force on the ball (N, global). ``row`` is one row of the shape table; for checks and
+    for the accelerations of a given state (:mod:`anglesim.simulation.dynamics`)."""
+    _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
+         s7, d8, g, dy, forces)
+
+
 @njit(cache=True)
 def _interpolate_row(table, s, out):
     """The shape at fractional row ``s``: degree-5 Lagrange interpolation on 6 rows.

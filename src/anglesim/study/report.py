@@ -7,6 +7,7 @@ import base64
 import csv
 import html
 import io
+import json
 import math
 from pathlib import Path
 
@@ -15,7 +16,7 @@ import numpy as np
 from anglesim import plots
 from anglesim.model.parameters import parameter_unit, shared_parameter_names
 from anglesim.files import atomic_write_text
-from anglesim.study.run import StudyOutcome, write_json
+from anglesim.study.run import StudyOutcome
 
 COMPONENTS = ("F1", "F2", "F3", "F4", "F")
 UNITS = {"F1": "%", "F2": "%", "F3": "°", "F4": "%", "F": "%"}
@@ -222,6 +223,31 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def outcome_json(outcome: StudyOutcome) -> dict:
+    """Everything of a study as JSON-ready data (without the time histories)."""
+    return {
+        "study": outcome.config.name,
+        "budget": outcome.config.budget.name,
+        "optimiser": outcome.config.optimiser,
+        "seed": outcome.config.seed,
+        "restarts": outcome.config.restarts,
+        "model": outcome.model.name,
+        "athlete_mass_kg": outcome.model.athlete_mass_kg,
+        "trials": {"determination": list(outcome.trials)[:-1], "evaluation": list(outcome.trials)[-1]},
+        "table1": table1_rows(outcome),
+        "table2": table2_rows(outcome),
+        "variants": {v: {"determination": o.determination.as_dict(), "evaluation": o.evaluation.as_dict()}
+                     for v, o in outcome.variants.items()},
+        "elapsed_s": outcome.elapsed_s,
+    }
+
+
+def write_json(outcome: StudyOutcome, path: Path) -> Path:
+    """``results.json``: :func:`outcome_json`, written whole or not at all."""
+    atomic_write_text(path, json.dumps(outcome_json(outcome), indent=2, default=float) + "\n")
+    return path
 
 
 def write_report(outcome: StudyOutcome, out: str | Path) -> dict[str, Path]:

@@ -7,7 +7,6 @@ with nothing lost and ends where an uninterrupted one would.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -112,31 +111,3 @@ def _stopped(fit: FitResult, stage: str, variant: str) -> None:
     statuses = [r.status for r in (fit.restarts or [fit.search])]
     if any(s in ("interrupted", "paused") for s in statuses):
         raise StudyInterrupted(f"{variant} {stage} stopped ({fit.search.message}); run again with --resume")
-
-
-def outcome_json(outcome: StudyOutcome) -> dict:
-    """Everything of a study as JSON-ready data (without the time histories)."""
-    from anglesim.study.report import table1_rows, table2_rows
-
-    return {
-        "study": outcome.config.name,
-        "budget": outcome.config.budget.name,
-        "optimiser": outcome.config.optimiser,
-        "seed": outcome.config.seed,
-        "restarts": outcome.config.restarts,
-        "model": outcome.model.name,
-        "athlete_mass_kg": outcome.model.athlete_mass_kg,
-        "trials": {"determination": list(outcome.trials)[:-1], "evaluation": list(outcome.trials)[-1]},
-        "table1": table1_rows(outcome),
-        "table2": table2_rows(outcome),
-        "variants": {v: {"determination": o.determination.as_dict(), "evaluation": o.evaluation.as_dict()}
-                     for v, o in outcome.variants.items()},
-        "elapsed_s": outcome.elapsed_s,
-    }
-
-
-def write_json(outcome: StudyOutcome, path: Path) -> Path:
-    from anglesim.files import atomic_write_text
-
-    atomic_write_text(path, json.dumps(outcome_json(outcome), indent=2, default=float) + "\n")
-    return path
