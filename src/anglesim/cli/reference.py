@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 
 from anglesim.cli.options import EXIT_OK, add_quiet_option
-from anglesim.reference import DEFAULT_SEED, DEFAULT_TRIALS
+from anglesim.reference.defaults import DEFAULT_SEED, DEFAULT_TRIALS
 
 
 def run_build(args: argparse.Namespace) -> int:
@@ -37,8 +37,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b.add_argument("--out", required=True, help="output directory")
     b.add_argument("--trials", type=int, default=DEFAULT_TRIALS, help=f"number of trials ({DEFAULT_TRIALS})")
     b.add_argument("--separation-scale", type=float, default=None, metavar="K",
-                   help="rebuild the bundled deliveries with the pelvis and shoulder rotations that "
-                        "separate the projected hip and shoulder centres scaled by K (0, 0.5, 1, 1.5)")
+                   help="rebuild the bundled deliveries with the hip and shoulder widths, and so the "
+                        "projected hip and shoulder separations, scaled by K (e.g. 0, 0.5, 1, 1.5)")
     add_quiet_option(b)
     b.set_defaults(func=run_build)
     return ref

@@ -6,11 +6,9 @@ The command is ``anglesim reference build`` (:mod:`anglesim.cli.reference`).
 
 from __future__ import annotations
 
-__all__ = ["DEFAULT_SEED", "DEFAULT_TRIALS", "build_family_member", "build_reference"]
+from .defaults import DEFAULT_SEED, DEFAULT_TRIALS
 
-#: The seed and the number of trials of the bundled build (kept here, free of heavy imports).
-DEFAULT_SEED = 20190101
-DEFAULT_TRIALS = 6
+__all__ = ["DEFAULT_SEED", "DEFAULT_TRIALS", "build_family_member", "build_reference"]
 
 
 def build_reference(out_dir, seed=None, n_trials=None, draws=None, separation_scale=1.0):  # noqa: ANN001, ANN201
@@ -23,7 +21,7 @@ def build_reference(out_dir, seed=None, n_trials=None, draws=None, separation_sc
 
 
 def build_family_member(out_dir, separation_scale, reference_dir=None):  # noqa: ANN001, ANN201
-    """The bundled deliveries with the separating rotations scaled by K, written to ``out_dir``
+    """The bundled deliveries with the hip and shoulder widths scaled by K, written to ``out_dir``
     (see :func:`anglesim.reference.build.build_family_member`)."""
     from .build import build_family_member as _member
 

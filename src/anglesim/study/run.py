@@ -7,7 +7,6 @@ with nothing lost and ends where an uninterrupted one would.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,8 +16,8 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.athlete import select_model
 from anglesim.search.fit import FitResult, determine, evaluate
-from anglesim.search.trials import resolve_trials
 from anglesim.simulation.simulate import SimulationResult, Simulator
+from anglesim.simulation.trials import load_trials
 from anglesim.study.config import StudyConfig
 
 
@@ -51,6 +50,25 @@ def study_model(config: StudyConfig) -> ModelDescription:
     return select_model(config.model, config.measurements, [*config.determination, config.evaluation])
 
 
+def refuse_partial_scores(trials, allowed: bool) -> None:
+    """Refuse to compare variants on fewer score components than the paper's four, unless allowed.
+
+    Raises
+    ------
+    ValueError
+        Naming each trial and the components it lacks (F1 without force plates, F4
+        without a ball release velocity), and the setting that allows it.
+    """
+    from anglesim.score.score import omitted_components
+
+    lacking = {t.name: omitted_components(t) for t in trials}
+    lacking = {name: c for name, c in lacking.items() if c}
+    if lacking and not allowed:
+        listed = "; ".join(f"{name} has no {', '.join(c)}" for name, c in lacking.items())
+        raise ValueError(f"the variants would be compared on fewer score components than the paper's F1-F4 "
+                         f"({listed}); set allow_partial_score = true in [study] to compare them anyway")
+
+
 def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, progress: bool = False,
               say: Callable[[str], None] = lambda s: None, workers: int | None = None,
               scheduler: str | None = None) -> StudyOutcome:
@@ -60,7 +78,8 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     model = study_model(config)
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
-    trials = {t.name: t for t in resolve_trials(specs, model, measurement_file=config.measurements)}
+    trials = {t.name: t for t in load_trials(specs, model=model, measurement_file=config.measurements)}
+    refuse_partial_scores(trials.values(), config.allow_partial_score)
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
     ev_trial = trials[names[-1]]
@@ -87,7 +106,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
         for fit in (det, ev):
             for name, values in fit.per_trial.items():
                 t = trials[name]
-                sim = Simulator(model, variant, t.drive, t.t_start, t.t_end, t.initial, t.frame_interval_s)
+                sim = Simulator.for_trial(model, variant, t)
                 outcome.simulators[name] = sim
                 outcome.simulations[name] = sim.run(fit.shared, values)
         variants[variant] = outcome
@@ -112,31 +131,3 @@ def _stopped(fit: FitResult, stage: str, variant: str) -> None:
     statuses = [r.status for r in (fit.restarts or [fit.search])]
     if any(s in ("interrupted", "paused") for s in statuses):
         raise StudyInterrupted(f"{variant} {stage} stopped ({fit.search.message}); run again with --resume")
-
-
-def outcome_json(outcome: StudyOutcome) -> dict:
-    """Everything of a study as JSON-ready data (without the time histories)."""
-    from anglesim.study.report import table1_rows, table2_rows
-
-    return {
-        "study": outcome.config.name,
-        "budget": outcome.config.budget.name,
-        "optimiser": outcome.config.optimiser,
-        "seed": outcome.config.seed,
-        "restarts": outcome.config.restarts,
-        "model": outcome.model.name,
-        "athlete_mass_kg": outcome.model.athlete_mass_kg,
-        "trials": {"determination": list(outcome.trials)[:-1], "evaluation": list(outcome.trials)[-1]},
-        "table1": table1_rows(outcome),
-        "table2": table2_rows(outcome),
-        "variants": {v: {"determination": o.determination.as_dict(), "evaluation": o.evaluation.as_dict()}
-                     for v, o in outcome.variants.items()},
-        "elapsed_s": outcome.elapsed_s,
-    }
-
-
-def write_json(outcome: StudyOutcome, path: Path) -> Path:
-    from anglesim.files import atomic_write_text
-
-    atomic_write_text(path, json.dumps(outcome_json(outcome), indent=2, default=float) + "\n")
-    return path
