@@ -114,7 +114,7 @@ def test_left_and_right_crossing_the_plate_foot_are_refused(tmp_path, capsys):
     swapped.write_text(text.replace("left_", "LEFT_").replace("right_", "left_").replace("LEFT_", "right_"))
     code, out = _inspect(capsys, REFERENCE, "--mapping", swapped)
     assert code == 2
-    assert "bowl_01.c3d: series 'left foot' is" in out and "the sides cross the plate foot at frame 8" in out
+    assert f"{REFERENCE.name}: series 'left foot' is" in out and "the sides cross the plate foot at frame 8" in out
 
 
 def test_frames_stored_fewer_than_declared_are_refused(tmp_path, capsys):
@@ -123,16 +123,22 @@ def test_frames_stored_fewer_than_declared_are_refused(tmp_path, capsys):
     truncated.write_bytes(data[: int(0.8 * len(data))])
     code, text = _inspect(capsys, truncated)
     assert code == 2
-    assert "truncated.c3d: series 'POINT:FRAMES' is 66 in the header but the file stores only 52 frames at frames 52-65" in text
-
     reference = reference_recording(1)
-    points = {n: np.array(reference.points[n]) for n in reference.points.names}
+    n = len(reference.points.time_s)  # the frames of the bundled file (it changes with the set)
+    found = re.search(r"truncated.c3d: series 'POINT:FRAMES' is (\d+) in the header but the file stores only "
+                      r"(\d+) frames at frames (\d+)-(\d+)", text)
+    assert found, text
+    header, stored, first, last = (int(g) for g in found.groups())
+    assert header == n and 0 < stored < n and first == stored and last == n - 1
+
+    points = {k: np.array(reference.points[k]) for k in reference.points.names}
     trc = write_trc(tmp_path / "short.trc", reference.points.time_s, points, rate_hz=300.0, num_frames=80)
-    with pytest.raises(RecordingError, match=r"short.trc: series 'NumFrames' declares 80 frames but the file stores 66 "
-                                             r"at frames 66-79"):
+    with pytest.raises(RecordingError, match=rf"short.trc: series 'NumFrames' declares 80 frames but the file stores {n} "
+                                             rf"at frames {n}-79"):
         prepare_trial(trc, options=RecordingOptions(vertical_axis="z"))
     mot = write_mot(tmp_path / "short.mot", reference.plates, rows=400)
-    with pytest.raises(RecordingError, match=r"short.mot: series 'nRows' declares 400 rows but the file stores 264"):
+    rows = len(reference.plates[0].time_s)
+    with pytest.raises(RecordingError, match=rf"short.mot: series 'nRows' declares 400 rows but the file stores {rows}"):
         prepare_trial(trc.with_name("bowl.trc") if False else write_trc(tmp_path / "ok.trc", reference.points.time_s,
                                                                          points, rate_hz=300.0),
                       options=RecordingOptions(vertical_axis="z", forces=str(mot)))
@@ -158,5 +164,5 @@ def test_units_that_make_the_body_too_short_or_too_tall_are_refused(tmp_path):
                                              r"1-2.5 m"):
         prepare_trial(trc, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
     tall, mot = _trc_and_mot(tmp_path, units="m", scale=1.5)  # a body one and a half times too tall
-    with pytest.raises(RecordingError, match=r"series 'length units' make the body 2.89 m tall"):
+    with pytest.raises(RecordingError, match=r"series 'length units' make the body 2.8\d m tall"):
         prepare_trial(tall, options=RecordingOptions(forces=str(mot), vertical_axis="z"))

@@ -37,7 +37,8 @@ def lab_files(tmp_path_factory):
     # the hand-length rule dates 12 ms late.
     from anglesim.recording.trial import trial_path
 
-    release = float(np.load(trial_path("reference:1").with_name("bowl_01_truth.npz"))["release_time"])
+    first = trial_path("reference:1")
+    release = float(np.load(first.with_name(f"{first.stem}_truth.npz"))["release_time"])
     events = write_events(folder / "events.csv", {"front_foot_contact": full.t_start, "ball_release": release})
     return trc, events, full, release
 
