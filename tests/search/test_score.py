@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from anglesim.model.compiled import PenaltyLimits
 from anglesim.model.trial import InitialConditions, RecordedTrial
 from anglesim.score.score import DIVERGED_SCORE, PENALTY_BASE, score_trial
 from anglesim.simulation.simulate import SimulationResult
 
 T = np.array([0.0, 0.01, 0.02, 0.03])
-GROUPS = {"shank_w": "shank", "trunk_w": "trunk"}
+LIMITS = PenaltyLimits(0.06, 0.09, {"shank_w": ("shank", 0.045), "trunk_w": ("trunk", 0.10)})
 
 
 def _result(**changes) -> SimulationResult:
@@ -47,7 +48,7 @@ RECORDED = RecordedTrial(
 
 
 def test_score_is_a_hand_computation_of_eq_7():
-    s = score_trial(_result(), RECORDED, GROUPS)
+    s = score_trial(_result(), RECORDED, LIMITS)
     # F1: horizontal differences 0, 100, -100, 0 -> RMS sqrt(5000); vertical 100, -200, 200, -400
     # -> RMS sqrt(250000/4 ... ) = sqrt((1e4 + 4e4 + 4e4 + 16e4) / 4) = 250
     f1 = 0.5 * (math.sqrt(5000.0) + 250.0) / 4800.0 * 100.0
@@ -80,7 +81,7 @@ def test_mass_centre_velocity_between_samples_uses_its_acceleration():
                                   "trunk_w": np.zeros((4, 2))}}, "wobbling_shank"),
 ])
 def test_each_penalty_fires_by_name(change, name):
-    s = score_trial(_result(**change), RECORDED, GROUPS)
+    s = score_trial(_result(**change), RECORDED, LIMITS)
     assert name in s.penalties
     assert s.penalties[name] >= PENALTY_BASE
     assert s.score == pytest.approx(s.F + sum(s.penalties.values()))
@@ -89,11 +90,11 @@ def test_each_penalty_fires_by_name(change, name):
 def test_penalty_grows_with_the_excess():
     near = {"heel": np.array([[0, 0], [0, -0.03], [0, -0.061], [0, -0.02]], float)}
     far = {"heel": np.array([[0, 0], [0, -0.03], [0, -0.080], [0, -0.02]], float)}
-    a = score_trial(_result(contact_displacement_m=near), RECORDED, GROUPS).penalties["foot_vertical_displacement"]
-    b = score_trial(_result(contact_displacement_m=far), RECORDED, GROUPS).penalties["foot_vertical_displacement"]
+    a = score_trial(_result(contact_displacement_m=near), RECORDED, LIMITS).penalties["foot_vertical_displacement"]
+    b = score_trial(_result(contact_displacement_m=far), RECORDED, LIMITS).penalties["foot_vertical_displacement"]
     assert b - a == pytest.approx(19.0)  # one point per millimetre
 
 
 def test_a_diverged_simulation_is_a_penalised_score():
-    s = score_trial(_result(success=False, status=1, message="diverged"), RECORDED, GROUPS)
+    s = score_trial(_result(success=False, status=1, message="diverged"), RECORDED, LIMITS)
     assert s.score == DIVERGED_SCORE and "diverged" in s.penalties

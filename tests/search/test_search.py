@@ -124,7 +124,7 @@ def test_a_diverging_simulation_is_a_penalised_score_not_a_crash(bowler, truth, 
                     recorded.frame_interval_s)
     diverged = sim.run(truth, true_trial, substeps=1)  # a 3.3 ms step: the ball's damper explodes
     assert not diverged.success
-    score = score_trial(diverged, recorded, {w.name: w.group for w in bowler.wobbling_masses})
+    score = score_trial(diverged, recorded, sim.compiled.penalty_limits)
     assert score.score == DIVERGED_SCORE and "diverged" in score.penalties
     # and a parameter set the engine refuses (not finite) scores the same, with the reason
     space = build_space(bowler, [recorded], shared_fixed=fixed)

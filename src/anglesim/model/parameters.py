@@ -12,6 +12,10 @@ Shared parameters (one set for all trials of an athlete, paper Table 2):
 Per-trial parameters: ``initial_com_velocity_x``, ``initial_com_velocity_y`` (m/s),
 ``initial_trunk_angular_velocity`` (rad/s), ``ball_release_time`` (s).
 
+The kinds, their units and symbols are stated once here (:data:`CONTACT_KINDS`,
+:data:`WOBBLING_KINDS`, :data:`TRIAL_KINDS`); :func:`parameter_schema` gives a model's
+shared parameters with their columns in the engine's arrays.
+
 The paper prints d2 in N s/m; Eq. 1 (``d2 * ydot * |y|``) makes it N s/m², which is what
 the values of its Table 2 are, read as coefficients of that equation.
 A parameter file is TOML with one table per point or group::
@@ -22,31 +26,160 @@ A parameter file is TOML with one table per point or group::
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Mapping
 
+import numpy as np
+
 from anglesim.files import read_toml
 from anglesim.model.description import ModelDescription
-
-CONTACT_PARAMETERS = {
-    "vertical_stiffness": "N/m",
-    "vertical_damping": "N s/m^2",
-    "horizontal_stiffness": "1/m",
-    "horizontal_damping": "s/m",
-}
-NATURAL_LENGTH = ("natural_length", "m")
-WOBBLING_PARAMETERS = {"wobbling_stiffness": "N/m^3", "wobbling_damping": "N s/m"}
-TRIAL_PARAMETERS = {
-    "initial_com_velocity_x": "m/s",
-    "initial_com_velocity_y": "m/s",
-    "initial_trunk_angular_velocity": "rad/s",
-    "ball_release_time": "s",
-}
+from anglesim.model.trial import TRIAL_VALUE_NAMES
 
 
 class ParameterError(ValueError):
     """A parameter set that does not fit the model; the message names the parameter."""
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A kind of parameter: its name, SI unit and the paper's symbol."""
+
+    name: str
+    unit: str
+    symbol: str
+
+
+#: Per contact point, in the columns of the engine's contact array (paper Eq. 1-2; the
+#: natural length is the vertical spring's). d2 is N s/m^2: Eq. 1 is ``d2 * ydot * |y|``.
+CONTACT_KINDS = (
+    Kind("vertical_stiffness", "N/m", "s1"),
+    Kind("vertical_damping", "N s/m^2", "d2"),
+    Kind("horizontal_stiffness", "1/m", "s3"),
+    Kind("horizontal_damping", "s/m", "d4"),
+    Kind("natural_length", "m", "l0"),
+)
+NATURAL_LENGTH = CONTACT_KINDS[-1]
+#: The columns of the engine's contact array.
+S1, D2, S3, D4, L0 = range(len(CONTACT_KINDS))
+#: Per wobbling group, in the columns of the engine's wobbling array (paper Eq. 5).
+WOBBLING_KINDS = (Kind("wobbling_stiffness", "N/m^3", "s5"), Kind("wobbling_damping", "N s/m", "d6"))
+#: The columns of the engine's wobbling array.
+S5, D6 = range(len(WOBBLING_KINDS))
+#: A trial's own values (:class:`~anglesim.model.trial.TrialValues`).
+TRIAL_KINDS = tuple(Kind(n, u, "") for n, u in zip(TRIAL_VALUE_NAMES, ("m/s", "m/s", "rad/s", "s")))
+
+#: Kind -> SI unit, for every kind of parameter and per-trial value.
+UNITS = {k.name: k.unit for k in (*CONTACT_KINDS, *WOBBLING_KINDS, *TRIAL_KINDS)}
+#: The per-trial values and their units (the names of :class:`~anglesim.model.trial.TrialValues`).
+TRIAL_PARAMETERS = {k.name: k.unit for k in TRIAL_KINDS}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One shared parameter: ``<owner>.<kind>``, in row ``row`` and column ``column`` of
+    the engine's contact or wobbling array."""
+
+    name: str
+    owner: str
+    kind: Kind
+    array: str  # "contact" or "wobbling"
+    row: int
+    column: int
+
+    @property
+    def unit(self) -> str:
+        return self.kind.unit
+
+
+@dataclass(frozen=True)
+class ParameterSchema:
+    """The shared parameters of a model in the paper's order, and the per-trial values.
+
+    The paper's order: the four foot coefficients of each contact point, then the two
+    of each wobbling group, then each point's natural length (21 for the bundled bowler).
+    """
+
+    model: str
+    shared: tuple[Parameter, ...]
+    trial: tuple[Kind, ...]
+    n_contacts: int
+    n_wobbling_groups: int
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.shared)
+
+    def __getitem__(self, name: str) -> Parameter:
+        for p in self.shared:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+    def unit(self, name: str) -> str:
+        """The SI unit of a shared parameter or a per-trial value (``<trial>:<value>`` too).
+
+        Raises
+        ------
+        KeyError
+            For a name that is neither.
+        """
+        key = name.split(":", 1)[-1]
+        for kind in self.trial:
+            if kind.name == key:
+                return kind.unit
+        return self[name].unit
+
+    def check(self, values: Mapping[str, float], where: str = "parameters") -> dict[str, float]:
+        """Refuse a shared set with a missing, unknown, non-finite or (but for a natural
+        length) negative value; return a plain dict of the shared ones.
+
+        Raises
+        ------
+        ParameterError
+            Naming ``where`` and the parameter.
+        """
+        expected = self.names
+        unknown = sorted(set(values) - set(expected) - set(TRIAL_PARAMETERS))
+        if unknown:
+            raise ParameterError(f"{where}: unknown parameter(s) {', '.join(unknown)} for model {self.model!r}")
+        missing = [n for n in expected if n not in values]
+        if missing:
+            raise ParameterError(f"{where}: missing parameter(s) {', '.join(missing)}")
+        out = {}
+        for p in self.shared:
+            v = float(values[p.name])
+            if not math.isfinite(v):
+                raise ParameterError(f"{where}: {p.name} is not finite ({v})")
+            if v < 0 and p.kind is not NATURAL_LENGTH:
+                raise ParameterError(f"{where}: {p.name} must not be negative ({v} {p.unit})")
+            out[p.name] = v
+        return out
+
+    def arrays(self, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """The engine's contact ``(n_contacts, 5)`` and wobbling ``(n_groups, 2)`` arrays
+        (columns as :data:`CONTACT_KINDS`, :data:`WOBBLING_KINDS`) from named values."""
+        contact = np.empty((self.n_contacts, len(CONTACT_KINDS)))
+        groups = np.empty((self.n_wobbling_groups, len(WOBBLING_KINDS)))
+        for p in self.shared:
+            (contact if p.array == "contact" else groups)[p.row, p.column] = values[p.name]
+        return contact, groups
+
+
+def parameter_schema(description: ModelDescription) -> ParameterSchema:
+    """The shared parameters of a description (the same for every variant)."""
+    points = [c.name for c in description.contact_points]
+    groups = description.wobbling_groups()
+    natural = NATURAL_LENGTH
+    shared = [Parameter(f"{c}.{k.name}", c, k, "contact", i, col)
+              for i, c in enumerate(points) for col, k in enumerate(CONTACT_KINDS[:-1])]
+    shared += [Parameter(f"{g}.{k.name}", g, k, "wobbling", i, col)
+               for i, g in enumerate(groups) for col, k in enumerate(WOBBLING_KINDS)]
+    shared += [Parameter(f"{c}.{natural.name}", c, natural, "contact", i, len(CONTACT_KINDS) - 1)
+               for i, c in enumerate(points)]
+    return ParameterSchema(description.name, tuple(shared), TRIAL_KINDS, len(points), len(groups))
 
 
 def shared_parameter_names(model: ModelDescription) -> tuple[str, ...]:
@@ -55,41 +188,21 @@ def shared_parameter_names(model: ModelDescription) -> tuple[str, ...]:
     For the bundled bowler: 12 foot coefficients, 6 wobbling coefficients and 3 natural
     lengths (21).
     """
-    names = [f"{c.name}.{p}" for c in model.contact_points for p in CONTACT_PARAMETERS]
-    names += [f"{g}.{p}" for g in model.wobbling_groups() for p in WOBBLING_PARAMETERS]
-    names += [f"{c.name}.{NATURAL_LENGTH[0]}" for c in model.contact_points]
-    return tuple(names)
+    return parameter_schema(model).names
 
 
 def parameter_unit(name: str) -> str:
     """The SI unit of a parameter, from its name."""
-    key = name.rsplit(".", 1)[-1]
-    for table in (CONTACT_PARAMETERS, WOBBLING_PARAMETERS, TRIAL_PARAMETERS):
-        if key in table:
-            return table[key]
-    if key == NATURAL_LENGTH[0]:
-        return NATURAL_LENGTH[1]
+    key = name.rsplit(".", 1)[-1].split(":", 1)[-1]
+    if key in UNITS:
+        return UNITS[key]
     raise ParameterError(f"unknown parameter {name!r}")
 
 
 def check_shared(model: ModelDescription, values: Mapping[str, float], where: str = "parameters") -> dict[str, float]:
-    """Refuse a shared set with a missing, unknown or non-finite value; return a plain dict."""
-    expected = shared_parameter_names(model)
-    unknown = sorted(set(values) - set(expected) - set(TRIAL_PARAMETERS))
-    if unknown:
-        raise ParameterError(f"{where}: unknown parameter(s) {', '.join(unknown)} for model {model.name!r}")
-    missing = [n for n in expected if n not in values]
-    if missing:
-        raise ParameterError(f"{where}: missing parameter(s) {', '.join(missing)}")
-    out = {}
-    for n in expected:
-        v = float(values[n])
-        if not v == v or v in (float("inf"), float("-inf")):
-            raise ParameterError(f"{where}: {n} is not finite ({v})")
-        if v < 0 and not n.endswith("natural_length"):
-            raise ParameterError(f"{where}: {n} must not be negative ({v} {parameter_unit(n)})")
-        out[n] = v
-    return out
+    """Refuse a shared set with a missing, unknown or non-finite value; return a plain dict
+    (:meth:`ParameterSchema.check`)."""
+    return parameter_schema(model).check(values, where)
 
 
 def load_parameters(path: str | Path) -> dict[str, float]:

@@ -20,19 +20,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Sequence
 
 import numpy as np
 
+from anglesim.model.compiled import PenaltyLimits
 from anglesim.model.trial import RecordedTrial
 from anglesim.simulation.simulate import SimulationResult
 
-# Front-foot displacement from first contact (m), and wobbling-mass displacement by group (m).
-PENALTY_LIMITS = {
-    "foot_vertical_m": 0.06,
-    "foot_horizontal_m": 0.09,
-    "wobbling_m": {"shank": 0.045, "thigh": 0.07, "trunk": 0.10},
-}
 PENALTY_BASE = 10.0
 PENALTY_PER_MM = 1.0
 DIVERGED_SCORE = 1000.0
@@ -84,20 +79,19 @@ def velocity_difference_percent(simulated: np.ndarray, recorded: np.ndarray) -> 
     return float((abs(simulated[0] - recorded[0]) + abs(simulated[1] - recorded[1])) / math.hypot(*recorded) * 100.0)
 
 
-def _penalties(result: SimulationResult, wobbling_groups: Mapping[str, str]) -> dict[str, float]:
+def _penalties(result: SimulationResult, limits: PenaltyLimits) -> dict[str, float]:
     out: dict[str, float] = {}
-    limits = PENALTY_LIMITS
     compression = max((float(np.max(np.where(result.in_contact[c], -d[:, 1], 0.0)))
                        for c, d in result.contact_displacement_m.items()), default=0.0)
-    if compression > limits["foot_vertical_m"]:
-        out["foot_vertical_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (compression - limits["foot_vertical_m"]) * 1e3
+    if compression > limits.foot_vertical_m:
+        out["foot_vertical_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (compression - limits.foot_vertical_m) * 1e3
     slide = 0.0
     for c, d in result.contact_displacement_m.items():
         on = result.in_contact[c]  # after lift-off the foot is free to move
         if on.any():
             slide = max(slide, float(np.max(np.abs(d[on, 0]))))
-    if slide > limits["foot_horizontal_m"]:
-        out["foot_horizontal_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (slide - limits["foot_horizontal_m"]) * 1e3
+    if slide > limits.foot_horizontal_m:
+        out["foot_horizontal_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (slide - limits.foot_horizontal_m) * 1e3
     if any(n > 1 for n in result.contact_starts.values()):
         out["bounce"] = PENALTY_BASE
     in_contact = np.zeros(result.time_s.size, dtype=bool)
@@ -115,10 +109,7 @@ def _penalties(result: SimulationResult, wobbling_groups: Mapping[str, str]) -> 
     if in_contact.sum() >= 3 and not gripping.any():
         out["continuous_slide"] = PENALTY_BASE
     for name, disp in result.wobbling_displacement_m.items():
-        group = wobbling_groups.get(name)
-        limit = limits["wobbling_m"].get(group)
-        if limit is None:
-            continue
+        group, limit = limits.wobbling[name]  # every mass has its group's limit (the compiled model's)
         worst = float(np.max(np.linalg.norm(disp, axis=1)))
         if worst > limit:
             key = f"wobbling_{group}"
@@ -126,7 +117,7 @@ def _penalties(result: SimulationResult, wobbling_groups: Mapping[str, str]) -> 
     return out
 
 
-def score_trial(result: SimulationResult, recorded: RecordedTrial, wobbling_groups: Mapping[str, str]) -> TrialScore:
+def score_trial(result: SimulationResult, recorded: RecordedTrial, limits: PenaltyLimits) -> TrialScore:
     """Score one simulation against its recording (paper Eq. 7 plus penalties).
 
     Parameters
@@ -134,7 +125,8 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, wobbling_grou
     result : SimulationResult
         Sampled at the recording's frame times over the phase.
     recorded : RecordedTrial
-    wobbling_groups : mapping wobbling-mass name -> group (shank, thigh, trunk)
+    limits : PenaltyLimits
+        The model's (:attr:`anglesim.model.compiled.CompiledModel.penalty_limits`).
     """
     if not result.success:
         return TrialScore(recorded.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
@@ -155,7 +147,7 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, wobbling_grou
     else:
         F4 = 100.0  # never released within the phase: the whole release velocity is missed
     F = math.sqrt((F1**2 + F2**2 + F3**2 + F4**2) / 4.0)
-    return TrialScore(recorded.name, F1, F2, F3, F4, F, _penalties(result, wobbling_groups))
+    return TrialScore(recorded.name, F1, F2, F3, F4, F, _penalties(result, limits))
 
 
 def combine(scores: Sequence[TrialScore]) -> float:

@@ -62,7 +62,7 @@ class TrialScorer:
             Simulator.for_trial(problem.model, problem.variant, t, max_step_s=problem.max_step_s)
             for t in problem.trials
         ]
-        self.groups = {w.name: w.group for w in problem.model.wobbling_masses}
+        self.limits = self.simulators[0].compiled.penalty_limits if self.simulators else None
 
     def score(self, index: int, free: np.ndarray) -> TrialScore:
         shared, per_trial = self.problem.space.split(np.asarray(free, dtype=float))
@@ -72,7 +72,7 @@ class TrialScorer:
         except (ValueError, FloatingPointError) as exc:  # a parameter set the engine refuses
             return TrialScore(trial.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
                               {f"refused: {exc}": 0.0})
-        return score_trial(result, trial, self.groups)
+        return score_trial(result, trial, self.limits)
 
 
 _WORKER_SCORERS: dict[str, TrialScorer] = {}

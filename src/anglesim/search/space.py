@@ -22,7 +22,7 @@ import numpy as np
 
 from anglesim.files import read_toml
 from anglesim.model.description import ModelDescription
-from anglesim.model.parameters import TRIAL_PARAMETERS, ParameterError, shared_parameter_names
+from anglesim.model.parameters import TRIAL_PARAMETERS, ParameterError, parameter_schema
 from anglesim.model.trial import TRIAL_VALUE_NAMES, RecordedTrial, TrialValues
 
 
@@ -140,14 +140,15 @@ def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds
     kinds = bounds.get("kind", {})
     overrides = bounds.get("parameter", {})
     per_trial_kinds = bounds.get("trial", {})
-    shared = shared_parameter_names(model)
+    schema = parameter_schema(model)
+    shared = schema.names
     known = set(shared) | {f"{t.name}:{p}" for t in trials for p in TRIAL_PARAMETERS} | set(TRIAL_PARAMETERS)
     for name in overrides:
         if name not in known:
             raise ParameterError(f"{source}: unknown parameter {name!r} in [parameter]")
     names, lower, upper, start, fixed, units, offsets = [], [], [], [], [], [], []
-    for n in shared:
-        kind = n.rsplit(".", 1)[1]
+    for parameter in schema.shared:
+        n, kind = parameter.name, parameter.kind.name
         spec = dict(kinds.get(kind, {}))
         spec.update(overrides.get(n, {}))
         if "lower" not in spec or "upper" not in spec:
@@ -165,7 +166,9 @@ def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds
         upper.append(float(spec["upper"]))
         start.append(float(value))
         fixed.append(bool(is_fixed))
-        units.append(str(spec.get("unit", "")))
+        if spec.get("unit", parameter.unit) != parameter.unit:
+            raise ParameterError(f"{source}: {n} is in {parameter.unit}, not {spec['unit']!r}")
+        units.append(parameter.unit)
         scale = spec.get("scale", "linear")
         if scale not in ("linear", "log"):
             raise ParameterError(f"{source}: {n}: scale must be 'linear' or 'log', not {scale!r}")

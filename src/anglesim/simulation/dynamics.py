@@ -14,10 +14,10 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.drive import Drive
-from anglesim.model.parameters import check_shared
+from anglesim.model.compiled import compile_model
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import perp, shape
-from anglesim.simulation.simulate import parameter_arrays, shape_table
+from anglesim.simulation.simulate import shape_table
 
 
 @dataclass(frozen=True)
@@ -64,39 +64,42 @@ def accelerations(model: ModelDescription, variant: str, drive: Drive, t: float,
         ``wobbling_acceleration`` {name: (2,)}, ``ball_acceleration`` (2,),
         ``contact_force`` {name: (2,)}, all SI.
     """
-    shared = check_shared(model, shared)
+    compiled = compile_model(model, variant)
+    at = compiled.state
+    shared = compiled.parameters.check(shared)
     sh = shape(model, variant, drive, np.array([float(t)]))
     th, w = float(state.trunk_orientation), float(state.trunk_angular_velocity)
     rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
     g, dg, ddg = (v[0] for v in sh.G)
     G = np.asarray(state.root_position, float) + rot @ g
     Gv = np.asarray(state.root_velocity, float) + rot @ (dg + w * perp(g))
-    y = [G[0], G[1], th, Gv[0], Gv[1], w]
-    for wm in model.wobbling_masses:
-        y += list(state.wobbling_position[wm.name]) + list(state.wobbling_velocity[wm.name])
-    y += list(state.ball_position) + list(state.ball_velocity)
-    y = np.array(y, dtype=float)
+    y = np.empty(at.size)
+    y[at.root_position], y[at.root_orientation], y[at.root_velocity], y[at.root_angular_velocity] = G, th, Gv, w
+    for j, wm in enumerate(model.wobbling_masses):
+        y[at.wobbling_position(j)] = state.wobbling_position[wm.name]
+        y[at.wobbling_velocity(j)] = state.wobbling_velocity[wm.name]
+    y[at.ball_position], y[at.ball_velocity] = state.ball_position, state.ball_velocity
     row = shape_table(model, sh)[0]
-    contact, wob = parameter_arrays(model, shared)
+    contact, wob = compiled.engine_arrays(shared)
     wob_mass = np.array([model.segments[x.segment].mass_kg * x.fraction for x in model.wobbling_masses])
     touch = np.array([state.touch_x.get(c.name, np.nan) for c in model.contact_points], dtype=float)
     touched = np.isfinite(touch)
     imp = model.implement
     dy = np.empty_like(y)
-    forces = np.empty(2 * len(contact) + 2 * len(wob) + 2)
+    forces = np.empty(at.n_forces)
     # an untouched point is treated as touching where it is now (zero horizontal spring)
     x_now = np.array([G[0] + (rot @ sh.points[f"contact:{c.name}"][0][0])[0] for c in model.contact_points])
     engine.derivatives(row, y, bool(state.ball_held), contact, touched, np.where(touched, touch, 0.0), x_now,
                        np.zeros(len(contact)), wob, wob_mass, sh.rigid_mass, imp.mass_kg if imp else 1.0,
                        imp.stiffness_N_per_m if imp else 0.0, imp.damping_N_s_per_m if imp else 0.0,
                        model.gravity_m_per_s2, dy, forces)
-    Ga, alpha = dy[3:5], dy[5]
+    Ga, alpha = dy[at.root_velocity], dy[at.root_angular_velocity]
     root_acc = Ga - rot @ (ddg + 2 * w * perp(dg) + alpha * perp(g) - w * w * g)
-    nw = len(model.wobbling_masses)
     return {
         "root_acceleration": root_acc,
         "trunk_angular_acceleration": float(alpha),
-        "wobbling_acceleration": {x.name: dy[8 + 4 * j: 10 + 4 * j].copy() for j, x in enumerate(model.wobbling_masses)},
-        "ball_acceleration": dy[8 + 4 * nw: 10 + 4 * nw].copy(),
-        "contact_force": {c.name: forces[2 * i: 2 * i + 2].copy() for i, c in enumerate(model.contact_points)},
+        "wobbling_acceleration": {x.name: dy[at.wobbling_velocity(j)].copy()
+                                  for j, x in enumerate(model.wobbling_masses)},
+        "ball_acceleration": dy[at.ball_velocity].copy(),
+        "contact_force": {c.name: forces[at.contact_force(i)].copy() for i, c in enumerate(model.contact_points)},
     }

@@ -1,6 +1,6 @@
 """The compiled inner loop: fixed-step RK4 of the free coordinates over a tabulated shape.
 
-State vector ``y`` (all global, SI):
+State vector ``y`` (all global, SI; named slices: :class:`anglesim.model.compiled.StateLayout`):
 ``[Gx, Gy, theta, Gvx, Gvy, thetadot]`` (mass centre of the rigid part, root orientation),
 then ``[zx, zy, zvx, zvy]`` for each wobbling mass centre, then ``[bx, by, bvx, bvy]`` for
 the implement (always present; a model without one carries a massless dummy that feels
@@ -19,10 +19,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from anglesim.model.compiled import FORCE, POINT_STATE, ROOT_STATE  # the state layout (StateLayout)
+from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5  # the columns of the parameter arrays
 from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_force, wobbling_force
-
-# Columns of the contact parameter array.
-S1, D2, S3, D4, L0 = range(5)
 # Status codes of a run.
 COMPLETED, DIVERGED = 0, 1
 # Beyond these the run is called diverged (a body 1 km away, or spinning at 160 rev/s).
@@ -69,19 +68,19 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
                 xt = x0[i] + (X - x0[i]) * yc0[i] / (yc0[i] - yc)
             Rx, Ry = foot_ground_force(yc, gvy + vy, X - xt, gvx + vx, contact_params[i, S1],
                                        contact_params[i, D2], contact_params[i, S3], contact_params[i, D4])
-        forces[2 * i] = Rx
-        forces[2 * i + 1] = Ry
+        forces[FORCE * i] = Rx
+        forces[FORCE * i + 1] = Ry
         fx += Rx
         fy += Ry
         tau += px * Ry - py * Rx
     for j in range(nw):
         px, py, vx, vy = _moving_point(row, col, c, s, w)
         col += 4
-        k = 6 + 4 * j
+        k = ROOT_STATE + POINT_STATE * j
         Rx, Ry = wobbling_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy,
-                                wob_params[j, 0], wob_params[j, 1])
-        forces[2 * nc + 2 * j] = Rx
-        forces[2 * nc + 2 * j + 1] = Ry
+                                wob_params[j, S5], wob_params[j, D6])
+        forces[FORCE * (nc + j)] = Rx
+        forces[FORCE * (nc + j) + 1] = Ry
         dy[k] = y[k + 2]
         dy[k + 1] = y[k + 3]
         dy[k + 2] = Rx / wob_mass[j]
@@ -89,7 +88,7 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
         fx -= Rx
         fy -= Ry
         tau -= px * Ry - py * Rx
-    k = 6 + 4 * nw
+    k = ROOT_STATE + POINT_STATE * nw
     Rx = 0.0
     Ry = 0.0
     if held:
@@ -98,8 +97,8 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
         fx -= Rx
         fy -= Ry
         tau -= px * Ry - py * Rx
-    forces[2 * nc + 2 * nw] = Rx
-    forces[2 * nc + 2 * nw + 1] = Ry
+    forces[FORCE * (nc + nw)] = Rx
+    forces[FORCE * (nc + nw) + 1] = Ry
     dy[k] = y[k + 2]
     dy[k + 1] = y[k + 3]
     dy[k + 2] = Rx / ball_mass

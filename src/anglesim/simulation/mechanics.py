@@ -15,6 +15,7 @@ from typing import Mapping
 
 import numpy as np
 
+from anglesim.model.parameters import S1, S5
 from anglesim.simulation.kinematics import Vec, cross, dot, perp
 from anglesim.simulation.simulate import SimulationResult, Simulator
 
@@ -38,10 +39,11 @@ def point_motion(sim: Simulator, result: SimulationResult, relative_to_root_orig
     sh = sim.output_shape
     rho = [relative_to_root_origin[k] - sh.G[k] for k in range(3)]
     y, dy = result.state, result.state_rate
-    th, w, alpha = y[:, 2], y[:, 5][:, None], dy[:, 5][:, None]
-    pos = y[:, 0:2] + _rotate(th, rho[0])
-    vel = y[:, 3:5] + _rotate(th, rho[1] + w * perp(rho[0]))
-    acc = dy[:, 3:5] + _rotate(th, rho[2] + 2 * w * perp(rho[1]) + alpha * perp(rho[0]) - w * w * rho[0])
+    at = sim.compiled.state
+    th, w, alpha = y[:, at.root_orientation], y[:, [at.root_angular_velocity]], dy[:, [at.root_angular_velocity]]
+    pos = y[:, at.root_position] + _rotate(th, rho[0])
+    vel = y[:, at.root_velocity] + _rotate(th, rho[1] + w * perp(rho[0]))
+    acc = dy[:, at.root_velocity] + _rotate(th, rho[2] + 2 * w * perp(rho[1]) + alpha * perp(rho[0]) - w * w * rho[0])
     return PointMotion(pos, vel, acc)
 
 
@@ -89,7 +91,7 @@ def _wobbling_forces(sim: Simulator, result: SimulationResult) -> dict[str, np.n
     g = sim.model.gravity_m_per_s2
     out = {}
     for j, (w, m) in enumerate(zip(sim.model.wobbling_masses, sim.wobbling_mass)):
-        acc = result.state_rate[:, 8 + 4 * j: 10 + 4 * j]
+        acc = result.state_rate[:, sim.compiled.state.wobbling_velocity(j)]
         out[w.name] = m * (acc + np.array([0.0, g]))
     return out
 
@@ -100,7 +102,8 @@ def joint_loads(sim: Simulator, result: SimulationResult) -> JointLoads:
     sh = sim.output_shape
     g = np.array([0.0, model.gravity_m_per_s2])
     y, dy = result.state, result.state_rate
-    th, w, alpha = y[:, 2], y[:, 5], dy[:, 5]
+    at = sim.compiled.state
+    th, w, alpha = y[:, at.root_orientation], y[:, at.root_angular_velocity], dy[:, at.root_angular_velocity]
     n = th.size
     ext = _external_forces(sim, result)
     # each point of the rigid part relative to the root origin (root frame)
@@ -199,33 +202,34 @@ def mechanical_energy(sim: Simulator, result: SimulationResult, shared: Mapping[
     sh = sim.output_shape
     gy = model.gravity_m_per_s2
     y = result.state
+    at = sim.compiled.state
+    contact, wobbling = sim.compiled.engine_arrays(shared)
     kinetic = np.zeros(y.shape[0])
     potential = np.zeros(y.shape[0])
     for body in sh.bodies:
         motion = point_motion(sim, result, body.com)
-        om = y[:, 5] + body.angle[1]
+        om = y[:, at.root_angular_velocity] + body.angle[1]
         kinetic += 0.5 * body.mass * dot(motion.velocity, motion.velocity)
         kinetic += 0.5 * body.inertia[0] * om**2
         potential += body.mass * gy * motion.position[:, 1]
     elastic = np.zeros(y.shape[0])
     for j, (w, m) in enumerate(zip(model.wobbling_masses, sim.wobbling_mass)):
-        v = y[:, 8 + 4 * j: 10 + 4 * j]
+        v = y[:, at.wobbling_velocity(j)]
         kinetic += 0.5 * m * dot(v, v)
-        potential += m * gy * y[:, 7 + 4 * j]
+        potential += m * gy * y[:, at.wobbling_position(j)][:, 1]
         r = np.linalg.norm(result.wobbling_displacement_m[w.name], axis=1)
-        elastic += shared[f"{w.group}.wobbling_stiffness"] * r**4 / 4.0
-    kb = 6 + 4 * len(model.wobbling_masses)
+        elastic += wobbling[j, S5] * r**4 / 4.0
     if model.implement is not None:
-        vb = y[:, kb + 2: kb + 4]
+        vb = y[:, at.ball_velocity]
         kinetic += 0.5 * sim.ball_mass * dot(vb, vb)
-        potential += sim.ball_mass * gy * y[:, kb + 1]
+        potential += sim.ball_mass * gy * y[:, at.ball_position][:, 1]
         hand = point_motion(sim, result, tuple(v + G for v, G in zip(sh.points["implement"], sh.G)))
-        u = np.linalg.norm(y[:, kb: kb + 2] - hand.position, axis=1)
+        u = np.linalg.norm(y[:, at.ball_position] - hand.position, axis=1)
         held = result.time_s < result.ball_release_time_s
         elastic += np.where(held, 0.5 * sim.s7 * u**2, 0.0)
-    for c in model.contact_points:
+    for i, c in enumerate(model.contact_points):
         comp = result.contact_displacement_m[c.name][:, 1]
-        elastic += np.where(result.in_contact[c.name], 0.5 * shared[f"{c.name}.vertical_stiffness"] * comp**2, 0.0)
+        elastic += np.where(result.in_contact[c.name], 0.5 * contact[i, S1] * comp**2, 0.0)
     return {"kinetic": kinetic, "gravitational": potential, "elastic": elastic,
             "total": kinetic + potential + elastic}
 
@@ -236,6 +240,7 @@ def system_momentum(sim: Simulator, result: SimulationResult) -> dict[str, np.nd
     model = sim.model
     sh = sim.output_shape
     y = result.state
+    at = sim.compiled.state
     masses, positions, velocities = [], [], []
     spin = np.zeros(y.shape[0])
     for body in sh.bodies:
@@ -243,16 +248,15 @@ def system_momentum(sim: Simulator, result: SimulationResult) -> dict[str, np.nd
         masses.append(body.mass)
         positions.append(motion.position)
         velocities.append(motion.velocity)
-        spin += body.inertia[0] * (y[:, 5] + body.angle[1])
+        spin += body.inertia[0] * (y[:, at.root_angular_velocity] + body.angle[1])
     for j, m in enumerate(sim.wobbling_mass):
         masses.append(m)
-        positions.append(y[:, 6 + 4 * j: 8 + 4 * j])
-        velocities.append(y[:, 8 + 4 * j: 10 + 4 * j])
+        positions.append(y[:, at.wobbling_position(j)])
+        velocities.append(y[:, at.wobbling_velocity(j)])
     if model.implement is not None:
-        kb = 6 + 4 * len(model.wobbling_masses)
         masses.append(sim.ball_mass)
-        positions.append(y[:, kb: kb + 2])
-        velocities.append(y[:, kb + 2: kb + 4])
+        positions.append(y[:, at.ball_position])
+        velocities.append(y[:, at.ball_velocity])
     total = sum(masses)
     C = sum(m * p for m, p in zip(masses, positions)) / total
     P = sum(m * v for m, v in zip(masses, velocities))

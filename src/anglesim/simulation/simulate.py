@@ -16,9 +16,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from anglesim.model.compiled import compile_model
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.drive import Drive
-from anglesim.model.parameters import ParameterError, check_shared
+from anglesim.model.parameters import D6, L0, ParameterError
 from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
@@ -93,18 +94,6 @@ def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
     return np.ascontiguousarray(np.stack(cols, axis=1))
 
 
-def parameter_arrays(model: ModelDescription, shared: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
-    """The engine's contact (s1, d2, s3, d4, l0 per point) and wobbling (s5, d6 per mass)
-    parameter arrays from named shared parameters."""
-    contact = np.array([[shared[f"{c.name}.vertical_stiffness"], shared[f"{c.name}.vertical_damping"],
-                         shared[f"{c.name}.horizontal_stiffness"], shared[f"{c.name}.horizontal_damping"],
-                         shared[f"{c.name}.natural_length"]] for c in model.contact_points],
-                       dtype=float).reshape(-1, 5)
-    wob = np.array([[shared[f"{w.group}.wobbling_stiffness"], shared[f"{w.group}.wobbling_damping"]]
-                    for w in model.wobbling_masses], dtype=float).reshape(-1, 2)
-    return contact, wob
-
-
 def _release(values: TrialValues) -> float:
     """The release time a run uses, s: a model without a ball has none (inf)."""
     return math.inf if math.isnan(values.ball_release_time) else float(values.ball_release_time)
@@ -146,6 +135,7 @@ class Simulator:
             raise ValueError("output_interval_s must be positive")
         self.model = model
         self.variant = variant
+        self.compiled = compile_model(model, variant)
         self.drive = drive
         self.initial = initial
         self.defaults = defaults if defaults is not None else TrialValues.starting_from(initial, math.nan)
@@ -191,9 +181,11 @@ class Simulator:
 
     def substeps_for(self, shared: Mapping[str, float]) -> int:
         """The number of RK4 steps per output interval that this parameter set needs."""
-        rates = [self.d8 / self.ball_mass, math.sqrt(self.s7 / self.ball_mass)]
-        for w, m in zip(self.model.wobbling_masses, self.wobbling_mass):
-            rates.append(shared[f"{w.group}.wobbling_damping"] / m)
+        return self._substeps(self.compiled.engine_arrays(shared)[1])
+
+    def _substeps(self, wobbling: np.ndarray) -> int:
+        """:meth:`substeps_for` from the engine's wobbling array (a row per mass)."""
+        rates = [self.d8 / self.ball_mass, math.sqrt(self.s7 / self.ball_mass), *(wobbling[:, D6] / self.wobbling_mass)]
         needed = math.ceil(self.output_interval_s * max(rates) / _STABLE_H_LAMBDA - 1e-9)
         return max(self.base_substeps, needed)
 
@@ -281,19 +273,19 @@ class Simulator:
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
         """
-        shared = check_shared(self.model, shared)
+        shared = self.compiled.parameters.check(shared)
         values = self.trial_values(trial)
-        k = substeps or self.substeps_for(shared)
+        contact, wob = self.compiled.engine_arrays(shared)
+        k = substeps or self._substeps(wob)
         table, _ = self._table(k)
         h = self.output_interval_s / k
         y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
                                 values.initial_trunk_angular_velocity)
         release = _release(values)
-        contact, wob = parameter_arrays(self.model, shared)
-        nc, nw = contact.shape[0], wob.shape[0]
+        nc = contact.shape[0]
         out_y = np.empty((self.n_out, y0.size))
         out_dy = np.empty_like(out_y)
-        out_f = np.empty((self.n_out, 2 * nc + 2 * nw + 2))
+        out_f = np.empty((self.n_out, self.compiled.state.n_forces))
         out_touched = np.zeros((self.n_out, nc), dtype=np.bool_)
         touch_x = np.empty(nc)
         touch_time = np.empty(nc)
@@ -303,7 +295,7 @@ class Simulator:
                                            release - self.t_start, self.model.gravity_m_per_s2, out_y, out_dy, out_f,
                                            out_touched, touch_x, touch_time, starts)
         return self._result(out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts, status, written, k, release,
-                            contact[:, engine.L0])
+                            contact[:, L0])
 
     def run_many(self, shared_sets: Sequence[Mapping[str, float]],
                  trials: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
@@ -322,23 +314,23 @@ class Simulator:
         :meth:`result_from_arrays` turns one of them into a result."""
         if len(shared_sets) != len(trials):
             raise ValueError("one per-trial mapping is needed for each parameter set")
-        checked = [check_shared(self.model, s) for s in shared_sets]
+        checked = [self.compiled.parameters.check(s) for s in shared_sets]
         values = [self.trial_values(t) for t in trials]
-        k = max(self.substeps_for(s) for s in checked)
+        arrays = [self.compiled.engine_arrays(s) for s in checked]
+        k = max(self._substeps(a[1]) for a in arrays)
         table, _ = self._table(k)
         h = self.output_interval_s / k
-        arrays = [parameter_arrays(self.model, s) for s in checked]
         contact = np.ascontiguousarray(np.stack([a[0] for a in arrays]))
         wob = np.ascontiguousarray(np.stack([a[1] for a in arrays]))
         y0s = np.stack([self.initial_state((v.initial_com_velocity_x, v.initial_com_velocity_y),
                                            v.initial_trunk_angular_velocity) for v in values])
         release = np.array([_release(v) for v in values]) - self.t_start
         n_sets, ny = y0s.shape
-        nc, nw = contact.shape[1], wob.shape[1]
+        nc = contact.shape[1]
         out = {
             "state": np.empty((n_sets, self.n_out, ny)),
             "state_rate": np.empty((n_sets, self.n_out, ny)),
-            "forces": np.empty((n_sets, self.n_out, 2 * nc + 2 * nw + 2)),
+            "forces": np.empty((n_sets, self.n_out, self.compiled.state.n_forces)),
             "in_contact": np.zeros((n_sets, self.n_out, nc), dtype=np.bool_),
             "touch_x": np.empty((n_sets, nc)),
             "touch_time": np.empty((n_sets, nc)),
@@ -351,7 +343,7 @@ class Simulator:
                               out["in_contact"], out["touch_x"], out["touch_time"], out["contact_starts"],
                               out["status"])
         out["substeps"] = k
-        out["natural_length"] = contact[:, :, engine.L0]
+        out["natural_length"] = contact[:, :, L0]
         out["release_time"] = release + self.t_start
         return out
 
@@ -369,28 +361,27 @@ class Simulator:
     def _result(self, y, dy, forces, touched, touch_x, touch_time, starts, status, written, k, release,
                 natural_length):
         model = self.model
+        at = self.compiled.state
         t = self.output_times
         nc = len(model.contact_points)
-        nw = len(model.wobbling_masses)
         total = self.rigid_mass + self.wobbling_mass.sum()
-        G, Gv = y[:, 0:2], y[:, 3:5]
+        G, Gv = y[:, at.root_position], y[:, at.root_velocity]
         com = self.rigid_mass * G
         com_v = self.rigid_mass * Gv
-        com_a = self.rigid_mass * dy[:, 3:5]
+        com_a = self.rigid_mass * dy[:, at.root_velocity]
         wob_disp = {}
-        th = y[:, 2]
+        th = y[:, at.root_orientation]
         cos, sin = np.cos(th), np.sin(th)
         sh = self.output_shape
         for j, (wm, m) in enumerate(zip(model.wobbling_masses, self.wobbling_mass)):
-            z = y[:, 6 + 4 * j: 8 + 4 * j]
+            z = y[:, at.wobbling_position(j)]
             com = com + m * z
-            com_v = com_v + m * y[:, 8 + 4 * j: 10 + 4 * j]
-            com_a = com_a + m * dy[:, 8 + 4 * j: 10 + 4 * j]
+            com_v = com_v + m * y[:, at.wobbling_velocity(j)]
+            com_a = com_a + m * dy[:, at.wobbling_velocity(j)]
             p = sh.points[f"attachment:{wm.name}"][0]
             attach = G + np.stack([cos * p[:, 0] - sin * p[:, 1], sin * p[:, 0] + cos * p[:, 1]], -1)
             wob_disp[wm.name] = z - attach
-        kb = 6 + 4 * nw
-        contact_grf = {c.name: forces[:, 2 * i: 2 * i + 2] for i, c in enumerate(model.contact_points)}
+        contact_grf = {c.name: forces[:, at.contact_force(i)] for i, c in enumerate(model.contact_points)}
         displacement = {}
         for i, c in enumerate(model.contact_points):
             p = sh.points[f"contact:{c.name}"][0]
@@ -399,7 +390,7 @@ class Simulator:
             # from where it first touched: there its compression coordinate was zero
             displacement[c.name] = np.stack([X - touch_x[i], Y - natural_length[i]], -1)
         grf = sum(contact_grf.values()) if nc else np.zeros((t.size, 2))
-        ball_v = y[:, kb + 2: kb + 4]
+        ball_v = y[:, at.ball_velocity]
         release_v = np.full(2, np.nan)
         after = np.nonzero((t >= release) & np.isfinite(ball_v[:, 0]))[0]
         if after.size and model.implement is not None:
@@ -415,14 +406,14 @@ class Simulator:
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
-            trunk_orientation_rad=th, trunk_angular_velocity_rad_per_s=y[:, 5], com_position_m=com / total,
+            trunk_orientation_rad=th, trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity], com_position_m=com / total,
             com_velocity_m_per_s=com_v / total, com_acceleration_m_per_s2=com_a / total, grf_N=grf, contact_grf_N=contact_grf,
             contact_displacement_m=displacement,
             in_contact={c.name: touched[:, i].copy() for i, c in enumerate(model.contact_points)},
             touch_down_time_s={c.name: float(self.t_start + touch_time[i]) for i, c in enumerate(model.contact_points)},
             contact_starts={c.name: int(starts[i]) for i, c in enumerate(model.contact_points)},
-            wobbling_displacement_m=wob_disp, ball_position_m=y[:, kb: kb + 2], ball_velocity_m_per_s=ball_v,
-            ball_force_N=forces[:, 2 * nc + 2 * nw: 2 * nc + 2 * nw + 2], ball_release_time_s=release,
+            wobbling_displacement_m=wob_disp, ball_position_m=y[:, at.ball_position], ball_velocity_m_per_s=ball_v,
+            ball_force_N=forces[:, at.ball_force], ball_release_time_s=release,
             ball_release_velocity_m_per_s=release_v, athlete_mass_kg=total, ball_mass_kg=self.ball_mass,
             state=y, state_rate=dy,
         )

@@ -20,9 +20,10 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.drive import FunctionDrive, Triple
+from anglesim.model.parameters import L0, parameter_schema
+from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues
 from anglesim.simulation.kinematics import shape
 from anglesim.simulation.simulate import SimulationResult, Simulator
-from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues
 
 PHASE_S = 0.15
 RELEASE_S = 0.11
@@ -136,12 +137,18 @@ def synthetic_initial_conditions(model: ModelDescription, variant: str, drive: F
     return InitialConditions((float(com[0]), float(com[1])), (4.5, -1.0), th, -5.0)
 
 
+def natural_lengths_of(model: ModelDescription, shared: dict[str, float]) -> dict[str, float]:
+    """Each contact point's vertical-spring natural length in ``shared``, m, by point."""
+    contact, _ = parameter_schema(model).arrays(shared)
+    return {c.name: float(contact[i, L0]) for i, c in enumerate(model.contact_points)}
+
+
 def synthetic_simulator(model: ModelDescription, variant: str, shared: dict[str, float],
                         output_interval_s: float = 1.0 / 300.0) -> Simulator:
     """The synthetic phase ready to simulate: the front foot lands 4 mm after the start
     (for the natural lengths of ``shared``), the ball leaves the hand at ``RELEASE_S``."""
     drive = synthetic_drive(model)
-    natural = {c.name: shared[f"{c.name}.natural_length"] for c in model.contact_points}
+    natural = natural_lengths_of(model, shared)
     ic = synthetic_initial_conditions(model, variant, drive, natural)
     return Simulator(model, variant, drive, 0.0, PHASE_S, ic, output_interval_s,
                      defaults=TrialValues.starting_from(ic, RELEASE_S))
@@ -204,7 +211,7 @@ def synthetic_recording(model: ModelDescription, index: int, variant: str = "TM"
     rng = np.random.default_rng(1000 + index)
     truth = penalty_free_parameters(variant)
     drive = synthetic_drive(model, speed_scale=1.0 + 0.05 * rng.uniform(-1, 1))
-    natural = {c.name: truth[f"{c.name}.natural_length"] for c in model.contact_points}
+    natural = natural_lengths_of(model, truth)
     ic = synthetic_initial_conditions(model, variant, drive, natural)
     ic = InitialConditions(ic.com_position_m, (ic.com_velocity_m_per_s[0] + 0.3 * rng.uniform(-1, 1),
                                                ic.com_velocity_m_per_s[1] + 0.1 * rng.uniform(-1, 1)),
