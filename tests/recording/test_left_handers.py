@@ -72,8 +72,9 @@ def test_the_mirrored_description_is_derived_name_by_name():
 
 def test_a_left_arm_mirror_of_a_bundled_trial_gives_the_same_scores(tmp_path):
     original = reference_recording(1)
-    trial = prepare_trial(original)
-    model = model_for()
+    bundled = str(bundled_measurements_path())
+    trial = prepare_trial(original, options=RecordingOptions(measurements=bundled))
+    model = model_for(bundled)
     measurements = _mirror_measurements(tmp_path / "mirrored_measurements.txt")
     options = RecordingOptions(bowling_arm="left", front_foot="right", measurements=str(measurements))
     mirror_trial = prepare_trial(_mirror_recording(original), options=options)

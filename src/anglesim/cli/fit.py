@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from anglesim.cli.options import (
     EXIT_FAILED,
@@ -30,7 +31,7 @@ def run_fit(args: argparse.Namespace) -> int:
                     seed=args.seed, restarts=args.restarts, settings=settings, workers=args.workers,
                     scheduler=args.scheduler, checkpoint=args.checkpoint, resume=args.resume,
                     progress=not args.quiet)
-    return _report_fit(fit, args, "fit")
+    return _report_fit(fit, args, "fit", trials)
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
@@ -45,15 +46,28 @@ def run_evaluate(args: argparse.Namespace) -> int:
     fit = evaluate(model, args.variant, trial, shared, bounds=args.bounds, optimiser=args.optimiser,
                    budget=args.budget, seed=args.seed, settings=AnnealingSettings(initial_temperature=args.temperature),
                    checkpoint=args.checkpoint, resume=args.resume, progress=not args.quiet, scheduler=args.scheduler)
-    return _report_fit(fit, args, "evaluate")
+    return _report_fit(fit, args, "evaluate", [trial])
 
 
-def _report_fit(fit, args: argparse.Namespace, command: str) -> int:  # noqa: ANN001
-    """Write a fit's files, print its table, and choose the exit code."""
+def _report_fit(fit, args: argparse.Namespace, command: str, trials=()) -> int:  # noqa: ANN001
+    """Write a fit's files (and ``recordings.json``: where each trial's input came from), print
+    its table, and choose the exit code."""
+    import json
+
+    from anglesim.files import atomic_write_text
+    from anglesim.recording.trial import recording_notes, recording_report
+
     paths = fit.write(args.out)
+    reports = [r for r in (recording_report(t) for t in trials) if r]
+    if reports:
+        paths["recordings"] = Path(args.out) / "recordings.json"
+        atomic_write_text(paths["recordings"], json.dumps(reports, indent=2, default=float) + "\n")
     if not args.quiet:
+        for trial in trials:
+            for note in recording_notes(trial):
+                print(note)
         print_fit(fit)
-        print(f"-> {paths['json']}, {paths['parameters']}")
+        print(f"-> {', '.join(str(p) for p in paths.values())}")
     if fit.search.status in ("interrupted", "paused"):
         print(f"anglesim {command}: {fit.search.message}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -65,8 +79,11 @@ def print_fit(fit) -> None:  # noqa: ANN001
     print(f"{fit.stage} of {fit.variant} on {', '.join(fit.trials)}: objective {fit.objective:.3f} "
           f"after {fit.nfev} evaluations ({fit.search.message})")
     print(f"{'trial':<14}{'F1 %':>8}{'F2 %':>8}{'F3 deg':>8}{'F4 %':>8}{'F':>8}  penalties")
+    def cell(score, name: str) -> str:  # a component the recording cannot give is shown as "-"
+        return f"{'-':>8}" if name in getattr(score, "omitted", ()) else f"{getattr(score, name):8.2f}"
+
     for s in fit.scores:
-        print(f"{s.trial:<14}{s.F1:8.2f}{s.F2:8.2f}{s.F3:8.2f}{s.F4:8.2f}{s.F:8.2f}  "
+        print(f"{s.trial:<14}{cell(s, 'F1')}{cell(s, 'F2')}{cell(s, 'F3')}{cell(s, 'F4')}{s.F:8.2f}  "
               f"{', '.join(sorted(s.penalties)) or '-'}")
 
 

@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
 
     path = trial_path(args.file)
     if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such C3D file")
+        raise FileNotFoundError(f"{path}: no such recording file")
     summary, trial = inspect_file(path, **recording_options(args))
     if args.plot is not None:
         if trial is None:
@@ -59,9 +59,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "inspect", help="show what a recording holds and what the model would get from it",
         description="Print the points, plates, rates, events, phase, ball release velocity and spline "
-                    "residuals of a C3D recording.",
+                    "residuals of a recording (C3D, TRC or CSV, with its forces and events files).",
     )
-    p.add_argument("file", metavar="FILE", help="a C3D recording, or reference:N")
+    p.add_argument("file", metavar="FILE", help="a recording (C3D, TRC or CSV), or reference:N")
     p.add_argument("--json", action="store_true", help="print JSON (SI units, radians) instead of a table")
     p.add_argument("--plot", metavar="OUT.png", default=None,
                    help="draw the projected stick figure over the phase beside the force")

@@ -27,20 +27,60 @@ def add_quiet_option(parser: argparse.ArgumentParser, what: str = "print nothing
 def add_recording_options(parser: argparse.ArgumentParser) -> None:
     """The options that say how a recording becomes model input (and which athlete it is).
 
-    They are read back by :func:`recording_options`; a new option of
-    :func:`anglesim.recording.trial.prepare_trial` is added here and there, once.
+    They are read back by :func:`recording_options` into one
+    :class:`anglesim.recording.read.RecordingOptions`; a new option of the recording side is
+    added here and there, once, and every command that takes a recording (``inspect``,
+    ``simulate``, ``fit``, ``evaluate``) has it. A study's per-trial entries take the same
+    names (``docs/recordings.md``).
     """
-    parser.add_argument("--measurements", metavar="F", default=None,
-                        help="the athlete's Yeadon measurement file (default: the bundled athlete's)")
-    parser.add_argument("--mapping", metavar="M", default=None,
-                        help="joint-centre mapping TOML of the lab's labels (default: anglesim-default.toml)")
-    parser.add_argument("--bowling-arm", default="right", choices=["right", "left"],
-                        help="the arm that carries the ball (default right)")
+    g = parser.add_argument_group("recording", "how a lab's recording becomes model input (docs/recordings.md)")
+    g.add_argument("--format", choices=["c3d", "trc", "csv"], default=None,
+                   help="the recording's format (default: from the extension)")
+    g.add_argument("--forces", metavar="FILE", default=None,
+                   help="ground reactions in a separate file (OpenSim .mot, or .csv with the same columns)")
+    g.add_argument("--mapping", metavar="M", default=None,
+                   help="TOML mapping of the lab's labels (and event labels) to landmarks "
+                        "(default for C3D: anglesim-default.toml; TRC/CSV: the labels are the landmarks)")
+    g.add_argument("--vertical-axis", choices=["x", "y", "z"], default=None,
+                   help="the lab's vertical axis (default: the mapping's, the file's, or found from the plates)")
+    g.add_argument("--events", metavar="FILE", default=None,
+                   help="events CSV 'event,time_s' (front_foot_contact, ball_release, or the mapping's labels); "
+                        "default: the C3D EVENT group, else the rules (25 N, hand length)")
+    g.add_argument("--front-foot", choices=["left", "right"], default=None,
+                   help="the foot that lands (default: the model's, left)")
+    g.add_argument("--bowling-arm", choices=["left", "right"], default=None,
+                   help="the arm that carries the ball (default: the model's, right); the model is mirrored")
+    ball = g.add_mutually_exclusive_group()
+    ball.add_argument("--ball-release-velocity", metavar="VX,VY", default=None,
+                      help="the ball's release velocity in the movement plane (forward, up), m/s, "
+                           "for a recording without a ball marker")
+    ball.add_argument("--ball-speed", metavar="M_PER_S", type=float, default=None,
+                      help="the ball's release speed, m/s (its direction: the hand's at release)")
+    g.add_argument("--plane-direction", metavar="DX,DY[,DZ]", default=None,
+                   help="the direction of movement in the lab frame (default: the mass centre's path)")
+    g.add_argument("--ground-height", metavar="M", type=float, default=None,
+                   help="the ground's height on the vertical axis, m (default: the plate's surface, "
+                        "else the front foot at contact)")
+    g.add_argument("--mass-kg", type=float, default=None,
+                   help="the athlete's mass: with --height-m, the bundled body scaled (an approximation)")
+    g.add_argument("--height-m", type=float, default=None, help="the athlete's height, m (with --mass-kg)")
+    g.add_argument("--measurements", metavar="F", default=None,
+                   help="the athlete's Yeadon measurement file (default: the bundled athlete's)")
+
+
+_RECORDING_OPTIONS = ("format", "forces", "mapping", "vertical_axis", "events", "front_foot", "bowling_arm",
+                      "ball_release_velocity", "ball_speed", "plane_direction", "ground_height", "mass_kg",
+                      "height_m", "measurements")
 
 
 def recording_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The parsed recording options as :func:`anglesim.recording.trial.prepare_trial`'s keywords."""
-    return {"measurement_file": args.measurements, "mapping": args.mapping, "bowling_arm": args.bowling_arm}
+    """The parsed recording options as the keyword ``options`` of
+    :func:`anglesim.recording.trial.prepare_trial` (a RecordingOptions)."""
+    from anglesim.recording.read import RecordingOptions
+
+    values = {name: getattr(args, name, None) for name in _RECORDING_OPTIONS}
+    values["model"] = getattr(args, "model", None)
+    return {"options": RecordingOptions(**values)}
 
 
 def add_model_options(parser: argparse.ArgumentParser, variants: Sequence[str] = VARIANT_CHOICES) -> None:
@@ -55,7 +95,8 @@ def model_from_args(args: argparse.Namespace, trials: Sequence[str] = ()):  # no
     """The model the parsed arguments select (:func:`anglesim.recording.athlete.select_model`)."""
     from anglesim.recording.athlete import select_model
 
-    return select_model(args.model, args.measurements, trials, bowling_arm=args.bowling_arm)
+    return select_model(args.model, args.measurements, trials, bowling_arm=args.bowling_arm,
+                        front_foot=args.front_foot, mass_kg=args.mass_kg, height_m=args.height_m)
 
 
 def trial_from_args(args: argparse.Namespace, spec: str, model: Any):  # noqa: ANN201

@@ -23,8 +23,13 @@ def run(args: argparse.Namespace) -> int:
     from anglesim.model.description import VARIANTS
     from anglesim.simulation.run import simulate
 
+    from anglesim.recording.trial import recording_notes, recording_report
+
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
+    if not args.quiet:
+        for note in recording_notes(trial):
+            print(note)
     variants = VARIANTS if args.variant == "all" else (args.variant,)
     values = None if args.release_time is None else {"ball_release_time": args.release_time}
     interval = None if args.output_rate is None else 1.0 / args.output_rate
@@ -34,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
         simulation = simulate(model, trial, variant, parameters=args.parameters, values=values,
                               output_interval_s=interval, max_step_s=args.max_step)
         folder = out / variant if len(variants) > 1 else out
-        simulation.write(folder, extra={"parameters": str(args.parameters)})
+        simulation.write(folder, extra={"parameters": str(args.parameters), "recording": recording_report(trial)})
         done[variant] = simulation
         if not args.quiet:
             speed = simulation.ball_release_speed

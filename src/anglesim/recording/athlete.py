@@ -312,32 +312,38 @@ def select_model(
     description: str | PathLike[str] | None = None,
     measurement_file: str | PathLike[str] | None = None,
     trials: Sequence[str] = (),
-    bowling_arm: str = "right",
+    bowling_arm: str | None = None,
+    *,
+    front_foot: str | None = None,
+    mass_kg: float | None = None,
+    height_m: float | None = None,
 ) -> ModelDescription:
     """The model a command or a study runs: the one place that chooses it.
 
     Parameters
     ----------
     description : path, optional
-        A model description TOML; when given it is the model.
+        A model description TOML; when given it is the model (handed as asked).
     measurement_file : path, optional
         The athlete's Yeadon measurement file: without a description, the model is the
         bundled structure with this athlete's segments (:func:`athlete_model`).
     trials : sequence of str
         The trials the model is for: the engine's own ``synthetic`` trials are made with
-        the bundled bowler, so for them alone the measurements do not change the model.
-    bowling_arm : {"right", "left"}
+        the bundled bowler, so for them alone the athlete does not change the model.
+    bowling_arm, front_foot : {"right", "left"}, optional
+        The model mirrored for a left-hander (:func:`anglesim.model.handedness.handed`).
+    mass_kg, height_m : float, optional
+        Without measurements, the bundled body scaled to them (an approximation).
 
     Returns
     -------
     ModelDescription
         The description, else the athlete's model, else the bundled fast bowler.
     """
-    if description:
-        return load_model(description)
-    if not measurement_file or (trials and all(str(t).split(":", 1)[0] == "synthetic" for t in trials)):
-        return load_model()  # the bundled description is the bundled athlete's
-    return athlete_model(measurement_file, bowling_arm=bowling_arm)
+    if trials and all(str(t).split(":", 1)[0] == "synthetic" for t in trials):
+        return load_model(description)  # the bundled description is the bundled athlete's
+    return model_for(measurement_file, model=description, bowling_arm=bowling_arm, front_foot=front_foot,
+                     mass_kg=mass_kg, height_m=height_m)
 
 
 def model_for(measurement_file: str | PathLike[str] | None = None, *, model: str | PathLike[str] | None = None,
@@ -352,21 +358,22 @@ def model_for(measurement_file: str | PathLike[str] | None = None, *, model: str
         bundled set scaled (:mod:`anglesim.recording.body`, an approximation, said so in
         the model's ``body`` metadata); with neither, the bundled athlete.
     model : path, optional
-        A model description TOML. The bundled bowler's structure gets the athlete's
-        Yeadon segments; another model (a javelin thrower, a pitcher) keeps its own
-        segment parameters unless a body is given.
+        A model description TOML, used as it is (its own segment parameters), handed as
+        asked; without one, the bundled bowler's structure with the athlete's Yeadon
+        segments.
     bowling_arm, front_foot : {"left", "right"}, optional
         Mirrored from the model's own by :func:`anglesim.model.handedness.handed`.
     """
-    from anglesim.model.description import bundled_model_path
     from anglesim.model.handedness import handed
     from anglesim.recording.body import body_for
 
     body = body_for(measurement_file, mass_kg, height_m)
-    own = model is not None and Path(model).resolve() != bundled_model_path().resolve()
-    template = handed(load_model(model), bowling_arm, front_foot)
-    if own and body.source == "bundled":
-        return template
+    if model is not None:
+        return handed(load_model(model), bowling_arm, front_foot)
+    template = handed(load_model(), bowling_arm, front_foot)
+    if body.source == "bundled" and template is not None and bowling_arm in (None, "right") \
+            and front_foot in (None, "left"):
+        return template  # the bundled description is the bundled athlete's
     arm = str(template.metadata.get("bowling_arm", "right"))
     result = athlete_model(body.measurement_file, template, bowling_arm=arm)
     result.metadata["body"] = body.note

@@ -88,6 +88,8 @@ __all__ = [
     "hand_length",
     "joint_centre_names",
     "load_recorded_trial",
+    "recording_notes",
+    "recording_report",
     "prepare_trial",
     "reference_trials",
 ]
@@ -707,6 +709,38 @@ def prepare_trial(
         spline_report=report,
         metadata=metadata,
     )
+
+
+def recording_report(trial: RecordedTrial) -> dict[str, Any]:
+    """Where a recorded trial's model input came from, JSON-ready, for every output that uses it.
+
+    The body (and ``approximation:`` when scaled from mass and height), where each event
+    and the ball's release velocity came from, the plane with its angles to the lab axes,
+    the ground (and a first sample compressed beyond what the force explains), and the
+    score components the recording cannot give. Empty for a trial not from a recording
+    (the engine's own ``synthetic:K``).
+    """
+    meta = trial.metadata
+    if "body" not in meta:
+        return {}
+    return {"trial": trial.name, "source": trial.source, "body": meta["body"], "events_from": meta["events_from"],
+            "ball_release_velocity_from": meta["ball_release_velocity_from"], "plane": meta["plane"],
+            "ground": meta["ground"], "score_components_omitted": meta["score_components_omitted"],
+            "options": meta["options"]}
+
+
+def recording_notes(trial: RecordedTrial) -> list[str]:
+    """The lines a command prints about a trial's recording: a scaled body, omitted components, the ground."""
+    report = recording_report(trial)
+    notes = []
+    if report.get("body", {}).get("approximate"):
+        notes.append(f"{trial.name}: body {report['body']['note']}")
+    if report.get("score_components_omitted"):
+        notes.append(f"{trial.name}: {', '.join(report['score_components_omitted'])} cannot be computed from this "
+                     "recording and are left out of its score")
+    if report.get("ground", {}).get("warning"):
+        notes.append(f"{trial.name}: {report['ground']['warning']}")
+    return notes
 
 
 def load_recorded_trial(spec: str | PathLike[str], **options: Any) -> RecordedTrial:

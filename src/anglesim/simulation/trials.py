@@ -4,7 +4,7 @@
 - ``synthetic:K``: the engine's own simulation of the synthetic phase with known
   parameters and recording-like noise (:func:`anglesim.simulation.synthetic.synthetic_recording`),
   for checking a fit;
-- a path: a lab recording (C3D), prepared by :func:`anglesim.recording.trial.prepare_trial`.
+- a path: a lab recording (C3D, TRC or CSV), prepared by :func:`anglesim.recording.trial.prepare_trial`.
 
 Every one of them is a :class:`~anglesim.model.trial.RecordedTrial`, whose
 :attr:`~anglesim.model.trial.RecordedTrial.values` are the per-trial values a simulation
@@ -33,9 +33,12 @@ def load_trial(spec_or_path: str | PathLike[str], *, model: ModelDescription | N
     spec_or_path : str or path
         ``reference:N``, ``synthetic:K`` or the path of a recording.
     model : ModelDescription, optional
-        The model a ``synthetic:K`` trial is simulated with (default: the bundled bowler).
+        The model a ``synthetic:K`` trial is simulated with (default: the bundled bowler);
+        for a recording, the model whose ``[landmarks]`` and segments it is read with
+        (default: the one its options select).
     **recording_options
-        :func:`anglesim.recording.trial.prepare_trial`'s keywords (``measurement_file``,
+        :func:`anglesim.recording.trial.prepare_trial`'s keywords (``options``, a
+        :class:`~anglesim.recording.read.RecordingOptions`, or ``measurement_file``,
         ``mapping``, ``bowling_arm``...), for a recording.
 
     Raises
@@ -54,13 +57,20 @@ def load_trial(spec_or_path: str | PathLike[str], *, model: ModelDescription | N
         return synthetic_recording(model if model is not None else load_model(), int(number))
     if text == "synthetic":
         raise ValueError("'synthetic': name the synthetic trial by its number, synthetic:1, synthetic:2, ...")
-    return load_recorded_trial(spec_or_path, **recording_options)
+    return load_recorded_trial(spec_or_path, model=model, **recording_options)
 
 
 def load_trials(specs: Sequence[str | PathLike[str]], *, model: ModelDescription | None = None,
                 **recording_options: Any) -> list[RecordedTrial]:
-    """The trials of ``specs`` (:func:`load_trial`); two of the same name are refused."""
-    trials = [load_trial(s, model=model, **recording_options) for s in specs]
+    """The trials of ``specs`` (:func:`load_trial`); two of the same name are refused.
+
+    ``options`` may be a function of the spec giving each trial its own RecordingOptions
+    (a study's per-trial entries).
+    """
+    options = recording_options.pop("options", None)
+    trials = [load_trial(s, model=model, **recording_options,
+                         **({} if options is None else {"options": options(str(s)) if callable(options) else options}))
+              for s in specs]
     names = [t.name for t in trials]
     if len(set(names)) != len(names):
         raise ValueError(f"a trial is named twice: {', '.join(names)}")

@@ -14,6 +14,19 @@ A TOML file::
     measurements = ""        # Yeadon file; empty: the bundled athlete's
     allow_partial_score = false  # compare variants on fewer components than F1-F4 (no plate, no ball)
 
+    [study.recording]        # the recording options of every trial (docs/recordings.md)
+    mapping = "pitch.toml"
+    mass_kg = 110.0
+    height_m = 1.88
+
+    [study.trial."pitch_01.trc"]  # one trial's own options, over [study.recording]
+    forces = "pitch_01.mot"
+    events = "pitch_01_events.csv"
+
+Recording options are those of the command line without the dashes (``forces``,
+``events``, ``vertical_axis``, ``ball_speed``...); paths are as given (relative to the
+working directory, as the trials are).
+
 Budgets: ``demo`` finishes the whole study within 15 minutes on a 2-core machine;
 ``paper`` is a search of the size this field runs (Corana et al.'s recommended
 schedule, hours per variant); ``tiny`` is for tests.
@@ -69,7 +82,23 @@ class StudyConfig:
     measurements: str | None = None
     model: str | None = None
     allow_partial_score: bool = False
+    recording: dict[str, Any] = field(default_factory=dict)
+    trial_options: dict[str, dict[str, Any]] = field(default_factory=dict)
     source: str = "defaults"
+
+    def options_for(self, spec: str):  # noqa: ANN201
+        """The RecordingOptions of one trial: ``[study.recording]`` under its own ``[study.trial."<spec>"]``."""
+        from anglesim.recording.read import RecordingOptions
+
+        values = {"measurements": self.measurements, "model": self.model, **self.recording,
+                  **self.trial_options.get(spec, {})}
+        return RecordingOptions.from_dict({k: v for k, v in values.items() if v is not None},
+                                          where=f"{self.source}: trial {spec!r}")
+
+    @property
+    def recording_options(self):  # noqa: ANN201
+        """:meth:`options_for` as a function of the trial's spec (for ``load_trials``)."""
+        return self.options_for
 
     def with_budget(self, name_or_number: str | int) -> "StudyConfig":
         return replace(self, budget=parse_budget(name_or_number))
@@ -96,7 +125,7 @@ def load_config(path: str | Path | None) -> StudyConfig:
     path = Path(path)
     raw: dict[str, Any] = read_toml(path, ValueError, "study configuration").get("study", {})
     known = {"name", "determination", "evaluation", "variants", "budget", "optimiser", "restarts", "seed",
-             "measurements", "model", "allow_partial_score"}
+             "measurements", "model", "allow_partial_score", "recording", "trial"}
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ValueError(f"{path}: unknown key(s) in [study]: {', '.join(unknown)}")
@@ -113,6 +142,11 @@ def load_config(path: str | Path | None) -> StudyConfig:
             changes[key] = int(raw[key])
     if "budget" in raw:
         changes["budget"] = parse_budget(raw["budget"])
+    for key, field_name in (("recording", "recording"), ("trial", "trial_options")):
+        if key in raw:
+            if not isinstance(raw[key], dict):
+                raise ValueError(f"{path}: [study.{key}] must be a table")
+            changes[field_name] = dict(raw[key])
     if "allow_partial_score" in raw:
         if not isinstance(raw["allow_partial_score"], bool):
             raise ValueError(f"{path}: allow_partial_score must be true or false")
@@ -123,4 +157,10 @@ def load_config(path: str | Path | None) -> StudyConfig:
         raise ValueError(f"{path}: unknown variant(s) {', '.join(bad)}")
     if not cfg.determination:
         raise ValueError(f"{path}: at least one determination trial is needed")
+    specs = [*cfg.determination, cfg.evaluation]
+    stray = [spec for spec in cfg.trial_options if spec not in specs]
+    if stray:
+        raise ValueError(f"{path}: [study.trial.{stray[0]!r}] names no trial of the study ({', '.join(specs)})")
+    for spec in specs:
+        cfg.options_for(spec)  # refuses an unknown option now, naming the file and the trial
     return cfg

@@ -47,7 +47,10 @@ class StudyOutcome:
 
 def study_model(config: StudyConfig) -> ModelDescription:
     """The model of the study (:func:`anglesim.recording.athlete.select_model`)."""
-    return select_model(config.model, config.measurements, [*config.determination, config.evaluation])
+    common = config.recording
+    return select_model(config.model, config.measurements, [*config.determination, config.evaluation],
+                        bowling_arm=common.get("bowling_arm"), front_foot=common.get("front_foot"),
+                        mass_kg=common.get("mass_kg"), height_m=common.get("height_m"))
 
 
 def refuse_partial_scores(trials, allowed: bool) -> None:
@@ -78,7 +81,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     model = study_model(config)
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
-    trials = {t.name: t for t in load_trials(specs, model=model, measurement_file=config.measurements)}
+    trials = {t.name: t for t in load_trials(specs, model=model, options=config.recording_options)}
     refuse_partial_scores(trials.values(), config.allow_partial_score)
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
