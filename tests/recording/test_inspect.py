@@ -72,4 +72,4 @@ def test_runs_as_a_module(delivery):
 
 def test_absent_file(capsys, tmp_path):
     assert main([str(tmp_path / "absent.c3d")]) == 2
-    assert "no such C3D file" in capsys.readouterr().err
+    assert "absent.c3d: no such recording file" in capsys.readouterr().err
