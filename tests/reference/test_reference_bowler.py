@@ -105,12 +105,15 @@ def test_c3d_structure(trials: dict[str, Trial], name: str) -> None:
 
 @pytest.mark.parametrize("name", TRIALS)
 def test_front_foot_compression_and_slide(trials: dict[str, Trial], name: str) -> None:
+    """Over contact to the true release (after release the foot may slide on)."""
     truth = trials[name].truth
     fn = truth["point_forces"][:, :, 2]
     pos = truth["point_pos"]
+    ta = truth["t_analog"]
+    phase = (ta >= float(truth["ffc_time"])) & (ta <= float(truth["release_time"]))
     comp, slide = 0.0, 0.0
     for i in range(fn.shape[1]):
-        on = fn[:, i] > 0
+        on = (fn[:, i] > 0) & phase
         comp = max(comp, float(-pos[on, i, 2].min()))
         xy = pos[on, i, :2]
         slide = max(slide, float(np.linalg.norm(xy - xy[0], axis=1).max()))

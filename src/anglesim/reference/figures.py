@@ -116,24 +116,23 @@ def make_figures(data_dir: str | Path, out_dir: str | Path) -> list[Path]:
 
 
 def realism_table(data_dir: str | Path) -> str:
-    """Markdown table of the realism figures of the bundled trials (from manifest.json)."""
+    """Markdown table of the screen figures of a set's trials (from its manifest.json)."""
     import json
 
     man = json.loads((Path(data_dir) / "manifest.json").read_text())
-    head = ("| trial | peak Fz (BW) @ ms | peak braking (BW) @ ms | ball speed (m/s) | release angle (deg) "
-            "| FFC to release, events (ms) | compression (cm) | slide (cm) | foot unloaded (ms) "
-            "| hip sep. (cm) | shoulder sep. (cm) | front knee FFC / peak @ ms / release (deg) |\n|"
-            + "---|" * 12 + "\n")
-    rows = []
+    cols = ["trial", "peak Fz (BW) @ ms", "peak braking (BW) @ ms", "Fz at release (BW)",
+            "least Fz, contact to release (N)", "CoM vz at release (m/s)", "second braking hump (BW)",
+            "knee extension while loaded (deg)", "rule lag contact / release (ms)", "ball (m/s)",
+            "free moment (N m)", "contact to release (ms)", "hip / shoulder sep. change (cm)"]
+    rows = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for t in man["trials"]:
-        m, s = t["metrics"], t["truth_summary"]
-        ev = 1000 * (s["release_event_s"] - s["ffc_event_s"])
+        m = t["metrics"]
         rows.append(
             f"| {t['name']} | {m['peak_vertical_bw']:.2f} @ {1000 * m['peak_vertical_time']:.0f} "
-            f"| {m['peak_braking_bw']:.2f} @ {1000 * m['peak_braking_time']:.0f} "
-            f"| {m['release_speed']:.1f} | {np.degrees(m['release_angle']):.1f} | {ev:.0f} "
-            f"| {100 * m['compression']:.1f} | {100 * m['slide']:.1f} | {1000 * m['lift_off']:.0f} "
-            f"| {100 * m['hip_sep_min']:.1f}-{100 * m['hip_sep_max']:.1f} "
-            f"| {100 * m['shoulder_sep_min']:.1f}-{100 * m['shoulder_sep_max']:.1f} "
-            f"| {m['knee_ffc']:.1f} / {m['knee_peak']:.1f} @ {1000 * m['knee_peak_time']:.0f} / {m['knee_release']:.1f} |")
-    return head + "\n".join(rows) + "\n"
+            f"| {m['peak_braking_bw']:.2f} @ {1000 * m['peak_braking_time']:.0f} | {m['fz_release_bw']:.2f} "
+            f"| {m['fz_min_phase']:.0f} | {m['com_vz_release']:+.3f} | {m['braking_second_hump_bw']:.2f} "
+            f"| {m['knee_extension_loaded']:.1f} "
+            f"| {1000 * m['ffc_event_lag']:.1f} / {1000 * m['release_event_lag']:.1f} | {m['release_speed']:.1f} "
+            f"| {m['free_moment_max']:.0f} | {1000 * m['ffc_to_release']:.0f} "
+            f"| {100 * m['hip_sep_change']:.1f} / {100 * m['shoulder_sep_change']:.1f} |")
+    return "\n".join(rows) + "\n"

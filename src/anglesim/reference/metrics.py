@@ -53,19 +53,24 @@ def braking_second_hump(braking: np.ndarray) -> float:
 
 
 def trial_metrics(r: TrialResult) -> dict[str, float]:
-    """Peak forces (BW) and timing (s after FFC), release speed (m/s), vertical angle and azimuth (rad, from +x towards +y), FFC to release (s),
-    front-foot compression and slide (m) while in contact, projected hip and shoulder
-    separation ranges (m) from FFC to release, the front foot's lift-off (s after FFC), and the
-    front knee's flexion (deg, hip-knee-ankle centres) at FFC, at its peak and at release.
+    """Realism figures of a trial from its truth, over the phase from the true contact (FFC)
+    to the true release: peak forces (BW) and their times (s after FFC), front-foot
+    compression and slide (m), projected hip and shoulder separation ranges (m) and the
+    front knee's flexion (deg, hip-knee-ankle centres) at FFC, at its peak and at release;
+    release speed (m/s), vertical angle and azimuth (rad, from +x towards +y), FFC to
+    release (s), the front foot's last loaded sample (s after FFC, whole recording) and the
+    figures of issue 13's screen (see :data:`anglesim.reference.build.SCREEN`).
     """
     bw = r.mass * G
     F = r.point_forces.sum(axis=1)
     ta = r.t_analog - r.ffc_time
-    iz, ix = int(np.argmax(F[:, 2])), int(np.argmin(F[:, 0]))
+    pa = (r.t_analog >= r.ffc_time) & (r.t_analog <= r.release_time + 1e-9)
+    iz = int(np.argmax(np.where(pa, F[:, 2], -np.inf)))
+    ix = int(np.argmin(np.where(pa, F[:, 0], np.inf)))
     fn = r.point_forces[:, :, 2]
     comp, slide = 0.0, 0.0
     for i in range(fn.shape[1]):
-        on = fn[:, i] > 0
+        on = (fn[:, i] > 0) & pa
         if on.any():
             comp = max(comp, float(-r.point_pos[on, i, 2].min()))
             xy = r.point_pos[on, i, :2]
@@ -79,7 +84,6 @@ def trial_metrics(r: TrialResult) -> dict[str, float]:
     kn = knee_flexion(mk["LHJC"], mk["LKJC"], mk["LAJC"])[ph]
     ik = int(np.argmax(kn))
     # from true contact through the true release, at the plate's samples
-    pa = (r.t_analog >= r.ffc_time) & (r.t_analog <= r.release_time + 1e-9)
     # the lab rules on the noise-free markers and forces (the C3D's events add the noise)
     i25 = int(np.argmax(F[:, 2] > 25.0))
     dist = np.linalg.norm(mk["BALL"] - mk["RWJC"], axis=1)

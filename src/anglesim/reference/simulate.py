@@ -37,6 +37,8 @@ from .technique import Technique, TrialParameters, design
 POINT_RATE_HZ = 300
 ANALOG_PER_POINT = 4  # 1200 Hz plate
 STEPS_PER_ANALOG = 20  # 24 kHz integration
+#: Every delivery is simulated from this time (s, relative to the nominal contact).
+SIM_START_S = -0.03
 SIM_RATE_HZ = POINT_RATE_HZ * ANALOG_PER_POINT * STEPS_PER_ANALOG
 G = 9.81
 
@@ -54,8 +56,8 @@ class ContactLaw:
     pressure moving across the sole.
     """
 
-    k: float = 4.05e5
-    c: float = 0.6
+    k: float = 212380.0
+    c: float = 1.3459
     mu: float = 1.0
     kt: float = 1.5e5
     ct: float = 600.0
@@ -73,8 +75,8 @@ class ServoSettings:
 
     omega: float = 2 * np.pi * 60.0
     zeta: float = 1.0
-    ankle_kp: float = 3950.0
-    ankle_kd: float = 8.0
+    ankle_kp: float = 6207.2
+    ankle_kd: float = 2.7878
     mtp_kp: float = 150.0
     mtp_kd: float = 1.0
     ankle_floor: float = 20000.0
@@ -427,7 +429,11 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
     -------
     TrialResult
     """
-    run = _Runner(p, law, servo, measurements)
+    if not SIM_START_S <= p.t_start < 0.0:
+        raise ValueError(f"t_start {p.t_start} s: the recording starts between {SIM_START_S} s and contact")
+    # Every delivery is simulated from SIM_START_S (the mean technique was searched from
+    # there: the flight before contact changes the landing) and recorded from p.t_start.
+    run = _Runner(replace(p, t_start=SIM_START_S), law, servo, measurements)
     # Flight before contact is translation invariant: a contact-free run to the
     # nominal FFC tells where the foot would be, and the start is shifted so that
     # the lowest foot point reaches the ground at t = 0 above the target.
@@ -438,7 +444,12 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
     shift = np.array([plate_target_xy[0] - heel[0], plate_target_xy[1] - heel[1], -last[low, 2]])
     stop = None if stop_after_release is None else p.t_release + stop_after_release
     rec = run.run(shift, contact=True, stop_time=stop)
-    t0 = p.t_start
+    k0 = int(np.searchsorted(rec["t"], p.t_start - 1e-9))  # the first recorded frame
+    for key in ("t", "mk", "qpos", "qvel", "com", "comv", "bv"):
+        rec[key] = rec[key][k0:]
+    for key in ("ta", "F", "P", "Tz"):
+        rec[key] = rec[key][k0 * ANALOG_PER_POINT:]
+    t0 = float(rec["t"][0])
     names = list(MARKERS)
     mk = rec["mk"]
     markers = {n: mk[:, i, :] for i, n in enumerate(names)}

@@ -51,38 +51,38 @@ KNEE_HOLD_RISE = 1.0
 class TrialParameters:
     """Parameters of one trial's technique (angles in degrees, times in s after nominal FFC)."""
 
-    approach_speed: float = 5.6
-    descent_speed: float = 0.2
+    approach_speed: float = 5.2263
+    descent_speed: float = 0.74337
     t_start: float = -0.03
-    t_release: float = 0.1005
-    knee_ffc: float = 10.0
-    knee_peak: float = 20.0
-    knee_peak_time: float = 0.045
-    knee_release: float = 13.0
-    thigh_ffc: float = 45.0
-    thigh_mid_frac: float = 0.7
-    thigh_release: float = 9.0
-    trunk_flex_mid: float = 5.0
-    trunk_flex_late_frac: float = 0.7
-    trunk_flex_follow: float = 8.0
-    pelvis_yaw_ffc: float = -44.0
-    pelvis_yaw_release: float = 22.0
-    shoulder_yaw_ffc: float = -98.6
-    shoulder_yaw_release: float = -1.4
-    shoulder_counter: float = 3.0
-    trunk_flex_release: float = 42.0
+    t_release: float = 0.11193
+    knee_ffc: float = 7.7199
+    knee_peak: float = 14.249
+    knee_peak_time: float = 0.064485
+    knee_release: float = 6.9494
+    thigh_ffc: float = 33.848
+    thigh_mid_frac: float = 0.99608
+    thigh_release: float = 23.334
+    trunk_flex_mid: float = 22.321
+    trunk_flex_late_frac: float = 0.90981
+    trunk_flex_follow: float = 2.2879
+    pelvis_yaw_ffc: float = -56.988
+    pelvis_yaw_release: float = 19.514
+    shoulder_yaw_ffc: float = -106.67
+    shoulder_yaw_release: float = -27.841
+    shoulder_counter: float = 3.9745
+    trunk_flex_release: float = 55.321
     trunk_lat_release: float = -35.0
-    arm_release: float = 29.0
+    arm_release: float = 15.014
     wrist_release: float = 5.0
     arm_plane_yaw: float = 27.0
-    front_leg_across: float = 7.0
-    pelvis_lead: float = 35.0
+    front_leg_across: float = 12.396
+    pelvis_lead: float = 29.657
     pelvis_obliquity_ffc: float = 0.0
-    toe_up_ffc: float = 12.2
-    foot_flat_time: float = 0.012
-    heel_rise: float = 8.6
-    back_thigh_release: float = 38.0
-    back_knee_mid: float = 95.0
+    toe_up_ffc: float = 16.088
+    foot_flat_time: float = 0.025471
+    heel_rise: float = 6.9106
+    back_thigh_release: float = 43.366
+    back_knee_mid: float = 104.07
     plate_target_dx: float = 0.0
     plate_target_dy: float = 0.0
     #: K of the known-answer family: the athlete's hip and shoulder widths (the
@@ -95,14 +95,16 @@ class TrialParameters:
         return asdict(self)
 
 
-#: Trial-to-trial standard deviations (same units as the parameters).
+#: Trial-to-trial standard deviations (same units as the parameters): a bowler's
+#: deliveries in one session, half the spread of the previous round's set (the mean
+#: technique found by the search lies close to several edges of the screen).
 VARIATION = {
-    "approach_speed": 0.12, "descent_speed": 0.06, "t_release": 0.003,
-    "knee_ffc": 1.0, "knee_peak": 2.0, "knee_peak_time": 0.005, "knee_release": 2.0,
-    "thigh_ffc": 1.0, "pelvis_yaw_ffc": 3.0, "pelvis_yaw_release": 3.0,
-    "shoulder_yaw_ffc": 3.0, "shoulder_yaw_release": 4.0, "trunk_flex_release": 4.0,
-    "trunk_lat_release": 4.0, "arm_release": 2.5, "wrist_release": 4.0, "pelvis_lead": 3.0,
-    "plate_target_dx": 0.04, "plate_target_dy": 0.03,
+    "approach_speed": 0.06, "descent_speed": 0.03, "t_release": 0.0015,
+    "knee_ffc": 0.5, "knee_peak": 1.0, "knee_peak_time": 0.0025, "knee_release": 1.0,
+    "thigh_ffc": 0.5, "pelvis_yaw_ffc": 1.5, "pelvis_yaw_release": 1.5,
+    "shoulder_yaw_ffc": 1.5, "shoulder_yaw_release": 2.0, "trunk_flex_release": 2.0,
+    "trunk_lat_release": 2.0, "arm_release": 1.25, "wrist_release": 2.0, "pelvis_lead": 1.5,
+    "plate_target_dx": 0.02, "plate_target_dy": 0.015,
 }
 
 
@@ -110,7 +112,7 @@ def sample_trials(n: int, seed: int, base: TrialParameters | None = None) -> lis
     """Draw ``n`` trials' technique parameters around ``base`` (trial-to-trial variation).
 
     Each parameter of :data:`VARIATION` gets an independent Gaussian deviation; the
-    recording start (20-40 ms before contact) is drawn uniformly.
+    recording start (20-30 ms before contact) is drawn uniformly.
     """
     base = TrialParameters() if base is None else base
     rng = np.random.default_rng(seed)
@@ -119,7 +121,7 @@ def sample_trials(n: int, seed: int, base: TrialParameters | None = None) -> lis
         kw = {k: getattr(base, k) + float(rng.normal(0.0, sd)) for k, sd in VARIATION.items()}
         kw["knee_peak"] = max(kw["knee_peak"], kw["knee_ffc"] + 6.0)
         kw["knee_release"] = min(kw["knee_release"], kw["knee_peak"] - 6.0)
-        kw["t_start"] = -float(rng.uniform(0.02, 0.04))
+        kw["t_start"] = -float(rng.uniform(0.02, 0.03))
         out.append(replace(base, **kw))
     return out
 

@@ -53,7 +53,7 @@ TARGETS: dict[str, tuple[float | None, float | None, float]] = {
     "com_vz_release": (None, -0.05, 0.1), "unload_margin": (0.005, None, 0.01),
     "peak_vertical_bw": (5.9, 7.5, 0.4), "peak_vertical_time": (0.024, 0.036, 0.004),
     "peak_braking_bw": (4.0, 5.0, 0.3), "peak_braking_time": (0.024, 0.036, 0.004),
-    "braking_second_hump_bw": (None, 0.25, 0.2), "propulsive_max_bw": (None, 0.03, 0.05),
+    "braking_second_hump_bw": (None, 0.3, 0.2), "propulsive_max_bw": (None, 0.005, 0.02),
     "knee_extension_loaded": (8.0, None, 2.0), "knee_flexion_after_ffc": (4.0, None, 2.0),
     "release_speed": (36.5, 41.5, 1.0), "release_azimuth": (-0.1, 0.1, 0.05),
     "free_moment_max": (None, 110.0, 30.0), "ffc_to_release": (0.095, 0.115, 0.005),
@@ -168,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--evals", type=int, default=400)
     ap.add_argument("--out", required=True)
     ap.add_argument("--start", help="JSON with 'params' to start from")
+    ap.add_argument("--sigma", type=float, default=0.12, help="initial CMA-ES step in [0, 1] coordinates")
     a = ap.parse_args(argv)
     start, law, servo = None, None, None
     if a.start:
@@ -175,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
         start = replace(TrialParameters(), **doc["params"])
         law = replace(ContactLaw(), **doc.get("law", {}))
         servo = replace(ServoSettings(), **doc.get("servo", {}))
-    tune(a.seed, a.evals, a.out, start, law, servo)
+    tune(a.seed, a.evals, a.out, start, law, servo, sigma0=a.sigma)
     return 0
 
 
