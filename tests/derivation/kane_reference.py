@@ -126,22 +126,30 @@ def contact_force(position: np.ndarray, velocity: np.ndarray, touch_x: float, s1
     return np.array([rx, ry])
 
 
-def wobbling_force(v: np.ndarray, vdot: np.ndarray, s5: float, d6: float) -> np.ndarray:
-    """Paper Eq. 5 on the wobbling mass: ``-(s5 |v|^3 + d6 d|v|/dt) v_hat``, N."""
-    n = math.sqrt(v[0] ** 2 + v[1] ** 2)
-    if n == 0.0:
+def spring_damper(v: np.ndarray, vdot: np.ndarray, s: float, n: int, d: float, reading: str) -> np.ndarray:
+    """Paper Eq. 5 (n = 3) and 6 (n = 1) in the model's reading, on the attached body, N.
+
+    ``radial``: ``-(s |v|^n + d d|v|/dt) v_hat``, zero at ``v = 0``;
+    ``vector``: ``-s |v|^n v_hat - d vdot``.
+    """
+    r = math.sqrt(v[0] ** 2 + v[1] ** 2)
+    spring = -s * r**n * v / r if r > 0.0 else np.zeros(2)
+    if reading == "vector":
+        return spring - d * np.asarray(vdot, dtype=float)
+    if r == 0.0:
         return np.zeros(2)
-    rate = (v[0] * vdot[0] + v[1] * vdot[1]) / n
-    return -(s5 * n**3 + d6 * rate) * v / n
+    rate = (v[0] * vdot[0] + v[1] * vdot[1]) / r
+    return spring - d * rate * v / r
 
 
-def ball_force(u: np.ndarray, udot: np.ndarray, s7: float, d8: float) -> np.ndarray:
-    """Paper Eq. 6 on the held ball: ``-(s7 |u| + d8 d|u|/dt) u_hat``, N."""
-    n = math.sqrt(u[0] ** 2 + u[1] ** 2)
-    if n == 0.0:
-        return np.zeros(2)
-    rate = (u[0] * udot[0] + u[1] * udot[1]) / n
-    return -(s7 * n + d8 * rate) * u / n
+def wobbling_force(v: np.ndarray, vdot: np.ndarray, s5: float, d6: float, reading: str) -> np.ndarray:
+    """Paper Eq. 5 on the wobbling mass (``s5`` N/m^3, ``d6`` N s/m)."""
+    return spring_damper(v, vdot, s5, 3, d6, reading)
+
+
+def ball_force(u: np.ndarray, udot: np.ndarray, s7: float, d8: float, reading: str) -> np.ndarray:
+    """Paper Eq. 6 on the held ball (``s7`` N/m, ``d8`` N s/m)."""
+    return spring_damper(u, udot, s7, 1, d8, reading)
 
 
 # --- the derivation -------------------------------------------------------------------
@@ -200,14 +208,14 @@ class KaneReference:
             w = np.asarray(state.wobbling_position[wm.name], float)
             vw = np.asarray(state.wobbling_velocity[wm.name], float)
             forces[f"wobbling:{wm.name}"] = wobbling_force(w - a, vw - va, shared[f"{wm.group}.wobbling_stiffness"],
-                                                           shared[f"{wm.group}.wobbling_damping"])
+                                                           shared[f"{wm.group}.wobbling_damping"], wm.law)
         if model.implement is not None:
             h, vh = pts["implement"]
             if state.ball_held:
                 b = np.asarray(state.ball_position, float)
                 vb = np.asarray(state.ball_velocity, float)
                 forces["implement"] = ball_force(b - h, vb - vh, model.implement.stiffness_N_per_m,
-                                                 model.implement.damping_N_s_per_m)
+                                                 model.implement.damping_N_s_per_m, model.implement.law)
             else:
                 forces["implement"] = np.zeros(2)
         F = [float(x) for name in self.force_names for x in forces[name]]
@@ -244,6 +252,20 @@ class KaneReference:
             u += list(state.ball_velocity)
         kin = np.asarray(self.kinematics([float(v) for v in q], [float(v) for v in u], d0, d1), float).reshape(-1, 4)
         return {name: (kin[i, :2].copy(), kin[i, 2:].copy()) for i, name in enumerate(self.point_names)}
+
+
+def _material_point_at(N: ReferenceFrame, base: Point, frame: ReferenceFrame, where: Point, name: str) -> Point:
+    """The point of the body of ``frame`` (moving with ``base``) that is at ``where`` now.
+
+    docs/model.md: the reaction of Eq. 5 or 6 acts on the segment where the attached
+    body is, so that in the vector reading (R not along v) the pair is torque-free. Only
+    the partial velocities of this point enter Kane's equations: those of ``base`` plus
+    the frame's rotation about it.
+    """
+    r = where.pos_from(base)
+    P = base.locatenew(name, r)
+    P.set_vel(N, base.vel(N) + frame.ang_vel_in(N).cross(r))
+    return P
 
 
 def build_reference(model: ModelDescription, variant: str,
@@ -404,7 +426,7 @@ def build_reference(model: ModelDescription, variant: str,
         point_objs.append(A)
         Fv = force_symbols(f"wobbling:{wm.name}")
         loads.append((wob_points[wm.name], Fv))
-        loads.append((A, -Fv))
+        loads.append((_material_point_at(N, A, frames[wm.segment], wob_points[wm.name], f"AW_{_safe(wm.name)}"), -Fv))
     if model.implement is not None:
         imp = model.implement
         H = seg_point(imp.segment, model.segments[imp.segment].points[imp.point], "hand_point")
@@ -416,7 +438,7 @@ def build_reference(model: ModelDescription, variant: str,
         loads.append((B, -imp.mass_kg * g * N.y))
         Fb = force_symbols("implement")
         loads.append((B, Fb))
-        loads.append((H, -Fb))
+        loads.append((_material_point_at(N, H, frames[imp.segment], B, "hand_at_ball"), -Fb))
 
     kane = KanesMethod(N, q_ind=q, u_ind=u, kd_eqs=[qi.diff(t) - ui for qi, ui in zip(q, u)])
     kane.kanes_equations(bodies, loads)

@@ -14,8 +14,8 @@ What is compared
     at rest at its attachment, where Eq. 5's force is zero), the ball held (displaced
     with a relative velocity, and at rest at the hand) and released.
 
-    A mass exactly at its attachment is compared only at rest relative to it: Eq. 5 and 6
-    are discontinuous at ``|v| = 0`` (the damping term ``d d|v|/dt v_hat`` has magnitude
+    A mass exactly at its attachment is compared only at rest relative to it: in the
+    ``radial`` reading Eq. 5 and 6 are discontinuous at ``|v| = 0`` (the damping term ``d d|v|/dt v_hat`` has magnitude
     ``d |vdot.v_hat|`` however small ``|v|`` is, along a direction ``v`` decides), so a
     one-ulp difference between the two formulations' attachment points changes the force
     there by ``O(d |vdot|)``: neither answer is wrong, the law is singular.
@@ -38,6 +38,7 @@ Tolerance
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -143,13 +144,13 @@ def relative_errors(engine, ref):
     return out
 
 
-def compare(variant, ref, seed):
+def compare(variant, ref, seed, model=MODEL):
     shared = paper_parameters(variant)
     rng = np.random.default_rng(seed)
     worst = {}
     regimes = {"in_contact": set(), "clipped": 0, "lifted_off": 0, "airborne": 0, "held": 0, "released": 0}
     for t, state in random_states(ref, shared, rng):
-        engine = accelerations(MODEL, variant, DRIVE, t, state, shared)
+        engine = accelerations(model, variant, DRIVE, t, state, shared)
         kane = ref.accelerations(DRIVE, t, state, shared)
         for name, e in relative_errors(engine, kane).items():
             worst[name] = max(worst.get(name, 0.0), e)
@@ -181,6 +182,21 @@ def test_engine_accelerations_match_kane(variant):
     bad = {k: v for k, v in worst.items() if not v <= RTOL}
     assert not bad, f"{variant}: engine and Kane reference differ (relative): {bad}"
     print(f"{variant}: max relative difference {max(worst.values()):.2e} ({max(worst, key=worst.get)})")
+
+
+def test_engine_matches_kane_in_the_radial_reading():
+    """The other reading of Eq. 5 and 6 (docs/model.md), on the same derivation: the
+    laws are evaluated at run time on each side, from the model's ``law`` fields."""
+    radial = dataclasses.replace(
+        MODEL, wobbling_masses=tuple(dataclasses.replace(w, law="radial") for w in MODEL.wobbling_masses),
+        implement=dataclasses.replace(MODEL.implement, law="radial"))
+    ref = dataclasses.replace(reference("TM"), model=radial)
+    worst, _ = compare("TM", ref, seed=20193, model=radial)
+    bad = {k: v for k, v in worst.items() if not v <= RTOL}
+    assert not bad, f"radial reading: engine and Kane reference differ (relative): {bad}"
+    # and the readings differ: the comparison sees which one each side uses
+    worst_mixed, _ = compare("TM", ref, seed=20193, model=MODEL)
+    assert worst_mixed["ball_acceleration"] > 1e3 * RTOL, worst_mixed
 
 
 def test_comparison_detects_a_perturbed_inertia():

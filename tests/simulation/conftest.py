@@ -33,3 +33,18 @@ def conservative(model, shared):
     shared = {k: (0.0 if k.endswith(("vertical_damping", "horizontal_damping", "wobbling_damping")) else v)
               for k, v in shared.items()}
     return model, shared
+
+
+@pytest.fixture(scope="session")
+def reference_recordings():
+    """Every bundled reference recording, prepared as model input (a few seconds each)."""
+    import warnings
+
+    from anglesim.recording.trial import prepare_trial, reference_trials
+
+    paths = reference_trials()
+    if not paths:
+        pytest.skip("no bundled reference recordings")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return [prepare_trial(p) for p in paths]

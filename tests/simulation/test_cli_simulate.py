@@ -10,7 +10,8 @@ import pytest
 from anglesim.cli import main
 
 REQUIRED_COLUMNS = ["time_s", "com_x_m", "com_y_m", "com_vx_m_per_s", "com_vy_m_per_s", "trunk_orientation_deg",
-                    "grf_x_N", "grf_y_N", "ball_x_m", "ball_y_m", "ball_vx_m_per_s", "ball_vy_m_per_s"]
+                    "grf_x_N", "grf_y_N", "ball_x_m", "ball_y_m", "ball_vx_m_per_s", "ball_vy_m_per_s",
+                    "ball_seat_x_m", "ball_seat_y_m", "ball_seat_vx_m_per_s", "ball_seat_vy_m_per_s"]
 
 
 def test_simulate_writes_timeseries_and_summary(tmp_path, capsys):

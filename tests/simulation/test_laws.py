@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from anglesim.simulation.laws import foot_ground_force, implement_force, wobbling_force
+from anglesim.simulation.laws import RADIAL, VECTOR, foot_ground_force, implement_force, wobbling_force
 
 
 def test_foot_ground_force_is_eq_1_and_2():
@@ -32,12 +32,27 @@ def test_wobbling_force_is_eq_5_with_the_rate_of_the_distance():
     r = 0.05
     rdot = (vx * vdx + vy * vdy) / r  # (0.003 - 0.008) / 0.05 = -0.1 m/s
     magnitude = -(s5 * r**3 + d6 * rdot)  # -(0.25 - 70) = 69.75 N, away from the attachment
-    fx, fy = wobbling_force(vx, vy, vdx, vdy, s5, d6)
+    fx, fy = wobbling_force(vx, vy, vdx, vdy, s5, d6, RADIAL)
     assert (fx, fy) == pytest.approx((magnitude * vx / r, magnitude * vy / r), rel=1e-14)
     assert math.hypot(fx, fy) == pytest.approx(69.75)
 
 
-def test_implement_force_is_eq_6_and_zero_at_zero_separation():
-    fx, fy = implement_force(0.0, 0.002, 0.0, 0.5, 1000.0, 1000.0)
+def test_wobbling_force_in_the_vector_reading_damps_the_whole_relative_velocity():
+    vx, vy, vdx, vdy = 0.03, -0.04, 0.1, 0.2
+    s5, d6 = 2000.0, 700.0
+    # spring s5 |v|^3 v_hat = s5 |v|^2 v = 2000 * 0.0025 * v = 5 v; damper 700 * vdot
+    fx, fy = wobbling_force(vx, vy, vdx, vdy, s5, d6, VECTOR)
+    assert (fx, fy) == pytest.approx((-5.0 * vx - 70.0, -5.0 * vy - 140.0), rel=1e-14)
+    # motion across v is damped too (the radial reading leaves it free)
+    across = wobbling_force(0.05, 0.0, 0.0, 1.0, s5, d6, VECTOR)
+    assert across[1] == pytest.approx(-700.0)
+    assert wobbling_force(0.05, 0.0, 0.0, 1.0, s5, d6, RADIAL)[1] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_implement_force_is_eq_6_in_both_readings():
+    fx, fy = implement_force(0.0, 0.002, 0.0, 0.5, 1000.0, 1000.0, RADIAL)
     assert (fx, fy) == pytest.approx((0.0, -(1000.0 * 0.002 + 1000.0 * 0.5)))
-    assert implement_force(0.0, 0.0, 3.0, 4.0, 1000.0, 1000.0) == (0.0, 0.0)
+    assert implement_force(0.0, 0.0, 3.0, 4.0, 1000.0, 1000.0, RADIAL) == (0.0, 0.0)
+    # vector: -s7 u - d8 udot, continuous at u = 0
+    assert implement_force(0.01, 0.002, 0.3, 0.5, 1000.0, 1000.0, VECTOR) == pytest.approx((-310.0, -502.0))
+    assert implement_force(0.0, 0.0, 3.0, 4.0, 1000.0, 1000.0, VECTOR) == pytest.approx((-3000.0, -4000.0))

@@ -21,6 +21,16 @@ from anglesim.files import read_toml
 
 VARIANTS = ("PM", "HM", "TM")
 
+# The readings of the spring-dampers of paper Eq. 5 (wobbling masses) and 6 (the held
+# implement), docs/model.md: "radial" damps only the rate of the distance,
+# ``R = -(s |v|^n + d d|v|/dt) v_hat``; "vector" damps the whole relative velocity,
+# ``R = -s |v|^n v_hat - d vdot``. The engine's codes are the positions in this tuple.
+LAW_READINGS = ("radial", "vector")
+# Defaults, each decided by measurement (docs/model.md, "Laws"): "vector" holds the ball
+# with Table 2's s7 and d8 and keeps the wobbling masses nearer their limits.
+DEFAULT_IMPLEMENT_LAW = "vector"
+DEFAULT_WOBBLING_LAW = "vector"
+
 
 class ModelError(ValueError):
     """An inconsistent model description; the message names the file and the entry."""
@@ -107,6 +117,8 @@ class WobblingMass:
         Its share of the segment's moment of inertia; None means ``fraction``.
     group : str
         Masses of one group share their viscoelastic coefficients (paper Eq. 5).
+    law : str
+        The reading of Eq. 5, one of ``LAW_READINGS``.
     """
 
     name: str
@@ -115,6 +127,7 @@ class WobblingMass:
     group: str
     attachment_m: tuple[float, float] | None = None
     inertia_fraction: float | None = None
+    law: str = DEFAULT_WOBBLING_LAW
 
 
 @dataclass(frozen=True)
@@ -128,7 +141,12 @@ class ContactPoint:
 
 @dataclass(frozen=True)
 class Implement:
-    """A point mass held by the spring-damper of paper Eq. 6 until its release time."""
+    """A point mass held by the spring-damper of paper Eq. 6 until its release time.
+
+    ``point`` is its seat: a named point of ``segment`` (the bowler's ``ball_seat`` on
+    the hand, set from the recording's ball marker where there is one). ``law`` is the
+    reading of Eq. 6, one of ``LAW_READINGS``.
+    """
 
     name: str
     mass_kg: float
@@ -136,6 +154,7 @@ class Implement:
     point: str
     stiffness_N_per_m: float
     damping_N_s_per_m: float
+    law: str = DEFAULT_IMPLEMENT_LAW
 
 
 @dataclass(frozen=True)
@@ -362,7 +381,15 @@ def _wobbling(entry: Mapping[str, Any], where: str) -> WobblingMass:
         group=_get(entry, "group", str, where),
         attachment_m=None if attachment is None else _pair(attachment, where, "attachment_m"),
         inertia_fraction=None if inertia_fraction is None else _get(entry, "inertia_fraction", float, where),
+        law=_law(entry, where, DEFAULT_WOBBLING_LAW),
     )
+
+
+def _law(entry: Mapping[str, Any], where: str, default: str) -> str:
+    law = _get(entry, "law", str, where, default)
+    if law not in LAW_READINGS:
+        raise ModelError(f"{where}: 'law' must be one of {', '.join(LAW_READINGS)}, not {law!r}")
+    return law
 
 
 def _contact(entry: Mapping[str, Any], where: str) -> ContactPoint:
@@ -379,6 +406,7 @@ def _implement(entry: Mapping[str, Any], where: str) -> Implement:
         point=_get(entry, "point", str, where),
         stiffness_N_per_m=_get(entry, "stiffness_N_per_m", float, where),
         damping_N_s_per_m=_get(entry, "damping_N_s_per_m", float, where),
+        law=_law(entry, where, DEFAULT_IMPLEMENT_LAW),
     )
 
 

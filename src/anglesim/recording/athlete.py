@@ -66,6 +66,9 @@ __all__ = [
 #: ankle-MTP (rearfoot) length (module docstring: a declared choice).
 HEEL_BEHIND_FRACTION = 1.0 / 3.0
 
+#: The implement's seat on the bowling hand (a named point of the hand segment).
+BALL_SEAT = "ball_seat"
+
 # Yeadon's heel-depth measurement of each leg (J: left, K: right).
 _HEEL_DEPTH_KEY = {"left": "Lj6d", "right": "Lk6d"}
 
@@ -124,7 +127,7 @@ def description_to_dict(description: ModelDescription) -> dict[str, Any]:
     if description.wobbling_masses:
         raw["wobbling_mass"] = []
         for w in description.wobbling_masses:
-            entry = {"name": w.name, "segment": w.segment, "fraction": w.fraction, "group": w.group}
+            entry = {"name": w.name, "segment": w.segment, "fraction": w.fraction, "group": w.group, "law": w.law}
             if w.attachment_m is not None:
                 entry["attachment_m"] = list(w.attachment_m)
             if w.inertia_fraction is not None:
@@ -136,7 +139,8 @@ def description_to_dict(description: ModelDescription) -> dict[str, Any]:
     if description.implement is not None:
         i = description.implement
         raw["implement"] = {"name": i.name, "mass_kg": i.mass_kg, "segment": i.segment, "point": i.point,
-                            "stiffness_N_per_m": i.stiffness_N_per_m, "damping_N_s_per_m": i.damping_N_s_per_m}
+                            "stiffness_N_per_m": i.stiffness_N_per_m, "damping_N_s_per_m": i.damping_N_s_per_m,
+                            "law": i.law}
     return raw
 
 
@@ -147,6 +151,9 @@ def _segment_entry(template: Any, planar: PlanarSegment, heel_depth_m: float | N
             continue
         if name == "heel" and heel_depth_m is not None:
             points["heel"] = list(heel_point(planar.length_m, heel_depth_m))
+        elif name == BALL_SEAT:
+            # the paper's seat, at the hand's distal end; a recording's ball marker may move it
+            points[BALL_SEAT] = [planar.length_m, 0.0]
         else:
             raise ModelError(
                 f"{where}: segment {template.name!r}: point {name!r} has no counterpart in the Yeadon "

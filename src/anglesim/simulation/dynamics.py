@@ -17,7 +17,7 @@ from anglesim.model.drive import Drive
 from anglesim.model.parameters import check_shared
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import perp, shape
-from anglesim.simulation.simulate import parameter_arrays, shape_table
+from anglesim.simulation.simulate import law_codes, parameter_arrays, shape_table
 
 
 @dataclass(frozen=True)
@@ -86,9 +86,10 @@ def accelerations(model: ModelDescription, variant: str, drive: Drive, t: float,
     forces = np.empty(2 * len(contact) + 2 * len(wob) + 2)
     # an untouched point is treated as touching where it is now (zero horizontal spring)
     x_now = np.array([G[0] + (rot @ sh.points[f"contact:{c.name}"][0][0])[0] for c in model.contact_points])
+    wob_law, ball_law = law_codes(model)
     engine._rhs(row, y, bool(state.ball_held), contact, touched, np.where(touched, touch, 0.0), x_now,
-                np.zeros(len(contact)), wob, wob_mass, sh.rigid_mass, imp.mass_kg if imp else 1.0,
-                imp.stiffness_N_per_m if imp else 0.0, imp.damping_N_s_per_m if imp else 0.0,
+                np.zeros(len(contact)), wob, wob_law, wob_mass, sh.rigid_mass, imp.mass_kg if imp else 1.0,
+                imp.stiffness_N_per_m if imp else 0.0, imp.damping_N_s_per_m if imp else 0.0, ball_law,
                 model.gravity_m_per_s2, dy, forces)
     Ga, alpha = dy[3:5], dy[5]
     root_acc = Ga - rot @ (ddg + 2 * w * perp(dg) + alpha * perp(g) - w * w * g)

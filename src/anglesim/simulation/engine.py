@@ -41,10 +41,11 @@ def _moving_point(row, col, c, s, w):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-         s7, d8, g, dy, forces):
+def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, dy, forces):
     """Derivatives of the state; ``forces`` gets each contact's (Rx, Ry), each wobbling
-    force on its mass, and the force on the ball (all N, global)."""
+    force on its mass, and the force on the ball (all N, global). ``wob_law`` (per mass)
+    and ``ball_law`` are the readings of Eq. 5 and 6 (``laws.RADIAL``, ``laws.VECTOR``)."""
     nc = contact_params.shape[0]
     nw = wob_mass.shape[0]
     gx, gy, th, gvx, gvy, w = y[0], y[1], y[2], y[3], y[4], y[5]
@@ -79,7 +80,7 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
         col += 4
         k = 6 + 4 * j
         Rx, Ry = wobbling_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy,
-                                wob_params[j, 0], wob_params[j, 1])
+                                wob_params[j, 0], wob_params[j, 1], wob_law[j])
         forces[2 * nc + 2 * j] = Rx
         forces[2 * nc + 2 * j + 1] = Ry
         dy[k] = y[k + 2]
@@ -88,16 +89,19 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
         dy[k + 3] = Ry / wob_mass[j] - g
         fx -= Rx
         fy -= Ry
-        tau -= px * Ry - py * Rx
+        # the reaction acts on the fixed part where the mass is (docs/model.md): in the
+        # vector reading R is not along v, and the pair then turns nothing as a whole
+        tau -= (y[k] - gx) * Ry - (y[k + 1] - gy) * Rx
     k = 6 + 4 * nw
     Rx = 0.0
     Ry = 0.0
     if held:
         px, py, vx, vy = _moving_point(row, col, c, s, w)
-        Rx, Ry = implement_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy, s7, d8)
+        Rx, Ry = implement_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy, s7, d8,
+                                 ball_law)
         fx -= Rx
         fy -= Ry
-        tau -= px * Ry - py * Rx
+        tau -= (y[k] - gx) * Ry - (y[k + 1] - gy) * Rx  # on the hand where the ball is
     forces[2 * nc + 2 * nw] = Rx
     forces[2 * nc + 2 * nw + 1] = Ry
     dy[k] = y[k + 2]
@@ -137,25 +141,25 @@ def _interpolate_row(table, s, out):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _rk4_step(r0, r_mid, r1, h, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
-              rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready):
+def _rk4_step(r0, r_mid, r1, h, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
+              rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp, forces, k1_ready):
     """One RK4 step; ``k1_ready``: ``k1`` already holds the derivative at ``(r0, y)``."""
     n = y.shape[0]
     if not k1_ready:
-        _rhs(r0, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-             s7, d8, g, k1, forces)
+        _rhs(r0, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+             ball_mass, s7, d8, ball_law, g, k1, forces)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-         s7, d8, g, k2, forces)
+    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, k2, forces)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-         s7, d8, g, k3, forces)
+    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, k3, forces)
     for i in range(n):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(r1, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass, s7,
-         d8, g, k4, forces)
+    _rhs(r1, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, k4, forces)
     for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -172,8 +176,8 @@ def _contact_coordinates(row, y, contact_params, i):
 
 
 @njit(cache=True)
-def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8,
-              release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts):
+def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_law, wob_mass, rigid_mass, ball_mass,
+              s7, d8, ball_law, release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts):
     """Integrate from row 0 for ``n_steps`` steps of ``h`` seconds.
 
     ``release_offset`` is the ball release time from the first row, s. Every
@@ -219,8 +223,8 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
         k1_ready = False
         if step % out_every == 0 and written < n_out:
             held = t < release_offset
-            _rhs(table[2 * step], y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
-                 rigid_mass, ball_mass, s7, d8, g, k1, forces)
+            _rhs(table[2 * step], y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
+                 rigid_mass, ball_mass, s7, d8, ball_law, g, k1, forces)
             for i in range(n):
                 out_y[written, i] = y[i]
                 out_dy[written, i] = k1[i]
@@ -240,15 +244,17 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
             _interpolate_row(table, s0 + h1 / h, row_a)
             _interpolate_row(table, s0 + 2.0 * h1 / h, row_b)
             _rk4_step(table[2 * step], row_a, row_b, h1, y, True, contact_params, touched, x_touch, x0, yc0,
-                      wob_params, wob_mass, rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready)
+                      wob_params, wob_law, wob_mass, rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp,
+                      forces, k1_ready)
             h2 = h - h1
             _interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, row_c)
             _rk4_step(row_b, row_c, table[2 * step + 2], h2, y, False, contact_params, touched, x_touch, x0,
-                      yc0, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, False)
+                      yc0, wob_params, wob_law, wob_mass, rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4,
+                      tmp, forces, False)
         else:
             _rk4_step(table[2 * step], table[2 * step + 1], table[2 * step + 2], h, y,
-                      t < release_offset, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
-                      rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready)
+                      t < release_offset, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
+                      rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp, forces, k1_ready)
         ok = True
         for i in range(n):
             if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M:
@@ -281,8 +287,8 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
 
 
 @njit(cache=True, parallel=True)
-def integrate_many(table, h, n_steps, out_every, y0s, contact_params, wob_params, wob_mass, rigid_mass, ball_mass, s7,
-                   d8, release_offsets, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time,
+def integrate_many(table, h, n_steps, out_every, y0s, contact_params, wob_params, wob_law, wob_mass, rigid_mass,
+                   ball_mass, s7, d8, ball_law, release_offsets, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time,
                    contact_starts, status):
     """:func:`integrate` for many parameter sets at once, in parallel over the sets.
 
@@ -290,7 +296,7 @@ def integrate_many(table, h, n_steps, out_every, y0s, contact_params, wob_params
     ``release_offsets`` and of every output array is the parameter set.
     """
     for k in prange(y0s.shape[0]):
-        st, _ = integrate(table, h, n_steps, out_every, y0s[k], contact_params[k], wob_params[k], wob_mass,
-                          rigid_mass, ball_mass, s7, d8, release_offsets[k], g, out_y[k], out_dy[k], out_forces[k],
+        st, _ = integrate(table, h, n_steps, out_every, y0s[k], contact_params[k], wob_params[k], wob_law, wob_mass,
+                          rigid_mass, ball_mass, s7, d8, ball_law, release_offsets[k], g, out_y[k], out_dy[k], out_forces[k],
                           out_touched[k], touch_x[k], touch_time[k], contact_starts[k])
         status[k] = st

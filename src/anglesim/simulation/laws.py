@@ -46,42 +46,66 @@ def foot_ground_force(y: float, ydot: float, x: float, xdot: float, s1: float, d
     return rx, ry
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def radial_spring_damper(vx: float, vy: float, vdx: float, vdy: float, stiffness: float, exponent: int,
-                         damping: float) -> tuple[float, float]:
-    """``R = -(s |v|^n + d d|v|/dt) v_hat``: the force on the attached body, N.
+# The readings of Eq. 5 and 6 (docs/model.md): the engine's codes, in the order of
+# anglesim.model.description.LAW_READINGS.
+RADIAL, VECTOR = 0, 1
 
-    Paper Eq. 5 is this with ``n = 3`` (wobbling masses) and Eq. 6 with ``n = 1`` (the
-    ball). ``d|v|/dt = v . vdot / |v|`` (SPEC §2). Zero where ``|v|`` is zero. The
-    damping term's size does not shrink with ``|v|``: its direction is that of ``v``
-    however short, so the law is discontinuous at ``v = 0`` when the bodies move apart
-    (the simulation starts each body at rest relative to its attachment, where it is
-    zero).
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def spring_damper(vx: float, vy: float, vdx: float, vdy: float, stiffness: float, exponent: int, damping: float,
+                  reading: int) -> tuple[float, float]:
+    """Paper Eq. 5 (``n = 3``) and 6 (``n = 1``) in either reading: the force on the attached body, N.
+
+    ``reading == RADIAL``: ``R = -(s |v|^n + d d|v|/dt) v_hat`` with
+    ``d|v|/dt = v . vdot / |v|`` (SPEC §2): the damper acts on the rate of the distance
+    only, so motion across ``v`` is undamped. Zero where ``|v|`` is zero; the damping
+    term's size does not shrink with ``|v|``, so this reading is discontinuous at
+    ``v = 0`` when the bodies move apart.
+
+    ``reading == VECTOR``: ``R = -s |v|^n v_hat - d vdot``: the same spring, the damper
+    on the whole relative velocity. Continuous everywhere (``-d vdot`` at ``v = 0``).
+
+    Parameters
+    ----------
+    vx, vy : float
+        From the attachment point to the attached body, m.
+    vdx, vdy : float
+        Its rate, m/s.
+    stiffness, damping : float
+        ``s`` (N/m^n) and ``d`` (N s/m).
+    exponent : int
+        ``n``.
+    reading : int
+        ``RADIAL`` or ``VECTOR``.
     """
     r = math.sqrt(vx * vx + vy * vy)
+    spring = stiffness
+    for _ in range(exponent - 1):  # an integer power: far cheaper than pow() in the inner loop
+        spring *= r
+    # s |v|^n v_hat = s |v|^(n-1) v: no division, and zero at v = 0
+    if reading == VECTOR:
+        return -spring * vx - damping * vdx, -spring * vy - damping * vdy
     if r == 0.0:
         return 0.0, 0.0
-    rdot = (vx * vdx + vy * vdy) / r
-    spring = stiffness
-    for _ in range(exponent):  # an integer power: far cheaper than pow() in the inner loop
-        spring *= r
-    magnitude = -(spring + damping * rdot)
-    return magnitude * vx / r, magnitude * vy / r
+    rate = damping * (vx * vdx + vy * vdy) / (r * r)
+    return -(spring + rate) * vx, -(spring + rate) * vy
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def wobbling_force(vx: float, vy: float, vdx: float, vdy: float, s5: float, d6: float) -> tuple[float, float]:
+def wobbling_force(vx: float, vy: float, vdx: float, vdy: float, s5: float, d6: float,
+                   reading: int) -> tuple[float, float]:
     """Paper Eq. 5: the force on a wobbling mass, v from its attachment to its centre, N.
 
-    ``s5`` in N/m³, ``d6`` in N s/m.
+    ``s5`` in N/m³, ``d6`` in N s/m; ``reading`` as in :func:`spring_damper`.
     """
-    return radial_spring_damper(vx, vy, vdx, vdy, s5, 3, d6)
+    return spring_damper(vx, vy, vdx, vdy, s5, 3, d6, reading)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def implement_force(ux: float, uy: float, udx: float, udy: float, s7: float, d8: float) -> tuple[float, float]:
-    """Paper Eq. 6: the force on the held ball, u from the hand point to the ball, N.
+def implement_force(ux: float, uy: float, udx: float, udy: float, s7: float, d8: float,
+                    reading: int) -> tuple[float, float]:
+    """Paper Eq. 6: the force on the held ball, u from its seat on the hand to the ball, N.
 
-    ``s7`` in N/m, ``d8`` in N s/m.
+    ``s7`` in N/m, ``d8`` in N s/m; ``reading`` as in :func:`spring_damper`.
     """
-    return radial_spring_damper(ux, uy, udx, udy, s7, 1, d8)
+    return spring_damper(ux, uy, udx, udy, s7, 1, d8, reading)

@@ -70,17 +70,26 @@ class JointLoads:
     root_residual_moment_Nm: np.ndarray
 
 
-def _external_forces(sim: Simulator, result: SimulationResult) -> dict[str, list[tuple[str, np.ndarray]]]:
-    """Per segment, the external forces on its rigid part: (point key, force (n, 2))."""
+def _external_forces(sim: Simulator, result: SimulationResult) -> dict[str, list[tuple[str, np.ndarray, np.ndarray]]]:
+    """Per segment, the external forces on its rigid part: (shape point key, global point
+    of action (n, 2), force (n, 2)).
+
+    A wobbling mass's and the ball's reaction act where that body is (docs/model.md); the
+    key names the attachment (or seat), from which the spring's stretch is measured.
+    """
     model = sim.model
-    out: dict[str, list[tuple[str, np.ndarray]]] = {s: [] for s in model.segments}
+    sh = sim.output_shape
+    out: dict[str, list[tuple[str, np.ndarray, np.ndarray]]] = {s: [] for s in model.segments}
     for c in model.contact_points:
-        out[c.segment].append((f"contact:{c.name}", result.contact_grf_N[c.name]))
+        key = f"contact:{c.name}"
+        at = point_motion(sim, result, tuple(v + G for v, G in zip(sh.points[key], sh.G))).position
+        out[c.segment].append((key, at, result.contact_grf_N[c.name]))
     forces_on_wobbling = _wobbling_forces(sim, result)
-    for w in model.wobbling_masses:
-        out[w.segment].append((f"attachment:{w.name}", -forces_on_wobbling[w.name]))
+    for j, w in enumerate(model.wobbling_masses):
+        out[w.segment].append((f"attachment:{w.name}", result.state[:, 6 + 4 * j: 8 + 4 * j],
+                               -forces_on_wobbling[w.name]))
     if model.implement is not None:
-        out[model.implement.segment].append(("implement", -result.ball_force_N))
+        out[model.implement.segment].append(("implement", result.ball_position_m, -result.ball_force_N))
     return out
 
 
@@ -117,8 +126,7 @@ def joint_loads(sim: Simulator, result: SimulationResult) -> JointLoads:
         omega[body.segment] = om
         f = body.mass * (motion.acceleration + g)
         mo = body.inertia[0] * al + body.inertia[1] * om + cross(motion.position, f)
-        for key, fe in ext[body.segment]:
-            pos = point_motion(sim, result, point_rel_root[key]).position
+        for _, pos, fe in ext[body.segment]:
             f = f - fe
             mo = mo - cross(pos, fe)
         force_sum[body.segment] = f
@@ -173,7 +181,7 @@ def _root_deformation_power(sim, result, joint_force, ext, point_rel_root, root_
         return _rotate(th, v)
 
     p = -0.5 * body.inertia[1] * omega**2
-    for key, fe in ext[model.root]:
+    for key, _, fe in ext[model.root]:
         along = point_rel_root[key][0][:, 0] / (root_len[0] / L0)
         p = p - dot(fe, stretch_velocity(along))
     for joint in model.joints:

@@ -37,6 +37,10 @@ def timeseries_columns(sim: Simulator, result: SimulationResult) -> dict[str, np
         "ball_y_m": result.ball_position_m[:, 1],
         "ball_vx_m_per_s": result.ball_velocity_m_per_s[:, 0],
         "ball_vy_m_per_s": result.ball_velocity_m_per_s[:, 1],
+        "ball_seat_x_m": result.ball_seat_position_m[:, 0],
+        "ball_seat_y_m": result.ball_seat_position_m[:, 1],
+        "ball_seat_vx_m_per_s": result.ball_seat_velocity_m_per_s[:, 0],
+        "ball_seat_vy_m_per_s": result.ball_seat_velocity_m_per_s[:, 1],
         "ball_hand_force_x_N": result.ball_force_N[:, 0],
         "ball_hand_force_y_N": result.ball_force_N[:, 1],
     }

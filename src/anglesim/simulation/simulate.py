@@ -16,7 +16,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from anglesim.model.description import ModelDescription, check_variant
+from anglesim.model.description import LAW_READINGS, ModelDescription, check_variant
 from anglesim.model.drive import Drive
 from anglesim.model.parameters import ParameterError, check_shared
 from anglesim.model.trial import InitialConditions
@@ -58,6 +58,8 @@ class SimulationResult:
     ball_position_m: np.ndarray
     ball_velocity_m_per_s: np.ndarray
     ball_force_N: np.ndarray  # on the ball, from the hand
+    ball_seat_position_m: np.ndarray  # (n, 2) the implement's seat on the hand
+    ball_seat_velocity_m_per_s: np.ndarray  # (n, 2)
     ball_release_time_s: float
     ball_release_velocity_m_per_s: np.ndarray  # (2,)
     athlete_mass_kg: float
@@ -93,6 +95,13 @@ def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
     return np.ascontiguousarray(np.stack(cols, axis=1))
 
 
+def law_codes(model: ModelDescription) -> tuple[np.ndarray, int]:
+    """The engine's codes of the readings of Eq. 5 (one per wobbling mass) and Eq. 6."""
+    wobbling = np.array([LAW_READINGS.index(w.law) for w in model.wobbling_masses], dtype=np.int64)
+    ball = LAW_READINGS.index(model.implement.law) if model.implement is not None else 0
+    return wobbling, ball
+
+
 def parameter_arrays(model: ModelDescription, shared: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
     """The engine's contact (s1, d2, s3, d4, l0 per point) and wobbling (s5, d6 per mass)
     parameter arrays from named shared parameters."""
@@ -103,6 +112,17 @@ def parameter_arrays(model: ModelDescription, shared: Mapping[str, float]) -> tu
     wob = np.array([[shared[f"{w.group}.wobbling_stiffness"], shared[f"{w.group}.wobbling_damping"]]
                     for w in model.wobbling_masses], dtype=float).reshape(-1, 2)
     return contact, wob
+
+
+def _global_point(y: np.ndarray, point) -> tuple[np.ndarray, np.ndarray]:
+    """Global position and velocity (n, 2) of a shape point (relative to G, root frame)
+    along the states ``y`` (the engine's layout)."""
+    rho, drho, _ = point
+    th, w = y[:, 2], y[:, 5]
+    cos, sin = np.cos(th), np.sin(th)
+    p = np.stack([cos * rho[:, 0] - sin * rho[:, 1], sin * rho[:, 0] + cos * rho[:, 1]], -1)
+    dp = np.stack([cos * drho[:, 0] - sin * drho[:, 1], sin * drho[:, 0] + cos * drho[:, 1]], -1)
+    return y[:, 0:2] + p, y[:, 3:5] + dp + w[:, None] * perp(p)
 
 
 class Simulator:
@@ -152,6 +172,7 @@ class Simulator:
         self.s7 = imp.stiffness_N_per_m if imp is not None else 0.0
         self.d8 = imp.damping_N_s_per_m if imp is not None else 0.0
         self.wobbling_mass = np.array([model.segments[w.segment].mass_kg * w.fraction for w in model.wobbling_masses])
+        self.wobbling_law, self.ball_law = law_codes(model)
         self.output_shape = shape(model, variant, drive, self.output_times)
         self.rigid_mass = self.output_shape.rigid_mass
         self._table(self.base_substeps)
@@ -263,9 +284,9 @@ class Simulator:
         touch_x = np.empty(nc)
         touch_time = np.empty(nc)
         starts = np.zeros(nc, dtype=np.int64)
-        status, written = engine.integrate(table, h, k * (self.n_out - 1), k, y0, contact, wob, self.wobbling_mass,
-                                           self.rigid_mass, self.ball_mass, self.s7, self.d8,
-                                           release - self.t_start, self.model.gravity_m_per_s2, out_y, out_dy, out_f,
+        status, written = engine.integrate(table, h, k * (self.n_out - 1), k, y0, contact, wob, self.wobbling_law,
+                                           self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
+                                           self.ball_law, release - self.t_start, self.model.gravity_m_per_s2, out_y, out_dy, out_f,
                                            out_touched, touch_x, touch_time, starts)
         return self._result(out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts, status, written, k, release,
                             contact[:, engine.L0])
@@ -303,8 +324,9 @@ class Simulator:
             "contact_starts": np.zeros((n_sets, nc), dtype=np.int64),
             "status": np.zeros(n_sets, dtype=np.int64),
         }
-        engine.integrate_many(table, h, k * (self.n_out - 1), k, y0s, contact, wob, self.wobbling_mass,
-                              self.rigid_mass, self.ball_mass, self.s7, self.d8, release,
+        engine.integrate_many(table, h, k * (self.n_out - 1), k, y0s, contact, wob, self.wobbling_law,
+                              self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8, self.ball_law,
+                              release,
                               self.model.gravity_m_per_s2, out["state"], out["state_rate"], out["forces"],
                               out["in_contact"], out["touch_x"], out["touch_time"], out["contact_starts"],
                               out["status"])
@@ -348,6 +370,10 @@ class Simulator:
             attach = G + np.stack([cos * p[:, 0] - sin * p[:, 1], sin * p[:, 0] + cos * p[:, 1]], -1)
             wob_disp[wm.name] = z - attach
         kb = 6 + 4 * nw
+        if model.implement is not None:
+            seat, seat_v = _global_point(y, sh.points["implement"])
+        else:
+            seat = seat_v = np.full((t.size, 2), np.nan)
         contact_grf = {c.name: forces[:, 2 * i: 2 * i + 2] for i, c in enumerate(model.contact_points)}
         displacement = {}
         for i, c in enumerate(model.contact_points):
@@ -380,7 +406,8 @@ class Simulator:
             touch_down_time_s={c.name: float(self.t_start + touch_time[i]) for i, c in enumerate(model.contact_points)},
             contact_starts={c.name: int(starts[i]) for i, c in enumerate(model.contact_points)},
             wobbling_displacement_m=wob_disp, ball_position_m=y[:, kb: kb + 2], ball_velocity_m_per_s=ball_v,
-            ball_force_N=forces[:, 2 * nc + 2 * nw: 2 * nc + 2 * nw + 2], ball_release_time_s=release,
+            ball_force_N=forces[:, 2 * nc + 2 * nw: 2 * nc + 2 * nw + 2], ball_seat_position_m=seat,
+            ball_seat_velocity_m_per_s=seat_v, ball_release_time_s=release,
             ball_release_velocity_m_per_s=release_v, athlete_mass_kg=total, ball_mass_kg=self.ball_mass,
             state=y, state_rate=dy,
         )

@@ -15,6 +15,7 @@ from typing import Callable
 
 from anglesim.model.description import ModelDescription, load_model
 from anglesim.model.trial import RecordedTrial
+from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.search.fit import FitResult, determine, evaluate
 from anglesim.search.trials import resolve_trials
 from anglesim.simulation.simulate import SimulationResult, Simulator
@@ -68,6 +69,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
     trials = {t.name: t for t in resolve_trials(specs, model, config.measurements)}
+    model = model_with_landmarks(model, list(trials.values()))
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
     ev_trial = trials[names[-1]]
