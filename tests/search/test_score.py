@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -29,7 +30,10 @@ def _result(**changes) -> SimulationResult:
         in_contact={"heel": np.array([False, True, True, True])}, touch_down_time_s={"heel": 0.005},
         contact_starts={"heel": 1},
         wobbling_displacement_m={"shank_w": np.zeros((n, 2)), "trunk_w": np.zeros((n, 2))},
-        ball_position_m=np.zeros((n, 2)), ball_velocity_m_per_s=np.zeros((n, 2)), ball_force_N=np.zeros((n, 2)),
+        ball_position_m=np.zeros((n, 2)), ball_force_N=np.zeros((n, 2)),
+        # held until 0.02 s, then in free flight from (30, 5) m/s
+        ball_velocity_m_per_s=np.array([[0.0, 0.0], [0.0, 0.0], [30.0, 5.0], [30.0, 5.0 - 9.81 * 0.01]]),
+        ball_seat_position_m=np.zeros((n, 2)), ball_seat_velocity_m_per_s=np.zeros((n, 2)),
         ball_release_time_s=0.02, ball_release_velocity_m_per_s=np.array([30.0, 5.0]), athlete_mass_kg=85.0,
         ball_mass_kg=0.156, state=np.zeros((n, 30)), state_rate=np.zeros((n, 30)))
     fields.update(changes)
@@ -41,25 +45,45 @@ RECORDED = RecordedTrial(
     initial=InitialConditions((0.0, 1.0), (4.0, -1.0), math.pi / 2, 0.0), times_s=T,
     grf_N=np.array([[0.0, 0.0], [-400.0, 3200.0], [-400.0, 4800.0], [-200.0, 2400.0]]),
     trunk_orientation_rad=np.radians([90.0, 90.0, 89.0, 88.0]), com_position_m=np.zeros((4, 2)),
-    com_velocity_m_per_s=np.zeros((4, 2)), ball_release_time_s=0.02,
+    com_velocity_m_per_s=np.array([[3.9, -0.9], [3.7, -0.7], [3.5, -0.5], [3.3, -0.3]]), ball_release_time_s=0.02,
     ball_release_velocity_m_per_s=np.array([32.0, 4.0]), com_velocity_at_release_m_per_s=np.array([3.5, -0.5]),
     athlete_mass_kg=85.0)
 
 
 def test_score_is_a_hand_computation_of_eq_7():
     s = score_trial(_result(), RECORDED, GROUPS)
-    # F1: horizontal differences 0, 100, -100, 0 -> RMS sqrt(5000); vertical 100, -200, 200, -400
-    # -> RMS sqrt(250000/4 ... ) = sqrt((1e4 + 4e4 + 4e4 + 16e4) / 4) = 250
-    f1 = 0.5 * (math.sqrt(5000.0) + 250.0) / 4800.0 * 100.0
-    # F2 at the simulated release (0.02 s, a sample): (3.6, -0.6) against (3.5, -0.5)
+    # F1 and F3 over contact to the recorded release (0.02 s): the first three frames.
+    # F1: horizontal differences 0, 100, -100 -> RMS sqrt(20000/3); vertical 100, -200, 200
+    # -> RMS sqrt(90000/3); the recorded peak vertical force there is 4800 N
+    f1 = 0.5 * (math.sqrt(20000.0 / 3.0) + math.sqrt(30000.0)) / 4800.0 * 100.0
+    # F2 at the simulated release (0.02 s), both: (3.6, -0.6) against the recorded (3.5, -0.5)
     f2 = (0.1 + 0.1) / math.hypot(3.5, -0.5) * 100.0
-    # F3: trunk differences 0, -1, -1, -1 degrees
-    f3 = math.sqrt(3.0 / 4.0)
-    # F4: (30, 5) against (32, 4)
+    # F3: trunk differences 0, -1, -1 degrees
+    f3 = math.sqrt(2.0 / 3.0)
+    # F4: (30, 5) against (32, 4), at the recorded velocity's instant (here the release)
     f4 = (2.0 + 1.0) / math.hypot(32.0, 4.0) * 100.0
     assert (s.F1, s.F2, s.F3, s.F4) == pytest.approx((f1, f2, f3, f4), rel=1e-12)
     assert s.F == pytest.approx(math.sqrt((f1**2 + f2**2 + f3**2 + f4**2) / 4.0), rel=1e-12)
     assert s.penalties == {} and s.score == s.F
+    # the whole phase (to release + 10 frames, earlier versions): all four frames
+    whole = score_trial(_result(), RECORDED, GROUPS, window="phase")
+    assert whole.F1 == pytest.approx(0.5 * (math.sqrt(5000.0) + 250.0) / 4800.0 * 100.0, rel=1e-12)
+    assert whole.F3 == pytest.approx(math.sqrt(3.0 / 4.0), rel=1e-12)
+
+
+def test_f2_and_f4_compare_the_same_instant():
+    # a simulated release at 0.015 s: the recorded mass-centre velocity is taken there too
+    # (cubic interpolation of its frames: exact for this linear history), not at 0.02 s
+    s = score_trial(_result(ball_release_time_s=0.015), RECORDED, GROUPS)
+    simulated = np.array([3.8 - 20 * 0.005, -0.8 + 20 * 0.005])
+    assert s.F2 == pytest.approx((abs(simulated[0] - 3.6) + abs(simulated[1] + 0.6)) / math.hypot(3.6, -0.6) * 100,
+                                 rel=1e-9)
+    # the recorded ball velocity is a mean over the frames after release: the simulated
+    # ball is taken at their middle (here 0.025 s), in free flight from 0.02 s
+    events = dict(RECORDED.events, ball_release_velocity=0.025)
+    later = score_trial(_result(), dataclasses.replace(RECORDED, events=events), GROUPS)
+    ball = np.array([30.0, 5.0 - 9.81 * 0.005])
+    assert later.F4 == pytest.approx((2.0 + abs(ball[1] - 4.0)) / math.hypot(32.0, 4.0) * 100.0, rel=1e-12)
 
 
 def test_mass_centre_velocity_between_samples_uses_its_acceleration():

@@ -38,7 +38,8 @@ def test_every_output_is_written_and_parses(study):
         assert len(list(csv.DictReader(f))) == 9
     with (study / "table2.csv").open() as f:
         table2 = list(csv.DictReader(f))
-    assert len(table2) == 21 and set(table2[0]) == {"parameter", "unit", "PM", "HM", "TM"}
+    assert len(table2) == 21 and set(table2[0]) == {"parameter", "unit", "PM", "HM", "TM", "PM_at_limit",
+                                                     "HM_at_limit", "TM_at_limit"}
     md = (study / "table1.md").read_text()
     assert md.startswith("| score component |") and "F3 (°)" in md
     assert (study / "table2.md").read_text().count("\n|") > 21

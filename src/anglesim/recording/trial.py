@@ -44,6 +44,7 @@ from anglesim.recording.c3d import read_c3d
 from anglesim.recording.errors import RecordingError
 from anglesim.recording.events import CONTACT_THRESHOLD_N, ball_release, ball_release_velocity, front_foot_contact
 from anglesim.recording.inertia import planar_segments, whole_body_mass_centre
+from anglesim.recording.landmarks import BALL_SEAT_POINT, HEEL_POINT, ball_seat, heel_landmark
 from anglesim.recording.mapping import Mapping as JointCentreMapping
 from anglesim.recording.mapping import apply_mapping, default_mapping, load_mapping
 from anglesim.recording.plane import (
@@ -432,6 +433,14 @@ def prepare_trial(
     )
     projected_points = {name: values[in_phase] for name, values in projected.items()}
     projected_points[BALL] = _in_plane(np.asarray(points[BALL][phase.contact:phase.end + 1]) - plane.origin, plane)
+    for side in ("left", "right"):  # heel landmarks, where the mapping and the file have them
+        if f"{side}_heel" in points:
+            projected_points[f"{side}_heel"] = _in_plane(
+                np.asarray(points[f"{side}_heel"][phase.contact:phase.end + 1]) - plane.origin, plane)
+    landmarks = {f"{bowling_arm}_hand.{BALL_SEAT_POINT}": ball_seat(projected_points, phase.release - phase.contact,
+                                                                    bowling_arm)}
+    landmarks.update({f"{side}_rearfoot.{HEEL_POINT}": heel_landmark(projected_points, side)
+                      for side in ("left", "right")})
 
     report = _report(fits)
     report.update(_report(extra))
@@ -458,6 +467,7 @@ def prepare_trial(
         "bowling_arm": bowling_arm,
         "front_foot": front_foot,
         "height_m": recording.height_m,
+        "landmarks_m": landmarks,
     }
     return RecordedTrial(
         name=name,
@@ -477,7 +487,10 @@ def prepare_trial(
         com_velocity_at_release_m_per_s=com_velocity(t_release),
         athlete_mass_kg=athlete_mass,
         projected_points=projected_points,
-        events={"front_foot_contact": t_start, "ball_release": t_release},
+        # the recorded release velocity is a mean over the frames after release: for a ball
+        # in free flight, its velocity at their middle (anglesim.score compares there)
+        events={"front_foot_contact": t_start, "ball_release": t_release,
+                "ball_release_velocity": 0.5 * (t_release + float(times[phase.release + phase_after_release_frames]))},
         spline_report=report,
         metadata=metadata,
     )

@@ -3,14 +3,28 @@
 ``F = sqrt((F1^2 + F2^2 + F3^2 + F4^2) / 4)``, one degree counted as one per cent:
 
 - F1: the mean of the horizontal and vertical ground-reaction-force RMS differences over
-  the phase's frames, % of the recorded peak vertical force;
+  front-foot contact to ball release, % of the recorded peak vertical force there;
 - F2: ``|dvx| + |dvy|`` of the athlete's mass-centre velocity at release, % of its
   recorded resultant;
-- F3: the trunk orientation RMS difference over the phase, degrees;
+- F3: the trunk orientation RMS difference over front-foot contact to ball release, degrees;
 - F4: ``|dvx| + |dvy|`` of the ball's release velocity, % of its recorded resultant.
 
-Simulated values "at release" are taken at the simulation's release time (a fitted
-per-trial value), recorded ones at the recorded release. Penalties are added to ``F``;
+Where the paper leaves a choice, this is what is compared (README, "The score"):
+
+- the window of F1 and F3 is the recording's frames from front-foot contact to the
+  recorded (lab) release frame, inclusive: a fixed set of frames, so that the score does
+  not jump as a fitted release time crosses a frame (``window="phase"`` scores the whole
+  simulated phase instead, to release + 10 frames, as earlier versions did);
+- F2 compares recording and simulation at the same instant, the simulation's release
+  time (a fitted per-trial value): the recorded mass-centre velocity is interpolated
+  there between its frames (it is a quintic spline's, smooth at the frame scale);
+- F4 compares them at the same instant too: the recorded release velocity is the mean
+  over the ten frames after the lab's release, which for a ball in free flight is its
+  velocity at the middle of those frames (``recorded.events["ball_release_velocity"]``,
+  the release itself where a recording gives an instantaneous velocity); the simulated
+  ball's velocity is taken at that instant.
+
+Penalties are added to ``F``;
 each is reported by name when it fires. The paper gives their triggers, not their size:
 each fired penalty adds ``PENALTY_BASE`` points, and the displacement penalties one point
 more per millimetre beyond their limit, so that a search is both kept out and led back.
@@ -126,7 +140,48 @@ def _penalties(result: SimulationResult, wobbling_groups: Mapping[str, str]) -> 
     return out
 
 
-def score_trial(result: SimulationResult, recorded: RecordedTrial, wobbling_groups: Mapping[str, str]) -> TrialScore:
+def _at(times: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
+    """``values`` (n, 2) at time ``t`` by cubic Lagrange interpolation on the four samples
+    around it (error of order h^4 times the fourth derivative: far below a velocity's
+    measurement error at motion-capture rates)."""
+    n = times.size
+    if n < 4:
+        return np.array([np.interp(t, times, values[:, k]) for k in range(values.shape[1])])
+    i = int(np.clip(np.searchsorted(times, t) - 2, 0, n - 4))
+    out = np.zeros(values.shape[1])
+    for a in range(i, i + 4):
+        w = 1.0
+        for b in range(i, i + 4):
+            if b != a:
+                w *= (t - times[b]) / (times[a] - times[b])
+        out += w * values[a]
+    return out
+
+
+def simulated_ball_velocity_at(result: SimulationResult, t: float) -> np.ndarray:
+    """The simulated ball's velocity at ``t`` (s), m/s; NaN if it was never released.
+
+    After release the ball flies freely, so its velocity is linear in time: it is
+    extended from the first two samples after release (exact whatever the spacing).
+    Before release, the held ball's velocity is interpolated between samples."""
+    times, v = result.time_s, result.ball_velocity_m_per_s
+    t_r = result.ball_release_time_s
+    if not np.all(np.isfinite(result.ball_release_velocity_m_per_s)):
+        return np.full(2, np.nan)
+    if t >= t_r:
+        i = int(np.searchsorted(times, t_r))
+        if i + 1 < times.size:
+            return v[i] + (v[i + 1] - v[i]) * (t - times[i]) / (times[i + 1] - times[i])
+        return result.ball_release_velocity_m_per_s.copy()
+    return np.array([np.interp(t, times, v[:, k]) for k in range(2)])
+
+
+#: The scoring windows of F1 and F3 (module docstring).
+SCORING_WINDOWS = ("release", "phase")
+
+
+def score_trial(result: SimulationResult, recorded: RecordedTrial, wobbling_groups: Mapping[str, str],
+                window: str = "release") -> TrialScore:
     """Score one simulation against its recording (paper Eq. 7 plus penalties).
 
     Parameters
@@ -135,23 +190,36 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, wobbling_grou
         Sampled at the recording's frame times over the phase.
     recorded : RecordedTrial
     wobbling_groups : mapping wobbling-mass name -> group (shank, thigh, trunk)
+    window : {"release", "phase"}
+        The frames of F1 and F3: front-foot contact to the recorded release (the paper),
+        or the whole simulated phase (to release + 10 frames).
     """
+    if window not in SCORING_WINDOWS:
+        raise ValueError(f"unknown scoring window {window!r}: choose {', '.join(SCORING_WINDOWS)}")
     if not result.success:
         return TrialScore(recorded.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
                           {"diverged": 0.0})
     n = min(result.time_s.size, recorded.times_s.size)
     if abs(result.time_s[0] - recorded.times_s[0]) > 1e-9 or abs(result.time_s[n - 1] - recorded.times_s[n - 1]) > 1e-9:
         raise ValueError(f"trial {recorded.name}: the simulation is not sampled at the recording's frames")
+    if window == "release":  # contact to the recorded release frame, inclusive
+        n = min(n, int(np.searchsorted(recorded.times_s, recorded.ball_release_time_s + 1e-9)))
     peak = float(np.max(recorded.grf_N[:n, 1]))
     f1 = 0.5 * (rms(result.grf_N[:n, 0] - recorded.grf_N[:n, 0]) + rms(result.grf_N[:n, 1] - recorded.grf_N[:n, 1]))
     F1 = f1 / peak * 100.0
     t_r = result.ball_release_time_s
-    t_com = t_r if math.isfinite(t_r) and result.time_s[0] <= t_r <= result.time_s[-1] else recorded.ball_release_time_s
-    F2 = velocity_difference_percent(result.com_velocity_at(t_com), recorded.com_velocity_at_release_m_per_s)
+    if math.isfinite(t_r) and result.time_s[0] <= t_r <= result.time_s[-1]:
+        # the same instant in both: the recorded mass-centre velocity at the simulated release
+        recorded_com = _at(recorded.times_s, recorded.com_velocity_m_per_s, t_r)
+        F2 = velocity_difference_percent(result.com_velocity_at(t_r), recorded_com)
+    else:
+        F2 = velocity_difference_percent(result.com_velocity_at(recorded.ball_release_time_s),
+                                         recorded.com_velocity_at_release_m_per_s)
     F3 = math.degrees(rms(result.trunk_orientation_rad[:n] - recorded.trunk_orientation_rad[:n]))
-    release_v = result.ball_release_velocity_m_per_s
-    if np.all(np.isfinite(release_v)):
-        F4 = velocity_difference_percent(release_v, recorded.ball_release_velocity_m_per_s)
+    t_ball = float(recorded.events.get("ball_release_velocity", recorded.ball_release_time_s))
+    ball_v = simulated_ball_velocity_at(result, t_ball)
+    if np.all(np.isfinite(ball_v)):
+        F4 = velocity_difference_percent(ball_v, recorded.ball_release_velocity_m_per_s)
     else:
         F4 = 100.0  # never released within the phase: the whole release velocity is missed
     F = math.sqrt((F1**2 + F2**2 + F3**2 + F4**2) / 4.0)

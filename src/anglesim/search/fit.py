@@ -51,6 +51,10 @@ class FitResult:
         The mean penalised score (what was minimised).
     search : SearchResult
         The best search (its nfev, history, message); ``restarts`` holds all of them.
+    at_limits : dict name -> dict
+        Every fitted value within 2 % of its range of a bound
+        (:meth:`anglesim.search.space.ParameterSpace.at_limits`): per-trial ones are
+        named ``<trial>:<parameter>``.
     """
 
     variant: str
@@ -62,6 +66,7 @@ class FitResult:
     objective: float
     search: SearchResult
     restarts: list[SearchResult] = field(default_factory=list)
+    at_limits: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -82,6 +87,7 @@ class FitResult:
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
             "shared": self.shared, "per_trial": self.per_trial, "scores": [s.as_dict() for s in self.scores],
             "penalties": self.penalties,
+            "at_limits": self.at_limits,
             "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "message": r.message}
                          for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],
@@ -204,7 +210,7 @@ def _fit_result(problem: Problem, stage: str, searches: list[SearchResult]) -> F
     scores = list(best.detail) if best.detail is not None else []
     return FitResult(problem.variant, stage, [t.name for t in problem.trials], shared,
                      {t.name: v for t, v in zip(problem.trials, per_trial)}, scores, float(best.fun), best,
-                     searches if len(searches) > 1 else [])
+                     searches if len(searches) > 1 else [], problem.space.at_limits(best.x))
 
 
 def determine(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], *,

@@ -35,6 +35,7 @@ class Problem:
     trials: tuple[RecordedTrial, ...]
     space: ParameterSpace
     max_step_s: float = DEFAULT_MAX_STEP_S
+    scoring_window: str = "release"  # F1 and F3 over contact to release (anglesim.score.score)
 
     @cached_property
     def key(self) -> str:
@@ -42,7 +43,7 @@ class Problem:
 
         Cached: a Dask worker asks for it with every task."""
         return hashlib.sha1(pickle.dumps((self.model, self.variant, [t.name for t in self.trials],
-                                          self.space.names, self.max_step_s))).hexdigest()[:16]
+                                          self.space.names, self.max_step_s, self.scoring_window))).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,7 @@ class TrialScorer:
         except (ValueError, FloatingPointError) as exc:  # a parameter set the engine refuses
             return TrialScore(trial.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
                               {f"refused: {exc}": 0.0})
-        return score_trial(result, trial, self.groups)
+        return score_trial(result, trial, self.groups, self.problem.scoring_window)
 
 
 _WORKER_SCORERS: dict[str, TrialScorer] = {}

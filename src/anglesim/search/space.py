@@ -26,6 +26,11 @@ from anglesim.model.parameters import TRIAL_PARAMETERS, ParameterError, shared_p
 from anglesim.model.trial import RecordedTrial
 
 
+#: A fitted value this close to a bound (a fraction of its range) is flagged: the bound,
+#: not the data, may have decided it.
+LIMIT_FRACTION = 0.02
+
+
 def default_bounds_path() -> Path:
     return Path(str(resources.files("anglesim") / "data" / "bounds" / "default.toml"))
 
@@ -113,6 +118,33 @@ class ParameterSpace:
         shared = {k: v for k, v in named.items() if ":" not in k}
         per_trial = [{k.split(":", 1)[1]: v for k, v in named.items() if k.startswith(f"{t}:")} for t in self.trials]
         return shared, per_trial
+
+    def at_limits(self, free: np.ndarray, fraction: float = LIMIT_FRACTION) -> dict[str, dict[str, Any]]:
+        """The free parameters within ``fraction`` of their range of a bound.
+
+        Measured in the coordinates the search moves in (the logarithm for a log-scaled
+        kind), so that "near" means the same to the search for every parameter.
+
+        Returns
+        -------
+        dict name -> {"value", "limit" ("lower" or "upper"), "bound", "distance_fraction"}
+            Values and bounds in SI.
+        """
+        u = np.asarray(free, dtype=float)
+        lo, hi = self.free_lower, self.free_upper
+        values = self.full(u)[~self.fixed]
+        lower, upper = self.lower[~self.fixed], self.upper[~self.fixed]
+        out: dict[str, dict[str, Any]] = {}
+        for name, x, a, b, v, la, ub in zip(self.free_names, u, lo, hi, values, lower, upper):
+            span = b - a
+            if not span > 0:
+                continue
+            below, above = (x - a) / span, (b - x) / span
+            if min(below, above) <= fraction:
+                limit = "lower" if below <= above else "upper"
+                out[name] = {"value": float(v), "limit": limit, "bound": float(la if limit == "lower" else ub),
+                             "distance_fraction": float(max(min(below, above), 0.0))}
+        return out
 
     def check_start(self) -> None:
         """Refuse bounds that exclude the start point or are empty, naming the parameter."""

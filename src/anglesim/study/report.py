@@ -85,25 +85,47 @@ def table1_csv(outcome: StudyOutcome) -> str:
 
 
 def table2_rows(outcome: StudyOutcome) -> list[dict]:
-    """One row per shared parameter: its unit and fitted value per variant."""
+    """One row per shared parameter: its unit and fitted value per variant, and
+    ``<variant>_at_limit`` ("lower", "upper" or None: within 2 % of a bound)."""
     rows = []
     for name in shared_parameter_names(outcome.model):
         row = {"parameter": name, "unit": parameter_unit(name)}
         for v, o in outcome.variants.items():
             row[v] = o.determination.shared[name]
+            row[f"{v}_at_limit"] = o.determination.at_limits.get(name, {}).get("limit")
         rows.append(row)
     return rows
+
+
+AT_LIMIT_MARK = "†"
+AT_LIMIT_NOTE = (f"{AT_LIMIT_MARK} within 2 % of its range of a bound of the search (the bound, not the data, "
+                 "may have decided it; see fit.json `at_limits`).")
 
 
 def _fmt(x: float) -> str:
     return f"{x:.3g}" if abs(x) < 1000 else f"{x:.0f}"
 
 
+def _flag(text: str, limit: str | None) -> str:
+    return f"{text} {AT_LIMIT_MARK}{limit}" if limit else text
+
+
+def at_limit_rows(outcome: StudyOutcome) -> list[dict]:
+    """Every fitted value within 2 % of a bound: variant, stage, parameter, value, limit, bound."""
+    rows = []
+    for v, o in outcome.variants.items():
+        for fit in (o.determination, o.evaluation):
+            for name, flag in fit.at_limits.items():
+                rows.append({"variant": v, "stage": fit.stage, "parameter": name, **flag})
+    return rows
+
+
 def table2_markdown(outcome: StudyOutcome) -> str:
     variants = list(outcome.variants)
     lines = ["| parameter | unit | " + " | ".join(variants) + " |", "|---|---|" + "---|" * len(variants)]
     for r in table2_rows(outcome):
-        lines.append(f"| {r['parameter']} | {r['unit']} | " + " | ".join(_fmt(r[v]) for v in variants) + " |")
+        lines.append(f"| {r['parameter']} | {r['unit']} | "
+                     + " | ".join(_flag(_fmt(r[v]), r[f"{v}_at_limit"]) for v in variants) + " |")
     lines.append("")
     lines.append("Per-trial values (initial mass-centre velocity, m/s; initial trunk angular velocity, rad/s; "
                  "ball release time, s):")
@@ -113,8 +135,11 @@ def table2_markdown(outcome: StudyOutcome) -> str:
     for v, o in outcome.variants.items():
         for fit in (o.determination, o.evaluation):
             for t, p in fit.per_trial.items():
-                lines.append(f"| {v} | {t} | {p['initial_com_velocity_x']:.3f} | {p['initial_com_velocity_y']:.3f} | "
-                             f"{p['initial_trunk_angular_velocity']:.3f} | {p['ball_release_time']:.4f} |")
+                cells = [_flag(f"{p[k]:{f}}", fit.at_limits.get(f"{t}:{k}", {}).get("limit"))
+                         for k, f in (("initial_com_velocity_x", ".3f"), ("initial_com_velocity_y", ".3f"),
+                                      ("initial_trunk_angular_velocity", ".3f"), ("ball_release_time", ".4f"))]
+                lines.append(f"| {v} | {t} | " + " | ".join(cells) + " |")
+    lines += ["", AT_LIMIT_NOTE]
     return "\n".join(lines) + "\n"
 
 
@@ -122,9 +147,10 @@ def table2_csv(outcome: StudyOutcome) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     variants = list(outcome.variants)
-    w.writerow(["parameter", "unit"] + variants)
+    w.writerow(["parameter", "unit"] + variants + [f"{v}_at_limit" for v in variants])
     for r in table2_rows(outcome):
-        w.writerow([r["parameter"], r["unit"]] + [f"{r[v]:.9g}" for v in variants])
+        w.writerow([r["parameter"], r["unit"]] + [f"{r[v]:.9g}" for v in variants]
+                   + [r[f"{v}_at_limit"] or "" for v in variants])
     return buf.getvalue()
 
 
@@ -192,6 +218,16 @@ def _md_table_html(md: str) -> str:
     return "\n".join(out)
 
 
+def at_limits_html(outcome: StudyOutcome) -> str:
+    """The report's section listing every fitted value within 2 % of a bound."""
+    flagged = at_limit_rows(outcome)
+    items = ("<ul>" + "".join(
+        f"<li>{html.escape(f['variant'])} {html.escape(f['stage'])}: {html.escape(f['parameter'])} = "
+        f"{f['value']:.4g} at its {html.escape(f['limit'])} bound {f['bound']:.4g}</li>" for f in flagged)
+        + "</ul>") if flagged else "<p>None.</p>"
+    return f"<h2 id='at-limits'>Fitted values at a limit</h2><p class='note'>{html.escape(AT_LIMIT_NOTE)}</p>{items}"
+
+
 def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: str) -> str:
     cfg = outcome.config
     rows = [r for r in table1_rows(outcome) if r["stage"] == "combined"]
@@ -219,6 +255,7 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         *[_img(p) for k, p in figures.items() if k.startswith("kinematics_")],
         "<h2>Stick figure: simulation over recording</h2>", _img(figures["animation"]),
         "<h2>Table 2: fitted viscoelastic parameters</h2>", _md_table_html(t2),
+        at_limits_html(outcome),
         "</body></html>",
     ]
     return "\n".join(parts)
