@@ -1,24 +1,28 @@
-"""Points of the model measured on the recording: the ball's seat and the heel landmark.
+"""Points of the model measured on the recording: the implement's seat and the contact points.
 
-Two points of the bowling model are not joint centres but where the recording says they
-are (SPEC §1):
+Some points of a model are not joint centres but where the recording says they are
+(SPEC §1), each measured in the frame of its segment (origin at the proximal landmark,
+x-axis towards the distal one, both projected on the plane: the description's
+``[landmarks]``), as the median over frames:
 
-- the **ball seat** on the bowling hand: the ball marker in the hand's frame (origin at
-  the wrist centre, x-axis towards the hand landmark, both projected on the plane),
-  the median over the frames from front-foot contact to the frame before the lab's
-  release, while the ball is held;
-- the **heel landmark** of each foot (``<side>_heel``, mapped like any other point;
-  optional in a mapping): in the rearfoot's frame (origin at the ankle centre, x-axis
-  towards the MTP centre), the median over the phase.
+- the **implement's seat** (the bowler's ``ball_seat`` on the hand): the implement's
+  landmark (the ball marker), over the frames from front-foot contact to the frame before
+  the lab's release, while it is held;
+- each **contact point**: the recording's landmark named after the point, with the
+  segment's side (the front foot's ``heel``, ``mtp_landmark`` and ``toe_landmark`` are
+  ``left_heel``, ``left_mtp_landmark``, ``left_toe_landmark``; the default mapping reads
+  them from ``LHEE`` (back of the heel), ``LMT1`` (dorsum over the first metatarsal head)
+  and ``LHLX`` (top of the hallux)), over the phase.
 
-The toe and MTP contact points are the toe and MTP landmarks already (the forefoot's and
-rearfoot's distal ends). With all three contact points at landmarks, a vertical spring's
-natural length is the landmark's height over the ground with the foot flat, as in the
-paper's Table 2. The medians are robust to the few frames in which the ball leaves the
-palm before the lab's release rule fires, and to marker noise.
+With the contact points at landmarks, a vertical spring's natural length is the
+landmark's height over the ground with the foot flat, as in the paper's Table 2 (toe
+2.6, MTP 6.0, heel 5.1-6.1 cm). A point the recording has no landmark for keeps the
+model's value (the toe and MTP joint centres; the heel rule of
+:mod:`anglesim.recording.athlete`). The medians are robust to the few frames in which
+the ball leaves the palm before the lab's release rule fires, and to marker noise.
 
 :func:`model_with_landmarks` puts these measurements into a model description (a model
-value: one seat and one heel per athlete, the median over the trials that carry them).
+value: one per athlete, the median over the trials that measure it).
 """
 
 from __future__ import annotations
@@ -31,13 +35,7 @@ import numpy as np
 from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 
-__all__ = ["BALL_SEAT_POINT", "HEEL_POINT", "ball_seat", "heel_landmark", "in_segment_frame",
-           "model_with_landmarks", "with_point"]
-
-#: The implement's seat: a named point of the bowling hand.
-BALL_SEAT_POINT = "ball_seat"
-#: The heel contact point: a named point of each rearfoot.
-HEEL_POINT = "heel"
+__all__ = ["contact_landmark", "in_segment_frame", "measured_points", "model_with_landmarks", "with_point"]
 
 
 def in_segment_frame(proximal: np.ndarray, distal: np.ndarray, point: np.ndarray) -> np.ndarray:
@@ -46,7 +44,7 @@ def in_segment_frame(proximal: np.ndarray, distal: np.ndarray, point: np.ndarray
     Parameters
     ----------
     proximal, distal : (n, 2) arrays
-        The segment's proximal and distal joint centres, m (the frame's origin and the
+        The segment's proximal and distal landmarks, m (the frame's origin and the
         direction of its x-axis).
     point : (n, 2) array, m
 
@@ -70,39 +68,50 @@ def _median(values: np.ndarray) -> tuple[float, float] | None:
     return float(m[0]), float(m[1])
 
 
-def ball_seat(projected: Mapping[str, np.ndarray], held_frames: int, bowling_arm: str = "right"
-              ) -> tuple[float, float] | None:
-    """The ball's seat in the bowling hand's frame, m (module docstring).
+def contact_landmark(segment: str, point: str) -> str:
+    """The recording landmark that places a contact point: the point's name with its
+    segment's side (``left_rearfoot``, ``heel`` -> ``left_heel``)."""
+    side = segment.split("_", 1)[0]
+    return f"{side}_{point}" if side in ("left", "right") else point
+
+
+def measured_points(model: ModelDescription, segment_landmarks: Mapping[str, tuple[str, str]],
+                    projected: Mapping[str, np.ndarray], held_frames: int,
+                    implement_landmark: str | None = None) -> dict[str, tuple[float, float] | None]:
+    """The model points a recording measures (module docstring), keyed ``<segment>.<point>``.
 
     Parameters
     ----------
-    projected : mapping name -> (n, 2)
-        Projected points of the phase from front-foot contact: ``<arm>_wrist``,
-        ``<arm>_hand`` and ``ball``.
+    model : ModelDescription
+    segment_landmarks : mapping segment -> (proximal, distal) landmark
+    projected : mapping landmark -> (n, 2)
+        Projected landmarks over the phase from front-foot contact.
     held_frames : int
-        Frames from contact on in which the ball is held (contact to the frame before
-        the lab's release).
+        Frames from contact on in which the implement is held.
+    implement_landmark : str, optional
+        The implement's landmark (the ball marker), where the recording has one.
 
     Returns
     -------
-    (along, across) or None
-        None where the recording has no ball marker or no held frame.
+    dict
+        ``(along, across)`` in m, or None where the recording does not measure the point.
     """
-    if "ball" not in projected or held_frames < 1:
-        return None
-    k = slice(0, held_frames)
-    local = in_segment_frame(projected[f"{bowling_arm}_wrist"][k], projected[f"{bowling_arm}_hand"][k],
-                             projected["ball"][k])
-    return _median(local)
+    out: dict[str, tuple[float, float] | None] = {}
 
+    def measure(segment: str, landmark: str | None, frames: slice) -> tuple[float, float] | None:
+        proximal, distal = segment_landmarks[segment]
+        if landmark is None or landmark not in projected or proximal not in projected or distal not in projected:
+            return None
+        return _median(in_segment_frame(projected[proximal][frames], projected[distal][frames],
+                                        projected[landmark][frames]))
 
-def heel_landmark(projected: Mapping[str, np.ndarray], side: str) -> tuple[float, float] | None:
-    """The ``<side>_heel`` landmark in that rearfoot's frame (ankle to MTP), m, or None
-    where the recording has no such landmark."""
-    name = f"{side}_heel"
-    if name not in projected:
-        return None
-    return _median(in_segment_frame(projected[f"{side}_ankle"], projected[f"{side}_mtp"], projected[name]))
+    imp = model.implement
+    if imp is not None:
+        out[f"{imp.segment}.{imp.point}"] = measure(imp.segment, implement_landmark, slice(0, held_frames)) \
+            if held_frames > 0 else None
+    for c in model.contact_points:
+        out[f"{c.segment}.{c.point}"] = measure(c.segment, contact_landmark(c.segment, c.point), slice(None))
+    return out
 
 
 def with_point(model: ModelDescription, segment: str, point: str, local: tuple[float, float]) -> ModelDescription:
@@ -116,12 +125,12 @@ def with_point(model: ModelDescription, segment: str, point: str, local: tuple[f
 
 
 def model_with_landmarks(model: ModelDescription, trials: Sequence[RecordedTrial]) -> ModelDescription:
-    """The model with its ball seat and heel points from the recordings that measure them.
+    """The model with its implement seat and contact points from the recordings that measure them.
 
     Each point takes the median over the trials of their measurements (kept in each
     trial's ``metadata["landmarks_m"]`` by :func:`anglesim.recording.trial.prepare_trial`);
     a point no trial measures keeps the model's value. What was set, and from what, is
-    written into the returned model's ``metadata["landmarks"]``.
+    written into the returned model's ``metadata["measured_points"]``.
     """
     measured: dict[tuple[str, str], list[tuple[float, float]]] = {}
     for t in trials:
@@ -139,5 +148,5 @@ def model_with_landmarks(model: ModelDescription, trials: Sequence[RecordedTrial
                                                                   if (t.metadata.get("landmarks_m") or {}).get(
                                                                       f"{segment}.{point}") is not None]}
     if notes:
-        model = replace(model, metadata={**model.metadata, "landmarks": notes})
+        model = replace(model, metadata={**model.metadata, "measured_points": notes})
     return model
