@@ -63,4 +63,5 @@ def test_the_seat_is_the_recordings_ball_marker(bowler, reference_recordings):
     assert seat == pytest.approx(tuple(np.median(measured, axis=0)))
     # within the hand, and moved from the paper's default (its distal end) where the marker says so
     assert 0.0 < seat[0] <= 1.2 * bowler.segments["right_hand"].length_m
-    assert model.metadata["measured_points"]["right_hand.ball_seat"]["from"] == [t.name for t in reference_recordings]
+    line = next(x for x in model.metadata["measured_points"] if x.startswith("right_hand.ball_seat"))
+    assert all(t.name in line for t in reference_recordings)

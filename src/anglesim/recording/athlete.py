@@ -69,6 +69,10 @@ HEEL_BEHIND_FRACTION = 1.0 / 3.0
 #: The implement's seat on the bowling hand (a named point of the hand segment).
 BALL_SEAT = "ball_seat"
 
+#: Foot landmarks that default to their segment's distal joint centre (the MTP over the
+#: rearfoot's, the toe over the forefoot's) until a recording places them.
+_DISTAL_LANDMARKS = ("mtp_landmark", "toe_landmark")
+
 # Yeadon's heel-depth measurement of each leg (J: left, K: right).
 _HEEL_DEPTH_KEY = {"left": "Lj6d", "right": "Lk6d"}
 
@@ -116,6 +120,9 @@ def _segment_entry(template: Any, planar: PlanarSegment, heel_depth_m: float | N
         elif name == BALL_SEAT:
             # the paper's seat, at the hand's distal end; a recording's ball marker may move it
             points[BALL_SEAT] = [planar.length_m, 0.0]
+        elif name in _DISTAL_LANDMARKS:
+            # without a recorded landmark: the segment's distal joint centre (toe, MTP)
+            points[name] = [planar.length_m, 0.0]
         else:
             raise ModelError(
                 f"{where}: segment {template.name!r}: point {name!r} has no counterpart in the Yeadon "
@@ -291,13 +298,16 @@ def write_model(description: ModelDescription, path: str | PathLike[str], header
         for key, label in (("wobbling_mass_fractions_source", "Wobbling-mass fractions"), ("heel_rule", "Heel point")):
             if key in meta:
                 lines.append(f"{label}: {meta[key]}.")
+        for line in meta.get("measured_points", []):
+            lines.append(f"Measured on recordings: {line}.")
         header = "\n".join(lines)
     comment = "".join(f"# {line}".rstrip() + "\n" for line in header.splitlines())
     path.write_text(comment + "\n" + _toml(raw), encoding="utf-8")
     return path
 
 
-def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | PathLike[str] | None = None) -> Path:
+def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | PathLike[str] | None = None,
+                             recordings: Sequence[str | PathLike[str]] | None = None) -> Path:
     """Write the bundled ``fast_bowler`` structure with the bundled athlete's parameters.
 
     Parameters
@@ -307,10 +317,25 @@ def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | 
         bundled description (its hand-written comments are replaced by the header).
     measurement_file : path, optional
         Default: the bundled ``bowler_measurements.txt``.
+    recordings : paths, optional
+        The athlete's recordings, whose ball marker and foot landmarks place the ball
+        seat and the contact points (:mod:`anglesim.recording.landmarks`); default: the
+        bundled reference recordings of this athlete.
     """
+    from anglesim.recording.landmarks import model_with_landmarks
+    from anglesim.recording.trial import prepare_trial, reference_trials
+
     measurements = Path(measurement_file) if measurement_file is not None else bundled_measurements_path()
     template = load_model()
     model = athlete_model(measurements, template, bowling_arm=str(template.metadata.get("bowling_arm", "right")))
+    paths = reference_trials() if recordings is None else [Path(p) for p in recordings]
+    if paths:
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a recording's warnings are for its study, not the model
+            trials = [prepare_trial(p, measurements, model=model) for p in paths]
+        model = model_with_landmarks(model, trials)
     return write_model(model, path)
 
 

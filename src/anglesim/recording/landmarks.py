@@ -130,7 +130,7 @@ def model_with_landmarks(model: ModelDescription, trials: Sequence[RecordedTrial
     Each point takes the median over the trials of their measurements (kept in each
     trial's ``metadata["landmarks_m"]`` by :func:`anglesim.recording.trial.prepare_trial`);
     a point no trial measures keeps the model's value. What was set, and from what, is
-    written into the returned model's ``metadata["measured_points"]``.
+    written into the returned model's ``metadata["measured_points"]`` (one line each).
     """
     measured: dict[tuple[str, str], list[tuple[float, float]]] = {}
     for t in trials:
@@ -138,15 +138,15 @@ def model_with_landmarks(model: ModelDescription, trials: Sequence[RecordedTrial
             if value is not None:
                 segment, point = key.split(".", 1)
                 measured.setdefault((segment, point), []).append(tuple(value))
-    notes = {}
+    notes = []
     for (segment, point), values in measured.items():
         if segment not in model.segments or point not in model.segments[segment].points:
             continue
         local = tuple(float(v) for v in np.median(np.array(values), axis=0))
         model = with_point(model, segment, point, local)
-        notes[f"{segment}.{point}"] = {"m": list(local), "from": [t.name for t in trials
-                                                                  if (t.metadata.get("landmarks_m") or {}).get(
-                                                                      f"{segment}.{point}") is not None]}
+        names = [t.name for t in trials if (t.metadata.get("landmarks_m") or {}).get(f"{segment}.{point}") is not None]
+        notes.append(f"{segment}.{point} = [{local[0]:.4f}, {local[1]:.4f}] m: the median of {len(names)} "
+                     f"recording(s) ({', '.join(names)})")
     if notes:
         model = replace(model, metadata={**model.metadata, "measured_points": notes})
     return model

@@ -96,6 +96,7 @@ def summary(sim: Simulator, result: SimulationResult, extra: Mapping[str, Any] |
         "model": sim.model.name,
         "success": result.success,
         "message": result.message,
+        "notes": list(result.notes),
         "athlete_mass_kg": result.athlete_mass_kg,
         "ball_mass_kg": result.ball_mass_kg,
         "t_start_s": float(result.time_s[0]),

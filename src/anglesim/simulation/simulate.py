@@ -24,6 +24,10 @@ from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
 
 DEFAULT_MAX_STEP_S = 1.0e-4
+#: A run that starts with more vertical force than the recording's first sample by more
+#: than this (body weights) says so: a natural length or a start that puts a contact
+#: point deeper into the ground than the recorded force explains (issue 9).
+START_FORCE_TOLERANCE_BW = 0.5
 # RK4 is stable for a real eigenvalue down to h*lambda = -2.79; keep a margin.
 _STABLE_H_LAMBDA = 1.5
 
@@ -66,6 +70,7 @@ class SimulationResult:
     ball_mass_kg: float
     state: np.ndarray = field(repr=False)
     state_rate: np.ndarray = field(repr=False)
+    notes: list[str] = field(default_factory=list)  # what the run says about itself (also in message)
 
     def com_velocity_at(self, t: float) -> np.ndarray:
         """The athlete's mass-centre velocity at time ``t`` (s), m/s: cubic Hermite
@@ -154,11 +159,15 @@ class Simulator:
         The per-trial values a run takes where it gives none: the trial's recorded ones
         (:meth:`for_trial` passes them). Without them the velocities are those of
         ``initial`` and a run of a model with a ball must say when it is released.
+    recorded_start_force_N : float, optional
+        The recorded vertical ground reaction force at the first sample, N (:meth:`for_trial`
+        passes it): a run whose first-sample force exceeds it by more than
+        ``START_FORCE_TOLERANCE_BW`` says which points start compressed and by how much.
     """
 
     def __init__(self, model: ModelDescription, variant: str, drive: Drive, t_start: float, t_end: float,
                  initial: InitialConditions, output_interval_s: float, max_step_s: float = DEFAULT_MAX_STEP_S,
-                 defaults: TrialValues | None = None):
+                 defaults: TrialValues | None = None, recorded_start_force_N: float | None = None):
         check_variant(variant)
         if not t_end > t_start:
             raise ValueError(f"the phase must end after it starts ({t_start} to {t_end} s)")
@@ -169,6 +178,7 @@ class Simulator:
         self.drive = drive
         self.initial = initial
         self.defaults = defaults if defaults is not None else TrialValues.starting_from(initial, math.nan)
+        self.recorded_start_force_N = None if recorded_start_force_N is None else float(recorded_start_force_N)
         self.t_start = float(t_start)
         self.n_out = int(round((t_end - t_start) / output_interval_s)) + 1
         self.output_interval_s = float(output_interval_s)
@@ -196,7 +206,7 @@ class Simulator:
         values (release time included) as the defaults of a run."""
         return cls(model, variant, trial.drive, trial.t_start, trial.t_end, trial.initial,
                    trial.frame_interval_s if output_interval_s is None else output_interval_s,
-                   max_step_s=max_step_s, defaults=trial.values)
+                   max_step_s=max_step_s, defaults=trial.values, recorded_start_force_N=float(trial.grf_N[0, 1]))
 
     # -- tabulation -------------------------------------------------------------------
 
@@ -438,6 +448,9 @@ class Simulator:
             message = "completed; the ball was held throughout (release after the phase)"
         else:
             message = "completed"
+        notes = self._start_notes(grf, displacement, touched, total * model.gravity_m_per_s2)
+        if notes:
+            message = "; ".join([message] + notes)
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
@@ -451,5 +464,18 @@ class Simulator:
             ball_force_N=forces[:, 2 * nc + 2 * nw: 2 * nc + 2 * nw + 2], ball_seat_position_m=seat,
             ball_seat_velocity_m_per_s=seat_v, ball_release_time_s=release,
             ball_release_velocity_m_per_s=release_v, athlete_mass_kg=total, ball_mass_kg=self.ball_mass,
-            state=y, state_rate=dy,
+            state=y, state_rate=dy, notes=notes,
         )
+
+    def _start_notes(self, grf: np.ndarray, displacement: dict, touched: np.ndarray, body_weight_N: float) -> list[str]:
+        """What the first sample says against the recorded force there (class docstring)."""
+        if self.recorded_start_force_N is None or not np.isfinite(grf[0, 1]):
+            return []
+        excess = (grf[0, 1] - self.recorded_start_force_N) / body_weight_N
+        if not excess > START_FORCE_TOLERANCE_BW:
+            return []
+        deep = [f"{c.name} {-1e3 * displacement[c.name][0, 1]:.1f} mm" for i, c in enumerate(self.model.contact_points)
+                if touched[0, i]]
+        return [f"starts compressed ({', '.join(deep)}): {grf[0, 1] / body_weight_N:.2f} BW at the first sample "
+                f"against {self.recorded_start_force_N / body_weight_N:.2f} BW recorded (a natural length above the "
+                "contact point's height at contact)"]
