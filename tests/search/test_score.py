@@ -84,6 +84,11 @@ def test_f2_and_f4_compare_the_same_instant():
     later = score_trial(_result(), dataclasses.replace(RECORDED, events=events), GROUPS)
     ball = np.array([30.0, 5.0 - 9.81 * 0.005])
     assert later.F4 == pytest.approx((2.0 + abs(ball[1] - 4.0)) / math.hypot(32.0, 4.0) * 100.0, rel=1e-12)
+    # an instant before the simulated release: the flight's line extended back
+    events = dict(RECORDED.events, ball_release_velocity=0.015)
+    earlier = score_trial(_result(), dataclasses.replace(RECORDED, events=events), GROUPS)
+    ball = np.array([30.0, 5.0 + 9.81 * 0.005])
+    assert earlier.F4 == pytest.approx((2.0 + abs(ball[1] - 4.0)) / math.hypot(32.0, 4.0) * 100.0, rel=1e-12)
 
 
 def test_mass_centre_velocity_between_samples_uses_its_acceleration():

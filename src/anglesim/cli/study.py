@@ -35,6 +35,10 @@ def run(args: argparse.Namespace) -> int:
     except StudyInterrupted as exc:
         print(f"anglesim study: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    if args.sensitivity:
+        from anglesim.study.sensitivity import run_sensitivity
+
+        outcome.sensitivity = run_sensitivity(outcome, say=say)
     paths = write_report(outcome, args.out)
     if not args.quiet:
         print(Path(paths["table1_md"]).read_text())
@@ -56,6 +60,10 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     st.add_argument("--optimiser", default=None, choices=["annealing", "cma-es"])
     st.add_argument("--restarts", type=int, default=None, help="independent searches per determination")
     st.add_argument("--seed", type=int, default=None)
+    st.add_argument("--sensitivity", action="store_true",
+                    help="then rerun each variant's evaluation with one thing changed at a time (release time "
+                         "±5 ms, ball seat ±2 cm, ball law, wobbling fraction ±0.1, scoring window, spline error "
+                         "x0.5/x2, plane ±5°) and tabulate the change of F1-F4 (sensitivity.md, .csv, report)")
     st.add_argument("--workers", type=int, default=None, help="local processes (default: one per restart)")
     st.add_argument("--scheduler", default=None, help="Dask scheduler address: run the searches there")
     st.add_argument("--resume", action="store_true", help="continue from the checkpoints in the output folder")

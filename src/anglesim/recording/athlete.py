@@ -43,6 +43,8 @@ import tomli_w
 import yeadon
 
 from anglesim.model.description import ModelDescription, ModelError, description_to_dict, load_model, model_from_dict
+from anglesim.model.trial import RecordedTrial
+from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.inertia import (
     WOBBLING_MASS_FRACTIONS,
     WOBBLING_MASS_SOURCES,
@@ -307,7 +309,7 @@ def write_model(description: ModelDescription, path: str | PathLike[str], header
 
 
 def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | PathLike[str] | None = None,
-                             recordings: Sequence[str | PathLike[str]] | None = None) -> Path:
+                             trials: Sequence[RecordedTrial] = ()) -> Path:
     """Write the bundled ``fast_bowler`` structure with the bundled athlete's parameters.
 
     Parameters
@@ -317,24 +319,16 @@ def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | 
         bundled description (its hand-written comments are replaced by the header).
     measurement_file : path, optional
         Default: the bundled ``bowler_measurements.txt``.
-    recordings : paths, optional
-        The athlete's recordings, whose ball marker and foot landmarks place the ball
-        seat and the contact points (:mod:`anglesim.recording.landmarks`); default: the
-        bundled reference recordings of this athlete.
+    trials : RecordedTrial sequence, optional
+        The athlete's recordings, prepared: their ball marker and foot landmarks place
+        the ball seat and the contact points (:mod:`anglesim.recording.landmarks`). The
+        bundled description is written with the bundled reference recordings
+        (``anglesim athlete OUT.toml --recordings reference``).
     """
-    from anglesim.recording.landmarks import model_with_landmarks
-    from anglesim.recording.trial import prepare_trial, reference_trials
-
     measurements = Path(measurement_file) if measurement_file is not None else bundled_measurements_path()
     template = load_model()
     model = athlete_model(measurements, template, bowling_arm=str(template.metadata.get("bowling_arm", "right")))
-    paths = reference_trials() if recordings is None else [Path(p) for p in recordings]
-    if paths:
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # a recording's warnings are for its study, not the model
-            trials = [prepare_trial(p, measurements, model=model) for p in paths]
+    if trials:
         model = model_with_landmarks(model, trials)
     return write_model(model, path)
 

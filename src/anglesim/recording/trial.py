@@ -381,6 +381,12 @@ def _horizontal_direction(direction: tuple[float, ...], up: np.ndarray) -> np.nd
     return vector
 
 
+def _fit_scaled(times: np.ndarray, values: np.ndarray, name: str, scale: float, angle: bool = False) -> QuinticSeries:
+    """A quintic smoothing spline of its own error estimate times ``scale``."""
+    fit = fit_quintic(times, values, name=name, angle=angle)
+    return fit if scale == 1.0 else fit_quintic(times, values, scale * fit.error, name=name, angle=angle)
+
+
 def prepare_trial(
     path_or_recording: str | PathLike[str] | Recording,
     measurement_file: str | PathLike[str] | None = None,
@@ -394,6 +400,7 @@ def prepare_trial(
     spline_margin_frames: int = 15,
     mass_tolerance: float = MASS_TOLERANCE,
     on_mass_mismatch: str = "warn",
+    spline_error_scale: float = 1.0,
 ) -> RecordedTrial:
     """One recorded trial as model input and score target (module docstring).
 
@@ -427,6 +434,9 @@ def prepare_trial(
         total mass (0.05 = 5 %).
     on_mass_mismatch : {"warn", "raise"}
         Beyond the tolerance: an :class:`AthleteMassWarning`, or a RecordingError.
+    spline_error_scale : float
+        Every quintic spline's error estimate multiplied by this (1: the estimates of
+        Wood & Jennings as they are; for sensitivity studies).
 
     Returns
     -------
@@ -579,14 +589,17 @@ def prepare_trial(
     at_contact = _contact_points_height(model, layout, projected, phase.contact - lo)
     window_times = np.asarray(times[lo:hi + 1])
 
-    fits = fit_many(window_times, drive_channels(projected, layout))
+    channels = drive_channels(projected, layout)
+    fits = fit_many(window_times, channels)
+    if spline_error_scale != 1.0:
+        fits = fit_many(window_times, channels, {k: spline_error_scale * f.error for k, f in fits.items()})
     drive = SplineDrive(fits)
     trunk = trunk_orientation(projected, layout)
     com = model_mass_centre(model, layout, projected)
     extra = {
-        "trunk_orientation": fit_quintic(window_times, trunk, name="trunk_orientation", angle=True),
-        "com_x": fit_quintic(window_times, com[:, 0], name="com_x"),
-        "com_y": fit_quintic(window_times, com[:, 1], name="com_y"),
+        "trunk_orientation": _fit_scaled(window_times, trunk, "trunk_orientation", spline_error_scale, angle=True),
+        "com_x": _fit_scaled(window_times, com[:, 0], "com_x", spline_error_scale),
+        "com_y": _fit_scaled(window_times, com[:, 1], "com_y", spline_error_scale),
     }
 
     phase_times = window_times[in_phase]

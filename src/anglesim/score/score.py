@@ -22,7 +22,7 @@ Where the paper leaves a choice, this is what is compared (README, "The score"):
   over the ten frames after the lab's release, which for a ball in free flight is its
   velocity at the middle of those frames (``recorded.events["ball_release_velocity"]``,
   the release itself where a recording gives an instantaneous velocity); the simulated
-  ball's velocity is taken at that instant.
+  ball's free flight (its release velocity and gravity) is taken at that instant.
 
 A recording without force plates has no F1, one without a ball marker or a given release
 velocity no F4: those components are left out (``omitted``), ``F`` is the RMS of the
@@ -176,21 +176,25 @@ def _at(times: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
 
 
 def simulated_ball_velocity_at(result: SimulationResult, t: float) -> np.ndarray:
-    """The simulated ball's velocity at ``t`` (s), m/s; NaN if it was never released.
+    """The simulated ball's free-flight velocity at ``t`` (s), m/s; NaN if it was never released.
 
-    After release the ball flies freely, so its velocity is linear in time: it is
-    extended from the first two samples after release (exact whatever the spacing).
-    Before release, the held ball's velocity is interpolated between samples."""
+    After release the ball flies freely, so its velocity is linear in time: its release
+    velocity plus the flight's constant acceleration (gravity, taken from the first two
+    samples after release) times ``t - t_release``. Before the release the same line
+    is extended back: the velocity its flight would have had then, so that a later release
+    of a faster ball is told from an earlier release of a slower one.
+    """
     times, v = result.time_s, result.ball_velocity_m_per_s
     t_r = result.ball_release_time_s
-    if not np.all(np.isfinite(result.ball_release_velocity_m_per_s)):
+    v_r = result.ball_release_velocity_m_per_s
+    if not np.all(np.isfinite(v_r)):
         return np.full(2, np.nan)
-    if t >= t_r:
-        i = int(np.searchsorted(times, t_r))
-        if i + 1 < times.size:
-            return v[i] + (v[i + 1] - v[i]) * (t - times[i]) / (times[i + 1] - times[i])
-        return result.ball_release_velocity_m_per_s.copy()
-    return np.array([np.interp(t, times, v[:, k]) for k in range(2)])
+    i = int(np.searchsorted(times, t_r))
+    if i + 1 < times.size:
+        acceleration = (v[i + 1] - v[i]) / (times[i + 1] - times[i])
+    else:
+        acceleration = np.zeros(2)  # released at the last sample: no flight to measure
+    return v_r + acceleration * (t - t_r)
 
 
 #: The scoring windows of F1 and F3 (module docstring).

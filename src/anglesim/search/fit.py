@@ -253,13 +253,15 @@ def evaluate(model: ModelDescription, variant: str, trial: RecordedTrial, shared
              bounds: Mapping[str, Any] | str | Path | None = None, optimiser: str = "annealing", budget: int = 2000,
              seed: int = 0, settings: AnnealingSettings | None = None, checkpoint: str | Path | None = None,
              resume: bool = False, progress: bool = False, scheduler: str | None = None,
-             max_step_s: float | None = None) -> FitResult:
+             max_step_s: float | None = None, scoring_window: str = "release") -> FitResult:
     """Match a further trial with the shared set fixed: only its own four values vary,
-    within the bounds file's tight (``evaluation_half_width``) bounds."""
+    within the bounds file's tight (``evaluation_half_width``) bounds. ``scoring_window``:
+    the frames of F1 and F3 (:func:`anglesim.score.score.score_trial`)."""
     check_variant(variant)
     bounds = load_bounds(bounds) if not isinstance(bounds, Mapping) else bounds
     space = build_space(model, [trial], bounds, shared_fixed=shared, evaluation=True)
-    problem = Problem(model, variant, (trial,), space, **({"max_step_s": max_step_s} if max_step_s else {}))
+    problem = Problem(model, variant, (trial,), space, scoring_window=scoring_window,
+                      **({"max_step_s": max_step_s} if max_step_s else {}))
     result = run_search(problem, optimiser, budget=budget, seed=seed, settings=settings, checkpoint=checkpoint,
                         resume=resume, progress=progress, scheduler=scheduler)
     return _fit_result(problem, "evaluation", [result])

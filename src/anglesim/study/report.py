@@ -16,6 +16,7 @@ import numpy as np
 from anglesim import plots
 from anglesim.model.parameters import parameter_unit, shared_parameter_names
 from anglesim.files import atomic_write_text
+from anglesim.study.sensitivity import sensitivity_csv, sensitivity_markdown
 from anglesim.study.run import StudyOutcome
 
 COMPONENTS = ("F1", "F2", "F3", "F4", "F")
@@ -229,7 +230,8 @@ def at_limits_html(outcome: StudyOutcome) -> str:
     return f"<h2 id='at-limits'>Fitted values at a limit</h2><p class='note'>{html.escape(AT_LIMIT_NOTE)}</p>{items}"
 
 
-def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: str) -> str:
+def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: str,
+                sensitivity: str | None = None) -> str:
     cfg = outcome.config
     rows = [r for r in table1_rows(outcome) if r["stage"] == "combined"]
     by_f = " < ".join(r["variant"] for r in sorted(rows, key=lambda r: r["F"]))
@@ -257,6 +259,8 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         "<h2>Stick figure: simulation over recording</h2>", _img(figures["animation"]),
         "<h2>Table 2: fitted viscoelastic parameters</h2>", _md_table_html(t2),
         at_limits_html(outcome),
+        *(["<h2 id='sensitivity'>Sensitivity of the evaluation</h2>", _md_table_html(sensitivity)]
+          if sensitivity else []),
         "</body></html>",
     ]
     return "\n".join(parts)
@@ -278,6 +282,7 @@ def outcome_json(outcome: StudyOutcome) -> dict:
         "variants": {v: {"determination": o.determination.as_dict(), "evaluation": o.evaluation.as_dict()}
                      for v, o in outcome.variants.items()},
         "elapsed_s": outcome.elapsed_s,
+        **({"sensitivity": outcome.sensitivity} if outcome.sensitivity is not None else {}),
     }
 
 
@@ -302,6 +307,13 @@ def write_report(outcome: StudyOutcome, out: str | Path) -> dict[str, Path]:
     figures = write_figures(outcome, out)
     paths.update(figures)
     paths["results"] = write_json(outcome, out / "results.json")
+    sensitivity = None
+    if outcome.sensitivity is not None:
+        sensitivity = sensitivity_markdown(outcome.sensitivity,
+                                           {v: o.evaluation.scores[0] for v, o in outcome.variants.items()})
+        paths["sensitivity_md"], paths["sensitivity_csv"] = out / "sensitivity.md", out / "sensitivity.csv"
+        atomic_write_text(paths["sensitivity_md"], sensitivity)
+        atomic_write_text(paths["sensitivity_csv"], sensitivity_csv(outcome.sensitivity))
     paths["report"] = out / "report.html"
-    atomic_write_text(paths["report"], html_report(outcome, figures, t1, t2))
+    atomic_write_text(paths["report"], html_report(outcome, figures, t1, t2, sensitivity))
     return paths

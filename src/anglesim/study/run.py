@@ -44,6 +44,7 @@ class StudyOutcome:
     trials: dict[str, RecordedTrial]
     variants: dict[str, VariantOutcome]
     elapsed_s: float
+    sensitivity: list[dict] | None = None  # anglesim.study.sensitivity rows, when asked for
 
 
 def study_model(config: StudyConfig) -> ModelDescription:

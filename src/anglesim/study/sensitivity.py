@@ -1,0 +1,235 @@
+"""How much the study's answer moves with the choices behind it: ``anglesim study --sensitivity``.
+
+The evaluation (SPEC §5: the shared parameters fixed at the determination's, the
+evaluation trial's own four values searched within their tight bounds) is run again with
+one thing changed at a time, and the change of F1–F4 and F from the study's own
+evaluation is tabulated, per variant:
+
+- the recorded ball release time moved by -5 and +5 ms (the centre of the release-time
+  search and the end of the F1/F3 window);
+- the ball seat moved 2 cm towards the wrist and 2 cm towards the fingers, along the hand;
+- the other reading of the ball's law (Eq. 6, docs/model.md);
+- every wobbling-mass fraction lowered and raised by 0.1;
+- the scoring window of F1 and F3 to the end of the simulated phase (release + 10
+  frames) instead of to release;
+- the quintic splines' error estimates halved and doubled (the recording prepared again);
+- the plane of the movement turned by -5 and +5 degrees about the vertical (the
+  recording prepared again).
+
+Each run is a search of the same optimiser, budget and seed as the study's evaluation,
+so a change smaller than the search's own spread (the spread over independent searches
+that the study reports) is not a sensitivity but noise. A change that cannot be made (a
+synthetic trial has no recording to prepare again) is a row that says so.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from anglesim.model.description import LAW_READINGS, ModelDescription
+from anglesim.model.trial import RecordedTrial
+from anglesim.recording.landmarks import with_point
+from anglesim.search.fit import evaluate
+
+COMPONENTS = ("F1", "F2", "F3", "F4", "F")
+
+RELEASE_SHIFT_S = 0.005
+SEAT_SHIFT_M = 0.02
+WOBBLING_FRACTION_SHIFT = 0.1
+SPLINE_ERROR_FACTORS = (0.5, 2.0)
+PLANE_TURN_DEG = 5.0
+
+
+@dataclass(frozen=True)
+class Change:
+    """One change of the evaluation: what it is, and how it makes the model, trial and window.
+
+    ``make(model, trial)`` returns ``(model, trial, scoring_window)``, or raises
+    ``NotApplicable`` saying why the change cannot be made.
+    """
+
+    key: str
+    description: str
+    make: Callable[[ModelDescription, RecordedTrial], tuple[ModelDescription, RecordedTrial, str]]
+
+
+class NotApplicable(ValueError):
+    """A change that cannot be made to this trial or model; the message says why."""
+
+
+def _release(shift: float):
+    def make(model, trial):
+        t = trial.ball_release_time_s + shift
+        events = dict(trial.events, ball_release=t)
+        return model, replace(trial, ball_release_time_s=t, events=events), "release"
+    return make
+
+
+def _seat(shift: float):
+    def make(model, trial):
+        imp = model.implement
+        if imp is None:
+            raise NotApplicable("the model has no implement")
+        along, across = model.segments[imp.segment].points[imp.point]
+        return with_point(model, imp.segment, imp.point, (along + shift, across)), trial, "release"
+    return make
+
+
+def _other_ball_law(model, trial):
+    imp = model.implement
+    if imp is None:
+        raise NotApplicable("the model has no implement")
+    other = next(r for r in LAW_READINGS if r != imp.law)
+    return replace(model, implement=replace(imp, law=other)), trial, "release"
+
+
+def _wobbling(shift: float):
+    def make(model, trial):
+        masses = []
+        for w in model.wobbling_masses:
+            f = w.fraction + shift
+            if not 0.0 < f < 1.0:
+                raise NotApplicable(f"{w.name}: fraction {w.fraction} {shift:+g} leaves (0, 1)")
+            masses.append(replace(w, fraction=f))
+        return replace(model, wobbling_masses=tuple(masses)), trial, "release"
+    return make
+
+
+def _window(model, trial):
+    return model, trial, "phase"
+
+
+def _prepared_again(trial: RecordedTrial, model: ModelDescription, measurements: str | None, **changes) -> RecordedTrial:
+    """The trial's recording prepared again with some of prepare_trial's options changed."""
+    from anglesim.recording.read import RecordingOptions
+    from anglesim.recording.trial import prepare_trial
+
+    if not trial.source or trial.name.startswith("synthetic"):
+        raise NotApplicable("a synthetic trial has no recording to prepare again")
+    plane = changes.pop("plane_turn_deg", None)
+    options = RecordingOptions()
+    if plane is not None:
+        forward, up = (np.asarray(trial.metadata["plane"][k], dtype=float) for k in ("forward", "up"))
+        a = math.radians(plane)
+        turned = math.cos(a) * forward + math.sin(a) * np.cross(up, forward)
+        options = RecordingOptions(plane_direction=tuple(float(v) for v in turned))
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the study's own preparation has said them already
+        return prepare_trial(trial.source, measurements, model=model, options=options, **changes)
+
+
+def changes(measurements: str | None = None) -> tuple[Change, ...]:
+    """The changes of the module docstring, in the report's order."""
+    def spline(factor):
+        def make(model, trial):
+            return model, _prepared_again(trial, model, measurements, spline_error_scale=factor), "release"
+        return make
+
+    def plane(turn):
+        def make(model, trial):
+            return model, _prepared_again(trial, model, measurements, plane_turn_deg=turn), "release"
+        return make
+
+    ms = RELEASE_SHIFT_S * 1e3
+    cm = SEAT_SHIFT_M * 1e2
+    out = [Change("release_time_minus", f"release time -{ms:g} ms", _release(-RELEASE_SHIFT_S)),
+           Change("release_time_plus", f"release time +{ms:g} ms", _release(RELEASE_SHIFT_S)),
+           Change("ball_seat_minus", f"ball seat -{cm:g} cm (towards the wrist)", _seat(-SEAT_SHIFT_M)),
+           Change("ball_seat_plus", f"ball seat +{cm:g} cm (towards the fingers)", _seat(SEAT_SHIFT_M)),
+           Change("ball_law", "ball law: the other reading", _other_ball_law),
+           Change("wobbling_fraction_minus", f"wobbling fraction -{WOBBLING_FRACTION_SHIFT:g}",
+                  _wobbling(-WOBBLING_FRACTION_SHIFT)),
+           Change("wobbling_fraction_plus", f"wobbling fraction +{WOBBLING_FRACTION_SHIFT:g}",
+                  _wobbling(WOBBLING_FRACTION_SHIFT)),
+           Change("scoring_window", "scoring window: to release + 10 frames", _window)]
+    out += [Change(f"spline_error_x{f:g}", f"spline error estimate x{f:g}", spline(f)) for f in SPLINE_ERROR_FACTORS]
+    out += [Change(f"plane_{'minus' if s < 0 else 'plus'}", f"plane direction {s:+g}°", plane(s))
+            for s in (-PLANE_TURN_DEG, PLANE_TURN_DEG)]
+    return tuple(out)
+
+
+def run_sensitivity(outcome, say: Callable[[str], None] = lambda s: None) -> list[dict]:
+    """Every change of :func:`changes` for every variant of a finished study.
+
+    Parameters
+    ----------
+    outcome : anglesim.study.run.StudyOutcome
+
+    Returns
+    -------
+    list of dict
+        One row per variant and change: ``variant``, ``change`` (key), ``description``,
+        ``F1``…``F`` of the changed evaluation, ``dF1``…``dF`` (changed less the study's),
+        ``at_limits`` (the changed fit's values at a limit) and ``note`` (why a change
+        could not be made, else empty).
+    """
+    config = outcome.config
+    b = config.budget
+    ev_name = list(outcome.trials)[-1]
+    rows = []
+    for variant, o in outcome.variants.items():
+        base = o.evaluation.scores[0]
+        model = outcome.model  # the study's, with its trials' seat and landmarks
+        for change in changes(config.measurements):
+            row = {"variant": variant, "change": change.key, "description": change.description, "note": ""}
+            try:
+                m, trial, window = change.make(model, outcome.trials[ev_name])
+            except NotApplicable as exc:
+                row.update({c: math.nan for c in COMPONENTS}, **{f"d{c}": math.nan for c in COMPONENTS},
+                           note=str(exc), at_limits=[])
+                rows.append(row)
+                continue
+            fit = evaluate(m, variant, trial, o.determination.shared, optimiser=config.optimiser,
+                           budget=b.evaluation_evaluations, seed=config.seed, settings=b.annealing,
+                           scoring_window=window)
+            s = fit.scores[0]
+            for c in COMPONENTS:
+                row[c] = float(getattr(s, c))
+                row[f"d{c}"] = float(getattr(s, c) - getattr(base, c))
+            row["at_limits"] = sorted(fit.at_limits)
+            rows.append(row)
+            say(f"{variant} sensitivity, {change.description}: F {row['F']:.2f} ({row['dF']:+.2f})")
+    return rows
+
+
+def _num(x: float, digits: int = 2, sign: bool = False) -> str:
+    if not math.isfinite(x):
+        return "—"
+    return f"{x:+.{digits}f}" if sign else f"{x:.{digits}f}"
+
+
+def sensitivity_markdown(rows: list[dict], baseline: dict[str, object]) -> str:
+    """The sensitivity table (one row per variant and change) and its note."""
+    head = ["variant", "change", "ΔF1 (%)", "ΔF2 (%)", "ΔF3 (°)", "ΔF4 (%)", "ΔF (%)", "F (%)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [r["variant"], r["description"] + (f" ({r['note']})" if r["note"] else "")]
+        cells += [_num(r[f"d{c}"], sign=True) for c in COMPONENTS] + [_num(r["F"])]
+        lines.append("| " + " | ".join(cells) + " |")
+    base = "; ".join(f"{v} F = {s.F:.2f} (F1 {s.F1:.1f}, F2 {s.F2:.2f}, F3 {s.F3:.2f}, F4 {s.F4:.2f})"
+                     for v, s in baseline.items())
+    lines += ["", f"The evaluation run again with one change at a time (same optimiser, budget and seed); Δ is the "
+              f"change from the study's evaluation ({base}). A change within the spread of independent searches is "
+              "search noise, not sensitivity."]
+    return "\n".join(lines) + "\n"
+
+
+def sensitivity_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    names = [f"{c}{'_deg' if c == 'F3' else '_percent'}" for c in COMPONENTS]
+    w.writerow(["variant", "change", "description"] + names + [f"d{n}" for n in names] + ["at_limits", "note"])
+    for r in rows:
+        w.writerow([r["variant"], r["change"], r["description"]]
+                   + ["" if not math.isfinite(r[c]) else f"{r[c]:.6g}" for c in COMPONENTS]
+                   + ["" if not math.isfinite(r[f"d{c}"]) else f"{r[f'd{c}']:.6g}" for c in COMPONENTS]
+                   + [";".join(r["at_limits"]), r["note"]])
+    return buf.getvalue()

@@ -1,0 +1,59 @@
+"""``anglesim study --sensitivity`` on a tiny budget: every change is a row of the table,
+in Markdown, CSV, results.json and the HTML report (issue 9, item 5)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+
+from anglesim.cli import main
+from anglesim.study.sensitivity import changes
+
+TRIALS = "reference:1,reference:2,reference:3,reference:4"
+EXPECTED = ("release time -5 ms", "release time +5 ms", "ball seat -2 cm", "ball seat +2 cm", "ball law",
+            "wobbling fraction -0.1", "wobbling fraction +0.1", "scoring window", "spline error estimate x0.5",
+            "spline error estimate x2", "plane direction -5°", "plane direction +5°")
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    from anglesim.recording.trial import reference_trials
+
+    if len(reference_trials()) < 4:
+        pytest.skip("fewer than four bundled reference recordings")
+    out = tmp_path_factory.mktemp("sensitivity")
+    assert main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--sensitivity",
+                 "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_the_sensitivity_table_has_every_row(study):
+    assert len(changes()) == len(EXPECTED)
+    for change, expected in zip(changes(), EXPECTED):
+        assert change.description.startswith(expected)
+    with (study / "sensitivity.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert {(r["variant"], r["change"]) for r in rows} == {(v, c.key) for v in ("PM", "HM", "TM") for c in changes()}
+    for r in rows:  # a recording can be prepared again, so every change was made
+        assert r["note"] == "" and math.isfinite(float(r["dF_percent"])), r
+    md = (study / "sensitivity.md").read_text()
+    for expected in EXPECTED:
+        assert md.count(f"| {expected}") == 3, expected
+    results = json.loads((study / "results.json").read_text())
+    assert len(results["sensitivity"]) == 3 * len(EXPECTED)
+    html = (study / "report.html").read_text()
+    assert "id='sensitivity'" in html and html.count("plane direction +5°") == 3
+
+
+def test_a_change_moves_what_it_should(study):
+    rows = {(r["variant"], r["change"]): r for r in json.loads((study / "results.json").read_text())["sensitivity"]}
+    results = json.loads((study / "results.json").read_text())
+    for v in ("PM", "HM", "TM"):
+        base = results["variants"][v]["evaluation"]["scores"][0]
+        for key, row in ((k, r) for (vv, k), r in rows.items() if vv == v):
+            assert row["F"] == pytest.approx(base["F"] + row["dF"], abs=1e-9), key
+        # the ball's other reading changes its release velocity by several per cent: F4 moves
+        assert abs(rows[(v, "ball_law")]["dF4"]) > 1.0, rows[(v, "ball_law")]
