@@ -25,7 +25,7 @@ from anglesim.model.description import LAW_READINGS, load_model
 from anglesim.model.parameters import paper_parameters
 from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.trial import prepare_trial, reference_trials
-from anglesim.score.score import PENALTY_LIMITS
+from anglesim.model.compiled import DEFAULT_PENALTY_LIMITS as PENALTY_LIMITS
 from anglesim.simulation.simulate import Simulator
 
 

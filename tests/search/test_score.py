@@ -8,12 +8,13 @@ import math
 import numpy as np
 import pytest
 
+from anglesim.model.compiled import PenaltyLimits
 from anglesim.model.trial import InitialConditions, RecordedTrial
 from anglesim.score.score import DIVERGED_SCORE, PENALTY_BASE, score_trial
 from anglesim.simulation.simulate import SimulationResult
 
 T = np.array([0.0, 0.01, 0.02, 0.03])
-GROUPS = {"shank_w": "shank", "trunk_w": "trunk"}
+LIMITS = PenaltyLimits(0.06, 0.09, {"shank_w": ("shank", 0.045), "trunk_w": ("trunk", 0.10)})
 
 
 def _result(**changes) -> SimulationResult:
@@ -51,7 +52,7 @@ RECORDED = RecordedTrial(
 
 
 def test_score_is_a_hand_computation_of_eq_7():
-    s = score_trial(_result(), RECORDED, GROUPS)
+    s = score_trial(_result(), RECORDED, LIMITS)
     # F1 and F3 over contact to the recorded release (0.02 s): the first three frames.
     # F1: horizontal differences 0, 100, -100 -> RMS sqrt(20000/3); vertical 100, -200, 200
     # -> RMS sqrt(90000/3); the recorded peak vertical force there is 4800 N
@@ -66,7 +67,7 @@ def test_score_is_a_hand_computation_of_eq_7():
     assert s.F == pytest.approx(math.sqrt((f1**2 + f2**2 + f3**2 + f4**2) / 4.0), rel=1e-12)
     assert s.penalties == {} and s.score == s.F
     # the whole phase (to release + 10 frames, earlier versions): all four frames
-    whole = score_trial(_result(), RECORDED, GROUPS, window="phase")
+    whole = score_trial(_result(), RECORDED, LIMITS, window="phase")
     assert whole.F1 == pytest.approx(0.5 * (math.sqrt(5000.0) + 250.0) / 4800.0 * 100.0, rel=1e-12)
     assert whole.F3 == pytest.approx(math.sqrt(3.0 / 4.0), rel=1e-12)
 
@@ -74,19 +75,19 @@ def test_score_is_a_hand_computation_of_eq_7():
 def test_f2_and_f4_compare_the_same_instant():
     # a simulated release at 0.015 s: the recorded mass-centre velocity is taken there too
     # (cubic interpolation of its frames: exact for this linear history), not at 0.02 s
-    s = score_trial(_result(ball_release_time_s=0.015), RECORDED, GROUPS)
+    s = score_trial(_result(ball_release_time_s=0.015), RECORDED, LIMITS)
     simulated = np.array([3.8 - 20 * 0.005, -0.8 + 20 * 0.005])
     assert s.F2 == pytest.approx((abs(simulated[0] - 3.6) + abs(simulated[1] + 0.6)) / math.hypot(3.6, -0.6) * 100,
                                  rel=1e-9)
     # the recorded ball velocity is a mean over the frames after release: the simulated
     # ball is taken at their middle (here 0.025 s), in free flight from 0.02 s
     events = dict(RECORDED.events, ball_release_velocity=0.025)
-    later = score_trial(_result(), dataclasses.replace(RECORDED, events=events), GROUPS)
+    later = score_trial(_result(), dataclasses.replace(RECORDED, events=events), LIMITS)
     ball = np.array([30.0, 5.0 - 9.81 * 0.005])
     assert later.F4 == pytest.approx((2.0 + abs(ball[1] - 4.0)) / math.hypot(32.0, 4.0) * 100.0, rel=1e-12)
     # an instant before the simulated release: the flight's line extended back
     events = dict(RECORDED.events, ball_release_velocity=0.015)
-    earlier = score_trial(_result(), dataclasses.replace(RECORDED, events=events), GROUPS)
+    earlier = score_trial(_result(), dataclasses.replace(RECORDED, events=events), LIMITS)
     ball = np.array([30.0, 5.0 + 9.81 * 0.005])
     assert earlier.F4 == pytest.approx((2.0 + abs(ball[1] - 4.0)) / math.hypot(32.0, 4.0) * 100.0, rel=1e-12)
 
@@ -109,7 +110,7 @@ def test_mass_centre_velocity_between_samples_uses_its_acceleration():
                                   "trunk_w": np.zeros((4, 2))}}, "wobbling_shank"),
 ])
 def test_each_penalty_fires_by_name(change, name):
-    s = score_trial(_result(**change), RECORDED, GROUPS)
+    s = score_trial(_result(**change), RECORDED, LIMITS)
     assert name in s.penalties
     assert s.penalties[name] >= PENALTY_BASE
     assert s.score == pytest.approx(s.F + sum(s.penalties.values()))
@@ -118,11 +119,11 @@ def test_each_penalty_fires_by_name(change, name):
 def test_penalty_grows_with_the_excess():
     near = {"heel": np.array([[0, 0], [0, -0.03], [0, -0.061], [0, -0.02]], float)}
     far = {"heel": np.array([[0, 0], [0, -0.03], [0, -0.080], [0, -0.02]], float)}
-    a = score_trial(_result(contact_displacement_m=near), RECORDED, GROUPS).penalties["foot_vertical_displacement"]
-    b = score_trial(_result(contact_displacement_m=far), RECORDED, GROUPS).penalties["foot_vertical_displacement"]
+    a = score_trial(_result(contact_displacement_m=near), RECORDED, LIMITS).penalties["foot_vertical_displacement"]
+    b = score_trial(_result(contact_displacement_m=far), RECORDED, LIMITS).penalties["foot_vertical_displacement"]
     assert b - a == pytest.approx(19.0)  # one point per millimetre
 
 
 def test_a_diverged_simulation_is_a_penalised_score():
-    s = score_trial(_result(success=False, status=1, message="diverged"), RECORDED, GROUPS)
+    s = score_trial(_result(success=False, status=1, message="diverged"), RECORDED, LIMITS)
     assert s.score == DIVERGED_SCORE and "diverged" in s.penalties
