@@ -105,37 +105,42 @@ def _window(model, trial):
     return model, trial, "phase"
 
 
-def _prepared_again(trial: RecordedTrial, model: ModelDescription, measurements: str | None, **changes) -> RecordedTrial:
-    """The trial's recording prepared again with some of prepare_trial's options changed."""
-    from anglesim.recording.read import RecordingOptions
+def _prepared_again(trial: RecordedTrial, model: ModelDescription, options, **changes) -> RecordedTrial:
+    """The trial's recording prepared again (with the study's recording ``options``) with
+    one of prepare_trial's settings changed."""
     from anglesim.recording.trial import prepare_trial
 
     if not trial.source or trial.name.startswith("synthetic"):
         raise NotApplicable("a synthetic trial has no recording to prepare again")
     plane = changes.pop("plane_turn_deg", None)
-    options = RecordingOptions()
     if plane is not None:
         forward, up = (np.asarray(trial.metadata["plane"][k], dtype=float) for k in ("forward", "up"))
         a = math.radians(plane)
         turned = math.cos(a) * forward + math.sin(a) * np.cross(up, forward)
-        options = RecordingOptions(plane_direction=tuple(float(v) for v in turned))
+        options = replace(options, plane_direction=tuple(float(v) for v in turned))
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the study's own preparation has said them already
-        return prepare_trial(trial.source, measurements, model=model, options=options, **changes)
+        return prepare_trial(trial.source, model=model, options=options, **changes)
 
 
-def changes(measurements: str | None = None) -> tuple[Change, ...]:
-    """The changes of the module docstring, in the report's order."""
+def changes(options=None) -> tuple[Change, ...]:
+    """The changes of the module docstring, in the report's order; ``options``: the
+    RecordingOptions the evaluation trial was prepared with (default: none given)."""
+    if options is None:
+        from anglesim.recording.read import RecordingOptions
+
+        options = RecordingOptions()
+
     def spline(factor):
         def make(model, trial):
-            return model, _prepared_again(trial, model, measurements, spline_error_scale=factor), "release"
+            return model, _prepared_again(trial, model, options, spline_error_scale=factor), "release"
         return make
 
     def plane(turn):
         def make(model, trial):
-            return model, _prepared_again(trial, model, measurements, plane_turn_deg=turn), "release"
+            return model, _prepared_again(trial, model, options, plane_turn_deg=turn), "release"
         return make
 
     ms = RELEASE_SHIFT_S * 1e3
@@ -178,7 +183,7 @@ def run_sensitivity(outcome, say: Callable[[str], None] = lambda s: None) -> lis
     for variant, o in outcome.variants.items():
         base = o.evaluation.scores[0]
         model = outcome.model  # the study's, with its trials' seat and landmarks
-        for change in changes(config.measurements):
+        for change in changes(config.options_for(config.evaluation)):
             row = {"variant": variant, "change": change.key, "description": change.description, "note": ""}
             try:
                 m, trial, window = change.make(model, outcome.trials[ev_name])
