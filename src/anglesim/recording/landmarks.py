@@ -10,9 +10,9 @@ x-axis towards the distal one, both projected on the plane: the description's
   the lab's release, while it is held;
 - each **contact point**: the recording's landmark named after the point, with the
   segment's side (the front foot's ``heel``, ``mtp_landmark`` and ``toe_landmark`` are
-  ``left_heel``, ``left_mtp_landmark``, ``left_toe_landmark``; the default mapping reads
-  them from ``LHEE`` (back of the heel), ``LMT1`` (dorsum over the first metatarsal head)
-  and ``LHLX`` (top of the hallux)), over the phase.
+  ``left_heel_landmark``, ``left_mtp_landmark``, ``left_toe_landmark``; the default
+  mapping reads them from ``LHEE`` (back of the heel), ``LMT1`` (dorsum over the first
+  metatarsal head) and ``LHLX`` (top of the hallux)), over the phase.
 
 With the contact points at landmarks, a vertical spring's natural length is the
 landmark's height over the ground with the foot flat, as in the paper's Table 2 (toe
@@ -70,9 +70,11 @@ def _median(values: np.ndarray) -> tuple[float, float] | None:
 
 def contact_landmark(segment: str, point: str) -> str:
     """The recording landmark that places a contact point: the point's name with its
-    segment's side (``left_rearfoot``, ``heel`` -> ``left_heel``)."""
+    segment's side and ``_landmark`` (``left_rearfoot``, ``heel`` -> ``left_heel_landmark``;
+    ``mtp_landmark`` -> ``left_mtp_landmark``)."""
     side = segment.split("_", 1)[0]
-    return f"{side}_{point}" if side in ("left", "right") else point
+    name = point if point.endswith("_landmark") else f"{point}_landmark"
+    return f"{side}_{name}" if side in ("left", "right") else name
 
 
 def measured_points(model: ModelDescription, segment_landmarks: Mapping[str, tuple[str, str]],

@@ -39,6 +39,11 @@ BALL_RADIUS_M = 0.0364
 MTP_HEIGHT_M = 0.025
 #: Heel contact point behind the ankle joint centre (m, for a 1.94 m athlete).
 HEEL_BEHIND_M = 0.055
+#: Heights over the sole (foot flat, m) of the foot landmark markers ``?HEE`` (back of
+#: the heel), ``?MT1`` (dorsum over the first metatarsal head) and ``?HLX`` (top of the
+#: hallux), each directly above its contact point: the heights of the planar model's
+#: natural lengths in Felton et al.'s Table 2 (heel 5.1-6.1, MTP 6.0, toe 2.6 cm).
+LANDMARK_HEIGHT_M = {"HEE": 0.056, "MT1": 0.060, "HLX": 0.026}
 
 _AXIS = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
 
@@ -95,7 +100,7 @@ def _wobble(host: str, b: Body, kind: str, com: np.ndarray, geo: Geometry) -> tu
     return _inertial(b, (1 - f) * b.mass, com, "z", 1 - f), child
 
 
-def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
+def build_mjcf(ath: Athlete, timestep: float, separation_scale: float = 1.0) -> tuple[str, Geometry]:
     """Generate the MJCF text of the reference bowler.
 
     Parameters
@@ -104,6 +109,11 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
         Segment parameters (from :func:`anglesim.reference.athlete.load_athlete`).
     timestep : float
         Integration step (s).
+    separation_scale : float
+        K of the known-answer family: the distances of the hip centres and of the
+        shoulder centres from the mid-line are scaled by K (masses and inertias kept),
+        so that the hip and shoulder centres' separations, in 3D and in any
+        projection, are K times those of the same pose at K = 1 (0: coincident).
 
     Returns
     -------
@@ -116,7 +126,7 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
     meas = ath.meas
     geo = Geometry()
     scale = ath.height / 1.94
-    hw, sw = ath.hip_half_width, ath.shoulder_half_width
+    hw, sw = separation_scale * ath.hip_half_width, separation_scale * ath.shoulder_half_width
     l_pelvis = B["pelvis"].length  # hip centres to lowest rib: the lumbar joint
     shoulder_z = meas["Ls4L"]  # hip centres to shoulder centres
     head_top_z = meas["Ls5L"] + meas["Ls8L"]
@@ -154,6 +164,9 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
             f"{S}_heel_contact": (f"rearfoot_{side}", heel),
             f"{S}_mtp_contact": (f"rearfoot_{side}", mtp_c),
             f"{S}_toe_contact": (f"forefoot_{side}", toe_c),
+            f"{S}HEE": (f"rearfoot_{side}", heel + [0.0, 0.0, LANDMARK_HEIGHT_M["HEE"] * scale]),
+            f"{S}MT1": (f"rearfoot_{side}", mtp_c + [0.0, 0.0, LANDMARK_HEIGHT_M["MT1"] * scale]),
+            f"{S}HLX": (f"forefoot_{side}", toe_c + [0.0, 0.0, LANDMARK_HEIGHT_M["HLX"] * scale]),
         })
         geo.lengths[f"x_mtp_{side}"] = x_mtp
         geo.joints += [f"hip_{side}_{a}" for a in SEQ_DEFAULT] + [f"knee_{side}"]
@@ -197,7 +210,6 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
             f'<body name="hand_{side}" pos="0 0 {-fa.length:.6f}">'
             f'<joint name="wrist_{side}" type="hinge" axis="0 -1 0" armature="{ARMATURE}"/>'
             f'{limb_inertial(ha_, None, "")[0]}<geom {cap} fromto="0 0 0 0 0 {-ha_.length:.6f}"/>'
-            f'<site name="hold_{side}" pos="{BALL_RADIUS_M + 0.012:.4f} 0 {-knuckle:.5f}" size="0.005"/>'
             f'</body></body></body>')
 
     pel, tho = B["pelvis"], B["thorax"]
@@ -217,7 +229,7 @@ def build_mjcf(ath: Athlete, timestep: float) -> tuple[str, Geometry]:
 <geom name="floor" type="plane" size="10 10 0.1" rgba="0.8 0.8 0.8 1"/>
 <body name="pelvis" pos="0 0 1">
 <freejoint name="root"/>{pel_in}
-<geom type="capsule" size="0.06" fromto="0 {hw:.4f} 0 0 {-hw:.4f} 0" rgba="0.5 0.7 0.5 1"/>{pel_w}
+<geom type="capsule" size="0.06" fromto="0 {max(hw, 0.01):.4f} 0 0 {-max(hw, 0.01):.4f} 0" rgba="0.5 0.7 0.5 1"/>{pel_w}
 <body name="thorax" pos="0 0 {l_pelvis:.6f}">{_hinges("lumbar", SEQ_DEFAULT)}{tho_in}
 <geom type="capsule" size="0.08" fromto="0 0 0 0 0 {shoulder_z - l_pelvis:.4f}" rgba="0.5 0.7 0.5 1"/>
 <geom type="sphere" size="0.1" pos="0 0 {head_top_z - l_pelvis - 0.11:.4f}" rgba="0.5 0.7 0.5 1"/>

@@ -23,7 +23,7 @@ spring-damper until the release time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import mujoco
@@ -59,7 +59,7 @@ class ContactLaw:
     mu: float = 1.0
     kt: float = 1.5e5
     ct: float = 600.0
-    spin_radius: float = 0.082
+    spin_radius: float = 0.03
     kspin: float = 10000.0
     cspin: float = 50.0
     half_width: float = 0.04
@@ -83,21 +83,50 @@ class ServoSettings:
 
 BALL_K = 1.0e5  # N/m: ~2.5 mm stretch at release's centripetal load
 BALL_C = 150.0  # N s/m: about 0.6 of critical for 0.156 kg
+#: The ball is held in the fingers and rolls out to the fingertips before release: its
+#: seat (ball centre, hand frame) is ``BALL_PALMAR_M`` in front of the hand's long axis
+#: and ``s(t)`` along it, where ``s`` puts the ball ``SEAT_GAP_M`` short of the hand
+#: length from the wrist centre at release and ``SEAT_ROLL_M`` further in while held;
+#: the roll-out takes the last ``SEAT_ROLL_S`` before release (``s`` quadratic in
+#: time: it starts at rest and leaves at ``2 SEAT_ROLL_M / SEAT_ROLL_S`` along the
+#: fingers). The lab rule (ball farther from the wrist than the hand length) then
+#: fires within a frame of the true release.
+BALL_PALMAR_M = 0.0484
+SEAT_GAP_M = 0.002
+SEAT_ROLL_M = 0.02
+SEAT_ROLL_S = 0.015
 CONTACT_POINTS = ("L_heel_contact", "L_mtp_contact", "L_toe_contact")
 MARKERS = ("LTOE", "LMTP", "LAJC", "LKJC", "LHJC", "LSJC", "LEJC", "LWJC", "LHND",
            "RTOE", "RMTP", "RAJC", "RKJC", "RHJC", "RSJC", "REJC", "RWJC", "RHND",
-           "HEADTOP", "BALL")
+           "HEADTOP", "BALL", "LHEE", "LMT1", "LHLX", "RHEE", "RMT1", "RHLX")
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (``np.cross`` costs more than the physics here)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _wrap(a: float) -> float:
     return float((a + np.pi) % (2 * np.pi) - np.pi)
 
 
-@lru_cache(maxsize=2)
-def _compiled(measurements: str | None) -> tuple[mujoco.MjModel, Geometry, Athlete]:
+@lru_cache(maxsize=4)
+def _compiled(measurements: str | None, separation_scale: float = 1.0) -> tuple[mujoco.MjModel, Geometry, Athlete]:
     ath = load_athlete(measurements)
-    xml, geo = build_mjcf(ath, 1.0 / SIM_RATE_HZ)
+    xml, geo = build_mjcf(ath, 1.0 / SIM_RATE_HZ, separation_scale)
     return mujoco.MjModel.from_xml_string(xml), geo, ath
+
+
+def _same_foot_placement(p: TrialParameters, ath: Athlete) -> TrialParameters:
+    """The technique with the front leg turned across (``front_leg_across``) so that, at a
+    separation scale K != 1, the front foot lands where it does at K = 1 relative to the
+    pelvis centre (the hip centre moved by (K - 1) times the hip half-width)."""
+    k = float(p.separation_scale)
+    if k == 1.0:
+        return p
+    leg = ath.bodies["thigh_l"].length + ath.bodies["shank_l"].length
+    lateral = leg * np.sin(np.radians(p.front_leg_across)) - (k - 1.0) * ath.hip_half_width
+    return replace(p, front_leg_across=float(np.degrees(np.arcsin(lateral / leg))))
 
 
 def qpos_labels(m: mujoco.MjModel) -> list[str]:
@@ -150,6 +179,7 @@ class TrialResult:
     design_angles: dict[str, np.ndarray] | None = None
     mass: float = 0.0
     height: float = 0.0
+    hand_length: float = 0.0
     qpos_labels: list[str] = field(default_factory=list)
 
 
@@ -158,7 +188,7 @@ class _Runner:
 
     def __init__(self, p: TrialParameters, law: ContactLaw, servo: ServoSettings,
                  measurements: str | None) -> None:
-        self.m, self.geo, self.ath = _compiled(measurements)
+        self.m, self.geo, self.ath = _compiled(measurements, float(p.separation_scale))
         self.p, self.law, self.servo = p, law, servo
         m = self.m
         self.dt = 1.0 / SIM_RATE_HZ
@@ -167,7 +197,7 @@ class _Runner:
         self.t_end = p.t_release + 0.095
         self.n_steps = int(round((self.t_end - p.t_start) * SIM_RATE_HZ))
         self.n_steps -= self.n_steps % (STEPS_PER_ANALOG * ANALOG_PER_POINT)
-        self.tech: Technique = design(p, self.t_end + 0.01)
+        self.tech: Technique = design(_same_foot_placement(p, self.ath), self.t_end + 0.01)
         t = p.t_start + np.arange(self.n_steps + 1) * self.dt
         self.joints = list(self.geo.joints)
         spl = self.tech.splines()
@@ -178,7 +208,8 @@ class _Runner:
         self.wob_qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.geo.wobble_joints])
         self.pts = [(m.body(self.geo.points[n][0]).id, self.geo.points[n][1]) for n in CONTACT_POINTS]
         self.hand = m.body("hand_r").id
-        self.hold = m.site("hold_r").id
+        s1 = float(np.sqrt((self.ath.hand_length - SEAT_GAP_M) ** 2 - BALL_PALMAR_M**2))
+        self.seat_s = (s1 - SEAT_ROLL_M, s1)
         self.ball = m.body("ball").id
         self.ball_q = m.jnt_qposadr[m.joint("ball").id]
         self.ball_d = m.jnt_dofadr[m.joint("ball").id]
@@ -217,18 +248,27 @@ class _Runner:
     def _point_vel(self, d: mujoco.MjData, body: int, pos: np.ndarray) -> np.ndarray:
         res = np.zeros(6)
         mujoco.mj_objectVelocity(self.m, d, mujoco.mjtObj.mjOBJ_XBODY, body, res, 0)
-        return res[3:] + np.cross(res[:3], pos - d.xpos[body])
+        return res[3:] + _cross(res[:3], pos - d.xpos[body])
 
     def _body_omega(self, d: mujoco.MjData, body: int) -> np.ndarray:
         res = np.zeros(6)
         mujoco.mj_objectVelocity(self.m, d, mujoco.mjtObj.mjOBJ_XBODY, body, res, 0)
         return res[:3]
 
+    def seat(self, d: mujoco.MjData, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Lab position and velocity (m, m/s) of the ball's seat in the right hand at ``t``."""
+        s0, s1 = self.seat_s
+        x = min(max((t - self.p.t_release + SEAT_ROLL_S) / SEAT_ROLL_S, 0.0), 1.0)
+        s, sd = s0 + (s1 - s0) * x * x, 2.0 * (s1 - s0) * x / SEAT_ROLL_S
+        R = d.xmat[self.hand].reshape(3, 3)
+        pos = d.xpos[self.hand] + R @ np.array([BALL_PALMAR_M, 0.0, -s])
+        return pos, self._point_vel(d, self.hand, pos) + R @ np.array([0.0, 0.0, -sd])
+
     def _place_ball(self, d: mujoco.MjData) -> None:
-        hp = d.site_xpos[self.hold].copy()
+        hp, hv = self.seat(d, float(d.time))
         d.qpos[self.ball_q:self.ball_q + 3] = hp
         d.qpos[self.ball_q + 3:self.ball_q + 7] = [1, 0, 0, 0]
-        d.qvel[self.ball_d:self.ball_d + 3] = self._point_vel(d, self.hand, hp)
+        d.qvel[self.ball_d:self.ball_d + 3] = hv
         d.qvel[self.ball_d + 3:self.ball_d + 6] = 0.0
         mujoco.mj_forward(self.m, d)
 
@@ -330,10 +370,10 @@ class _Runner:
                 released = True
                 rec["vrel"] = [d.qvel[self.ball_d:self.ball_d + 3].copy()]
             if not released:
-                hp = d.site_xpos[self.hold]
+                hp, hv = self.seat(d, t)
                 bq = d.qpos[self.ball_q:self.ball_q + 3]
                 u = bq - hp
-                ud = d.qvel[self.ball_d:self.ball_d + 3] - self._point_vel(d, self.hand, hp)
+                ud = d.qvel[self.ball_d:self.ball_d + 3] - hv
                 fb = -BALL_K * u - BALL_C * ud
                 mujoco.mj_applyFT(m, d, fb, np.zeros(3), bq.copy(), self.ball, qfrc)
                 mujoco.mj_applyFT(m, d, -fb, np.zeros(3), hp.copy(), self.hand, qfrc)
@@ -366,7 +406,7 @@ class _Runner:
 
 def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
                    law: ContactLaw = ContactLaw(), servo: ServoSettings = ServoSettings(),
-                   measurements: str | None = None) -> TrialResult:
+                   measurements: str | None = None, stop_after_release: float | None = None) -> TrialResult:
     """Simulate one trial so that the front heel lands at ``plate_target_xy`` at t = 0.
 
     Parameters
@@ -379,6 +419,9 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
         Contact law and servo settings.
     measurements : str, optional
         Yeadon measurement file (default: the bundled bowler).
+    stop_after_release : float, optional
+        End this long (s) after the release instead of at the recording's end (a
+        search's quick look; the ten-frame release velocity is then NaN).
 
     Returns
     -------
@@ -393,7 +436,8 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
     low = int(np.argmin(last[:, 2]))
     heel = last[0]
     shift = np.array([plate_target_xy[0] - heel[0], plate_target_xy[1] - heel[1], -last[low, 2]])
-    rec = run.run(shift, contact=True)
+    stop = None if stop_after_release is None else p.t_release + stop_after_release
+    rec = run.run(shift, contact=True, stop_time=stop)
     t0 = p.t_start
     names = list(MARKERS)
     mk = rec["mk"]
@@ -407,8 +451,9 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
         com=rec["com"], com_vel=rec["comv"], t_analog=rec["ta"] - t0, point_forces=rec["F"],
         point_pos=rec["P"], point_torques=rec["Tz"], ffc_time=(rec["ffc"] - t0) if rec["ffc"] is not None else float("nan"),
         release_time=tr - t0, release_velocity=rec["vrel"][0],
-        release_velocity_10=bv[kb + 1:kb + 11].mean(axis=0), ball_vel=bv,
+        release_velocity_10=bv[kb + 1:kb + 11].mean(axis=0) if len(bv) >= kb + 11 else np.full(3, np.nan),
+        ball_vel=bv,
         wobble=wob, joint_names=run.joints, wobble_names=list(run.geo.wobble_joints),
         design_t=run.tech.t - t0, design_angles=run.tech.angles, mass=run.ath.mass,
-        height=run.ath.height, qpos_labels=qpos_labels(run.m),
+        height=run.ath.height, hand_length=run.ath.hand_length, qpos_labels=qpos_labels(run.m),
     )
