@@ -7,7 +7,7 @@ from the start, where it sits at its seat moving with it, gives
 ``|u(t)| ≈ m |v_seat(t) - v_seat(0)| / d8``: the least drift any damper of this size
 allows. In the ``vector`` reading the ball keeps within that bound and leaves with its
 seat's velocity; in the ``radial`` one the damper acts only on the rate of ``|u|``, the
-ball swings across ``u`` on the spring alone and leaves some 10 % faster.
+ball swings across ``u`` on the spring alone, some three times as far.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from anglesim.simulation.simulate import Simulator
 
 # Tolerances: the hold's drift within 5 % (and 0.2 mm) of the analytic bound above (the
 # spring's share, s7 ∫u dt, is under 1 % of d8 u over 0.1 s); the release velocity within
-# 1 % of the seat's (the issue's figure); the radial reading misses by more than 5 %.
+# 1 % of the seat's (the issue's figure); the radial ball strays beyond twice the bound.
 DRIFT_FACTOR, DRIFT_FLOOR_M = 1.05, 2e-4
 RELEASE_TOLERANCE = 0.01
 
@@ -52,8 +52,11 @@ def test_the_vector_reading_holds_the_ball_and_the_radial_one_does_not(bowler, r
               f"release velocity off the seat's by {100 * miss:.2f} %")
         assert drift <= DRIFT_FACTOR * bound + DRIFT_FLOOR_M, trial.name
         assert miss <= RELEASE_TOLERANCE, trial.name
+        # the radial reading lets the ball swing across u: it strays three times as far, and
+        # how far its release velocity is off depends on where in its swing it is let go
         drift_r, _, miss_r = _hold(model, trial, "radial")
-        assert miss_r > 5 * RELEASE_TOLERANCE and drift_r > 2 * bound, (trial.name, drift_r, miss_r)
+        print(f"{trial.name}: radial drift {1e3 * drift_r:.2f} mm, release velocity off by {100 * miss_r:.2f} %")
+        assert drift_r > 2 * bound, (trial.name, drift_r, miss_r)
 
 
 def test_the_seat_is_the_recordings_ball_marker(bowler, reference_recordings):
