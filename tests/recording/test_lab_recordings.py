@@ -226,7 +226,8 @@ def test_a_first_sample_compressed_beyond_the_recorded_force_is_reported(referen
     with pytest.warns(GroundWarning, match=r"series 'ground' at frame 8: the model's \w+ contact point is \d+ mm "
                                            r"below the ground .*beyond what the force explains"):
         trial = prepare_trial(_shifted(reference, -0.1))
-    assert trial.metadata["ground"]["first_sample_penetration_m"] > 0.05
+    # 0.1 m less the lowest contact point's height at contact (the heel landmark, ~5 cm)
+    assert trial.metadata["ground"]["first_sample_penetration_m"] > 0.04
     with warnings.catch_warnings():
         warnings.simplefilter("error", GroundWarning)
         assert "warning" not in prepare_trial(reference).metadata["ground"]

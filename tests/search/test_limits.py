@@ -3,6 +3,7 @@ Table 2 and in the report (issue 9: the bounds, not the data, may have decided i
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -49,27 +50,28 @@ def test_the_space_flags_values_within_two_percent_of_a_bound(bowler, synthetic_
 
 def test_a_fit_pushed_onto_a_bound_says_so_in_fit_json_table2_and_the_report(bowler, truth, synthetic_recording,
                                                                               tmp_path):
-    """The heel's natural length is searched above its true value only, every other value
-    held at the truth: the best point lies on the lower bound."""
+    """The recording's release time put 8 ms after the true one, its release-time search
+    (5 ms either side) the only free value: a later release throws the ball faster, so the
+    best point lies on the lower bound."""
     recorded, true_trial = synthetic_recording
+    late = dataclasses.replace(recorded, ball_release_time_s=recorded.ball_release_time_s + 0.008)
+    name = f"{recorded.name}:ball_release_time"
     bounds = load_bounds()
-    t = truth[NAME]
-    bounds["parameter"] = {NAME: {"lower": t + 0.004, "upper": t + 0.02, "start": t + 0.012}}
-    for p in true_trial:
-        bounds["parameter"][f"{recorded.name}:{p}"] = {"fixed": true_trial[p]}
-    fixed = {k: v for k, v in truth.items() if k != NAME}
-    det = determine(bowler, "TM", [recorded], bounds=bounds, fixed=fixed, budget=200, seed=0, settings=SETTINGS)
-    assert set(det.at_limits) == {NAME}
-    assert det.at_limits[NAME]["limit"] == "lower" and det.at_limits[NAME]["bound"] == pytest.approx(t + 0.004)
+    bounds["parameter"] = {f"{recorded.name}:{p}": {"fixed": v} for p, v in true_trial.items() if p != "ball_release_time"}
+    det = determine(bowler, "TM", [late], bounds=bounds, fixed=truth, budget=100, seed=0, settings=SETTINGS)
+    assert set(det.at_limits) == {name}
+    half = bounds["trial"]["ball_release_time"]["half_width"]
+    assert det.at_limits[name]["limit"] == "lower"
+    assert det.at_limits[name]["bound"] == pytest.approx(late.ball_release_time_s - half)
     paths = det.write(tmp_path / "determination")
-    assert json.loads(paths["json"].read_text())["at_limits"][NAME]["limit"] == "lower"
+    assert json.loads(paths["json"].read_text())["at_limits"][name]["limit"] == "lower"
     ev = evaluate(bowler, "TM", recorded, det.shared, budget=20, seed=0, settings=SETTINGS)
     outcome = StudyOutcome(StudyConfig(), bowler, {recorded.name: recorded}, {"TM": VariantOutcome("TM", det, ev)},
                            0.0)
     md = table2_markdown(outcome)
-    row = next(line for line in md.splitlines() if line.startswith(f"| {NAME} "))
-    assert f"{AT_LIMIT_MARK}lower" in row
-    assert sum(AT_LIMIT_MARK in line for line in md.splitlines() if line.startswith("| ")) == 1 + len(ev.at_limits)
-    assert f"{NAME},m," in table2_csv(outcome) and ",lower" in table2_csv(outcome).split(f"{NAME},")[1].split("\n")[0]
+    row = next(line for line in md.splitlines() if line.startswith(f"| TM | {recorded.name} |") and "0.11" in line)
+    assert row.rstrip(" |").endswith(f"{AT_LIMIT_MARK}lower")  # the release time, the table's last column
+    assert sum(AT_LIMIT_MARK in line for line in md.splitlines() if line.startswith("| ")) == 1 + bool(ev.at_limits)
+    assert ",lower" not in table2_csv(outcome)  # no shared parameter was searched, none at a limit
     page = at_limits_html(outcome)
-    assert f"TM determination: {NAME}" in page and "at its lower bound" in page
+    assert f"TM determination: {name}" in page and "at its lower bound" in page

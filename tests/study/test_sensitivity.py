@@ -55,5 +55,8 @@ def test_a_change_moves_what_it_should(study):
         base = results["variants"][v]["evaluation"]["scores"][0]
         for key, row in ((k, r) for (vv, k), r in rows.items() if vv == v):
             assert row["F"] == pytest.approx(base["F"] + row["dF"], abs=1e-9), key
-        # the ball's other reading changes its release velocity by several per cent: F4 moves
-        assert abs(rows[(v, "ball_law")]["dF4"]) > 1.0, rows[(v, "ball_law")]
+        # F1 over more frames; the release-time search moved by 5 ms (3 % or more of ball
+        # speed per ms, issue 13): F4 moves by more than a point
+        assert abs(rows[(v, "scoring_window")]["dF1"]) > 0.1, rows[(v, "scoring_window")]
+        for key in ("release_time_minus", "release_time_plus"):
+            assert abs(rows[(v, key)]["dF4"]) > 1.0, rows[(v, key)]

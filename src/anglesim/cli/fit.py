@@ -24,8 +24,11 @@ def run_fit(args: argparse.Namespace) -> int:
     from anglesim.search.annealing import AnnealingSettings
     from anglesim.search.fit import determine
 
+    from anglesim.recording.landmarks import model_with_landmarks
+
     model = model_from_args(args, args.trials)
     trials = trials_from_args(args, args.trials, model)
+    model = model_with_landmarks(model, trials)  # the seat and contact points the recordings measure
     settings = AnnealingSettings(initial_temperature=args.temperature)
     fit = determine(model, args.variant, trials, bounds=args.bounds, optimiser=args.optimiser, budget=args.budget,
                     seed=args.seed, restarts=args.restarts, settings=settings, workers=args.workers,
@@ -40,8 +43,11 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from anglesim.search.annealing import AnnealingSettings
     from anglesim.search.fit import evaluate
 
+    from anglesim.recording.landmarks import model_with_landmarks
+
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
+    model = model_with_landmarks(model, [trial])  # the seat and contact points the recording measures
     shared = check_shared(model, load_parameters(args.parameters), where=str(args.parameters))
     fit = evaluate(model, args.variant, trial, shared, bounds=args.bounds, optimiser=args.optimiser,
                    budget=args.budget, seed=args.seed, settings=AnnealingSettings(initial_temperature=args.temperature),

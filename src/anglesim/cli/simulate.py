@@ -25,8 +25,11 @@ def run(args: argparse.Namespace) -> int:
 
     from anglesim.recording.trial import recording_notes, recording_report
 
+    from anglesim.recording.landmarks import model_with_landmarks
+
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
+    model = model_with_landmarks(model, [trial])  # the seat and contact points the recording measures
     if not args.quiet:
         for note in recording_notes(trial):
             print(note)
