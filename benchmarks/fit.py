@@ -20,6 +20,7 @@ import time
 from anglesim.model.description import load_model
 from anglesim.search.annealing import AnnealingSettings
 from anglesim.search.fit import determine
+from anglesim.search.settings import Parallelism
 from anglesim.simulation.trials import load_trials
 
 TRIALS = ("reference:1", "reference:2", "reference:3")
@@ -37,17 +38,17 @@ def main(budget: int = 4000) -> int:
     fit = determine(model, "TM", trials, budget=1500, seed=0)
     print(f"objective_evaluations_per_second_1_core: {_rate(fit, time.perf_counter() - t0):.0f}")
     t0 = time.perf_counter()
-    fit = determine(model, "TM", trials, budget=1500, seed=0, workers=2)
+    fit = determine(model, "TM", trials, budget=1500, seed=0, parallel=Parallelism(workers=2))
     print(f"objective_evaluations_per_second_2_cores_pool: {_rate(fit, time.perf_counter() - t0):.0f}")
     t0 = time.perf_counter()
-    fit = determine(model, "TM", trials, budget=1500, seed=0, restarts=2, workers=2)
+    fit = determine(model, "TM", trials, budget=1500, seed=0, parallel=Parallelism(restarts=2, workers=2))
     print(f"objective_evaluations_per_second_2_searches: {_rate(fit, time.perf_counter() - t0):.0f}")
 
     results = {}
     for optimiser in ("annealing", "cma-es"):
         t0 = time.perf_counter()
         results[optimiser] = determine(model, "TM", trials, budget=budget, seed=0, optimiser=optimiser,
-                                       settings=AnnealingSettings())
+                                       annealing=AnnealingSettings())
         results[optimiser].extra_seconds = time.perf_counter() - t0
     best = min(r.objective for r in results.values())
     print(f"optimisers, {budget} evaluations each (3 simulations per evaluation), best score found {best:.3f}:")

@@ -13,6 +13,7 @@ import pytest
 
 from anglesim.search.annealing import AnnealingSettings
 from anglesim.search.fit import determine
+from anglesim.search.settings import Parallelism, ProblemSettings
 
 distributed = pytest.importorskip("distributed", reason="Dask distributed is not installed: pip install 'anglesim[cluster]'")
 
@@ -38,21 +39,22 @@ def _same(a, b):
 
 def test_independent_searches_agree_on_a_pool_and_on_dask(bowler, synthetic_recording, fixed, cluster):
     recorded, _ = synthetic_recording
-    kwargs = dict(fixed=fixed, budget=150, seed=11, restarts=2, settings=SETTINGS)
-    pool = determine(bowler, "TM", [recorded], workers=2, **kwargs)
-    dask = determine(bowler, "TM", [recorded], scheduler=cluster.scheduler_address, **kwargs)
+    kwargs = dict(problem=ProblemSettings(fixed=fixed), budget=150, seed=11, annealing=SETTINGS)
+    pool = determine(bowler, "TM", [recorded], parallel=Parallelism(restarts=2, workers=2), **kwargs)
+    dask = determine(bowler, "TM", [recorded], parallel=Parallelism(restarts=2, scheduler=cluster.scheduler_address),
+                     **kwargs)
     _same(pool, dask)
     assert [r.seed for r in dask.restarts] == [11, 12]
     # and the best of the two is what one process finds with the better seed
-    alone = determine(bowler, "TM", [recorded], fixed=fixed, budget=150, seed=dask.search.seed, settings=SETTINGS)
+    alone = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=150, seed=dask.search.seed, annealing=SETTINGS)
     assert alone.objective == pytest.approx(dask.objective, rel=1e-9)
 
 
 def test_one_search_with_its_trials_on_dask_workers_equals_one_in_process(bowler, synthetic_recording, fixed, cluster):
     recorded, _ = synthetic_recording
-    local = determine(bowler, "TM", [recorded], fixed=fixed, budget=60, seed=5, settings=SETTINGS)
-    remote = determine(bowler, "TM", [recorded], fixed=fixed, budget=60, seed=5, settings=SETTINGS,
-                       scheduler=cluster.scheduler_address)
-    pooled = determine(bowler, "TM", [recorded], fixed=fixed, budget=60, seed=5, settings=SETTINGS, workers=2)
+    local = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=60, seed=5, annealing=SETTINGS)
+    remote = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=60, seed=5, annealing=SETTINGS,
+                       parallel=Parallelism(scheduler=cluster.scheduler_address))
+    pooled = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=60, seed=5, annealing=SETTINGS, parallel=Parallelism(workers=2))
     _same(local, remote)
     _same(local, pooled)

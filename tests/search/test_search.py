@@ -10,6 +10,7 @@ from anglesim.model.drive import FunctionDrive
 from anglesim.model.parameters import ParameterError
 from anglesim.search.annealing import AnnealingSettings
 from anglesim.search.fit import determine, evaluate
+from anglesim.search.settings import Checkpointing, Parallelism, ProblemSettings
 from anglesim.search.space import build_space, load_bounds
 
 from .conftest import FREE
@@ -28,7 +29,7 @@ def test_annealing_recovers_known_parameters_from_a_noisy_recording(bowler, trut
     search in four of this cool, short schedule settles in a local minimum (MTP and
     toe trading the load)."""
     recorded, true_trial = synthetic_recording
-    fit = determine(bowler, "TM", [recorded], fixed=fixed, budget=3000, seed=0, restarts=3, settings=SETTINGS)
+    fit = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=3000, seed=0, parallel=Parallelism(restarts=3), annealing=SETTINGS)
     assert fit.success and fit.nfev == 3 * 3000
     assert fit.scores[0].penalties == {}
     assert fit.objective < 0.68
@@ -48,9 +49,9 @@ def test_annealing_recovers_known_parameters_from_a_noisy_recording(bowler, trut
 
 def test_same_seed_same_fit(bowler, synthetic_recording, fixed):
     recorded, _ = synthetic_recording
-    a = determine(bowler, "TM", [recorded], fixed=fixed, budget=300, seed=7, settings=SETTINGS)
-    b = determine(bowler, "TM", [recorded], fixed=fixed, budget=300, seed=7, settings=SETTINGS)
-    c = determine(bowler, "TM", [recorded], fixed=fixed, budget=300, seed=8, settings=SETTINGS)
+    a = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=300, seed=7, annealing=SETTINGS)
+    b = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=300, seed=7, annealing=SETTINGS)
+    c = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=300, seed=8, annealing=SETTINGS)
     assert a.objective == b.objective and a.shared == b.shared and a.search.history == b.search.history
     assert c.search.history != a.search.history
 
@@ -59,13 +60,13 @@ def test_same_seed_same_fit(bowler, synthetic_recording, fixed):
 def test_a_stopped_and_resumed_fit_ends_where_an_uninterrupted_one_does(bowler, synthetic_recording, fixed, tmp_path,
                                                                          optimiser):
     recorded, _ = synthetic_recording
-    kwargs = dict(fixed=fixed, budget=400, seed=3, settings=SETTINGS, optimiser=optimiser)
+    kwargs = dict(problem=ProblemSettings(fixed=fixed), budget=400, seed=3, annealing=SETTINGS, optimiser=optimiser)
     whole = determine(bowler, "TM", [recorded], **kwargs)
     checkpoint = tmp_path / "fit.ckpt"
-    part = determine(bowler, "TM", [recorded], checkpoint=checkpoint, pause_after=170, **kwargs)
+    part = determine(bowler, "TM", [recorded], checkpoint=Checkpointing(checkpoint, pause_after=170), **kwargs)
     assert part.search.status == "paused" and not part.success and checkpoint.exists()
     assert "resume from" in part.search.message
-    resumed = determine(bowler, "TM", [recorded], checkpoint=checkpoint, resume=True, **kwargs)
+    resumed = determine(bowler, "TM", [recorded], checkpoint=Checkpointing(checkpoint, resume=True), **kwargs)
     assert resumed.success
     assert resumed.nfev == whole.nfev
     assert resumed.objective == whole.objective
@@ -74,15 +75,15 @@ def test_a_stopped_and_resumed_fit_ends_where_an_uninterrupted_one_does(bowler, 
 
 def test_cma_es_behind_the_same_interface(bowler, synthetic_recording, fixed):
     recorded, _ = synthetic_recording
-    fit = determine(bowler, "TM", [recorded], fixed=fixed, budget=600, seed=2, optimiser="cma-es")
+    fit = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=600, seed=2, optimiser="cma-es")
     assert fit.search.optimiser == "cma-es" and fit.nfev >= 600
-    start = determine(bowler, "TM", [recorded], fixed=fixed, budget=1, seed=2).objective
+    start = determine(bowler, "TM", [recorded], problem=ProblemSettings(fixed=fixed), budget=1, seed=2).objective
     assert fit.objective < start
 
 
 def test_evaluation_varies_only_the_trials_own_values_within_tight_bounds(bowler, truth, synthetic_recording):
     recorded, true_trial = synthetic_recording
-    fit = evaluate(bowler, "TM", recorded, truth, budget=400, seed=0, settings=SETTINGS)
+    fit = evaluate(bowler, "TM", recorded, truth, budget=400, seed=0, annealing=SETTINGS)
     assert fit.stage == "evaluation" and fit.shared == truth
     bounds = load_bounds()["trial"]
     for name, value in fit.per_trial["synthetic1"].items():
@@ -111,7 +112,7 @@ def test_a_trial_whose_drive_does_not_cover_the_phase_is_refused(bowler, synthet
     short = FunctionDrive(recorded.drive.functions, 0.0, 0.08)
     broken = type(recorded)(**{**recorded.__dict__, "drive": short, "name": "short"})
     with pytest.raises(ValueError, match="covers 0.0000-0.0800 s, not the simulated phase"):
-        determine(bowler, "TM", [broken], fixed=fixed, budget=5)
+        determine(bowler, "TM", [broken], problem=ProblemSettings(fixed=fixed), budget=5)
 
 
 def test_a_diverging_simulation_is_a_penalised_score_not_a_crash(bowler, truth, synthetic_recording, fixed):

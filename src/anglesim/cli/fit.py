@@ -19,33 +19,41 @@ from anglesim.cli.options import (
 )
 
 
+def _settings(args: argparse.Namespace) -> dict:
+    """The fit's settings objects from the parsed options (:mod:`anglesim.search.settings`)."""
+    from anglesim.search.annealing import AnnealingSettings
+    from anglesim.search.settings import Checkpointing, Parallelism, ProblemSettings, SearchSettings
+
+    return {
+        "search": SearchSettings(optimiser=args.optimiser, budget=args.budget, seed=args.seed,
+                                 annealing=AnnealingSettings(initial_temperature=args.temperature)),
+        "parallel": Parallelism(restarts=getattr(args, "restarts", 1), workers=getattr(args, "workers", None),
+                                scheduler=args.scheduler),
+        "checkpoint": Checkpointing(path=args.checkpoint, resume=args.resume),
+        "problem": ProblemSettings(bounds=args.bounds),
+        "progress": not args.quiet,
+    }
+
+
 def run_fit(args: argparse.Namespace) -> int:
     """Parameter determination on the trials of ``args``; return the exit code."""
-    from anglesim.search.annealing import AnnealingSettings
     from anglesim.search.fit import determine
 
     model = model_from_args(args, args.trials)
     trials = trials_from_args(args, args.trials, model)
-    settings = AnnealingSettings(initial_temperature=args.temperature)
-    fit = determine(model, args.variant, trials, bounds=args.bounds, optimiser=args.optimiser, budget=args.budget,
-                    seed=args.seed, restarts=args.restarts, settings=settings, workers=args.workers,
-                    scheduler=args.scheduler, checkpoint=args.checkpoint, resume=args.resume,
-                    progress=not args.quiet)
+    fit = determine(model, args.variant, trials, **_settings(args))
     return _report_fit(fit, args, "fit", trials)
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
     """Model evaluation on the trial of ``args``; return the exit code."""
     from anglesim.model.parameters import check_shared, load_parameters
-    from anglesim.search.annealing import AnnealingSettings
     from anglesim.search.fit import evaluate
 
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
     shared = check_shared(model, load_parameters(args.parameters), where=str(args.parameters))
-    fit = evaluate(model, args.variant, trial, shared, bounds=args.bounds, optimiser=args.optimiser,
-                   budget=args.budget, seed=args.seed, settings=AnnealingSettings(initial_temperature=args.temperature),
-                   checkpoint=args.checkpoint, resume=args.resume, progress=not args.quiet, scheduler=args.scheduler)
+    fit = evaluate(model, args.variant, trial, shared, **_settings(args))
     return _report_fit(fit, args, "evaluate", [trial])
 
 

@@ -71,6 +71,20 @@ def _window_mask(time_s: np.ndarray, rate_hz: float, t0: float, t1: float) -> np
     return (time_s >= t0 - slack) & (time_s <= t1 + slack)
 
 
+def _window(time_s: np.ndarray, rate_hz: float, t0: float, t1: float, source: Path | None,
+            series: str) -> tuple[np.ndarray, int]:
+    """The samples of ``t0 <= t <= t1`` (s) and the index of the first; a window that
+    holds none is a RecordingError naming the file and the series."""
+    mask = _window_mask(time_s, rate_hz, t0, t1)
+    if not mask.any():
+        raise RecordingError(
+            source, series, None,
+            f"has no sample in the window {t0:.4f}-{t1:.4f} s "
+            f"(series spans {time_s[0]:.4f}-{time_s[-1]:.4f} s)",
+        )
+    return mask, int(np.flatnonzero(mask)[0])
+
+
 def find_gaps(values: np.ndarray) -> list[tuple[int, int]]:
     """Inclusive index ranges where a trajectory is missing.
 
@@ -195,14 +209,7 @@ class PointSeries:
 
     def window(self, t0: float, t1: float) -> PointSeries:
         """Samples with ``t0 <= t <= t1`` (s); frame numbering is kept."""
-        mask = _window_mask(self.time_s, self.rate_hz, t0, t1)
-        if not mask.any():
-            raise RecordingError(
-                self.source, "time", None,
-                f"has no sample in the window {t0:.4f}-{t1:.4f} s "
-                f"(series spans {self.time_s[0]:.4f}-{self.time_s[-1]:.4f} s)",
-            )
-        start = int(np.flatnonzero(mask)[0])
+        mask, start = _window(self.time_s, self.rate_hz, t0, t1, self.source, "time")
         return replace(
             self,
             time_s=self.time_s[mask],
@@ -375,14 +382,7 @@ class ForceSeries:
 
     def window(self, t0: float, t1: float) -> ForceSeries:
         """Samples with ``t0 <= t <= t1`` (s)."""
-        mask = _window_mask(self.time_s, self.rate_hz, t0, t1)
-        if not mask.any():
-            raise RecordingError(
-                self.source, self.name, None,
-                f"has no sample in the window {t0:.4f}-{t1:.4f} s "
-                f"(series spans {self.time_s[0]:.4f}-{self.time_s[-1]:.4f} s)",
-            )
-        start = int(np.flatnonzero(mask)[0])
+        mask, start = _window(self.time_s, self.rate_hz, t0, t1, self.source, self.name)
         return replace(
             self,
             time_s=self.time_s[mask],

@@ -29,9 +29,8 @@ from anglesim.search.annealing import AnnealingSettings, anneal
 from anglesim.search.cmaes import cma_es
 from anglesim.search.objective import Objective, Problem, make_evaluator
 from anglesim.search.result import SearchResult
+from anglesim.search.settings import OPTIMISERS, Checkpointing, Parallelism, ProblemSettings, SearchSettings
 from anglesim.search.space import build_space, load_bounds
-
-OPTIMISERS = ("annealing", "cma-es")
 
 
 @dataclass
@@ -212,51 +211,72 @@ def _fit_result(problem: Problem, stage: str, searches: list[SearchResult]) -> F
                      searches if len(searches) > 1 else [])
 
 
+def _search(search: SearchSettings | None, fields: Mapping[str, Any], budget: int) -> SearchSettings:
+    """The search settings asked for: ``search`` (default: ``budget`` evaluations) with the
+    fields given as keywords."""
+    return (search or SearchSettings(budget=budget)).with_fields(fields)
+
+
+def _problem(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], settings: ProblemSettings,
+             shared_fixed: Mapping[str, float] | None, evaluation: bool) -> Problem:
+    check_variant(variant)
+    bounds = settings.bounds if isinstance(settings.bounds, Mapping) else load_bounds(settings.bounds)
+    space = build_space(model, trials, bounds, shared_fixed=shared_fixed, evaluation=evaluation)
+    step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
+    return Problem(model, variant, tuple(trials), space, **step)
+
+
 def determine(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], *,
-              bounds: Mapping[str, Any] | str | Path | None = None, optimiser: str = "annealing",
-              budget: int = 20000, seed: int = 0, restarts: int = 1, settings: AnnealingSettings | None = None,
-              workers: int | None = None, scheduler: str | None = None, checkpoint: str | Path | None = None,
-              resume: bool = False, pause_after: int | None = None, progress: bool = False,
-              fixed: Mapping[str, float] | None = None, max_step_s: float | None = None) -> FitResult:
+              search: SearchSettings | None = None, parallel: Parallelism | None = None,
+              checkpoint: Checkpointing | None = None, problem: ProblemSettings | None = None,
+              progress: bool = False, **search_fields: Any) -> FitResult:
     """Determine one common parameter set for ``trials`` (paper: three) at once.
 
     Parameters
     ----------
-    budget : int
-        Objective evaluations per search (each simulates every trial once).
-    restarts : int
-        Independent searches (seeds ``seed``, ``seed + 1``, ...) run in parallel; the best
-        is kept.
-    workers : int, optional
-        Local processes (default: one search per process, up to the restarts).
-    scheduler : str, optional
-        A Dask scheduler address (``tcp://host:8786``): the searches run on its workers.
-    fixed : mapping, optional
-        Shared parameters held at given values (the rest are searched).
+    model : ModelDescription
+    variant : {"PM", "HM", "TM"}
+    trials : sequence of RecordedTrial
+    search : SearchSettings, optional
+        Optimiser, budget (default 20,000 evaluations per search), seed, annealing schedule.
+    parallel : Parallelism, optional
+        Restarts, local workers or a Dask scheduler (default: one search, here).
+    checkpoint : Checkpointing, optional
+        A checkpoint file, resuming, pausing (default: none).
+    problem : ProblemSettings, optional
+        Bounds, fixed shared values, the integration step.
+    progress : bool
+        Show a progress bar.
+    **search_fields
+        Fields of ``search`` given by name (``budget=2000, seed=0``).
     """
-    check_variant(variant)
-    bounds = load_bounds(bounds) if not isinstance(bounds, Mapping) else bounds
-    space = build_space(model, trials, bounds, shared_fixed=fixed)
-    problem = Problem(model, variant, tuple(trials), space, **({"max_step_s": max_step_s} if max_step_s else {}))
-    searches = _searches(problem, optimiser, budget, seed, restarts, settings, checkpoint, resume, pause_after,
-                         progress, workers, scheduler)
-    return _fit_result(problem, "determination", searches)
+    search = _search(search, search_fields, budget=20000)
+    parallel, checkpoint, problem = parallel or Parallelism(), checkpoint or Checkpointing(), problem or ProblemSettings()
+    fitted = _problem(model, variant, trials, problem, problem.fixed, evaluation=False)
+    searches = _searches(fitted, search.optimiser, search.budget, search.seed, parallel.restarts, search.annealing,
+                         checkpoint.path, checkpoint.resume, checkpoint.pause_after, progress, parallel.workers,
+                         parallel.scheduler)
+    return _fit_result(fitted, "determination", searches)
 
 
 def evaluate(model: ModelDescription, variant: str, trial: RecordedTrial, shared: Mapping[str, float], *,
-             bounds: Mapping[str, Any] | str | Path | None = None, optimiser: str = "annealing", budget: int = 2000,
-             seed: int = 0, settings: AnnealingSettings | None = None, checkpoint: str | Path | None = None,
-             resume: bool = False, progress: bool = False, scheduler: str | None = None,
-             max_step_s: float | None = None) -> FitResult:
+             search: SearchSettings | None = None, parallel: Parallelism | None = None,
+             checkpoint: Checkpointing | None = None, problem: ProblemSettings | None = None,
+             progress: bool = False, **search_fields: Any) -> FitResult:
     """Match a further trial with the shared set fixed: only its own four values vary,
-    within the bounds file's tight (``evaluation_half_width``) bounds."""
-    check_variant(variant)
-    bounds = load_bounds(bounds) if not isinstance(bounds, Mapping) else bounds
-    space = build_space(model, [trial], bounds, shared_fixed=shared, evaluation=True)
-    problem = Problem(model, variant, (trial,), space, **({"max_step_s": max_step_s} if max_step_s else {}))
-    result = run_search(problem, optimiser, budget=budget, seed=seed, settings=settings, checkpoint=checkpoint,
-                        resume=resume, progress=progress, scheduler=scheduler)
-    return _fit_result(problem, "evaluation", [result])
+    within the bounds file's tight (``evaluation_half_width``) bounds.
+
+    Arguments as :func:`determine` (the budget's default: 2,000 evaluations; one search,
+    whose trials a Dask ``parallel.scheduler`` may run).
+    """
+    search = _search(search, search_fields, budget=2000)
+    parallel, checkpoint, problem = parallel or Parallelism(), checkpoint or Checkpointing(), problem or ProblemSettings()
+    fitted = _problem(model, variant, [trial], problem, shared, evaluation=True)
+    result = run_search(fitted, search.optimiser, budget=search.budget, seed=search.seed, settings=search.annealing,
+                        checkpoint=checkpoint.path, resume=checkpoint.resume, pause_after=checkpoint.pause_after,
+                        progress=progress, scheduler=parallel.scheduler)
+    return _fit_result(fitted, "evaluation", [result])
 
 
-__all__ = ["FitResult", "OPTIMISERS", "determine", "evaluate", "run_search"]
+__all__ = ["Checkpointing", "FitResult", "OPTIMISERS", "Parallelism", "ProblemSettings", "SearchSettings",
+           "determine", "evaluate", "run_search"]

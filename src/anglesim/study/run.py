@@ -16,6 +16,7 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.athlete import select_model
 from anglesim.search.fit import FitResult, determine, evaluate
+from anglesim.search.settings import Checkpointing, Parallelism, SearchSettings
 from anglesim.simulation.simulate import SimulationResult, Simulator
 from anglesim.simulation.trials import load_trials
 from anglesim.study.config import StudyConfig
@@ -95,15 +96,17 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
         ev_ckpt = checkpoints / f"{variant}-evaluation.ckpt"
         say(f"{variant}: determination, {config.restarts} x {b.determination_evaluations} evaluations "
             f"({config.optimiser}, seed {config.seed})")
-        det = determine(model, variant, det_trials, optimiser=config.optimiser, budget=b.determination_evaluations,
-                        seed=config.seed, restarts=config.restarts, settings=b.annealing, workers=workers,
-                        scheduler=scheduler, checkpoint=det_ckpt,
-                        resume=resume and _exists(det_ckpt, config.restarts), progress=progress)
+        det = determine(model, variant, det_trials,
+                        search=SearchSettings(config.optimiser, b.determination_evaluations, config.seed, b.annealing),
+                        parallel=Parallelism(config.restarts, workers, scheduler),
+                        checkpoint=Checkpointing(det_ckpt, resume and _exists(det_ckpt, config.restarts)),
+                        progress=progress)
         _stopped(det, "determination", variant)
         say(f"{variant}: determination F = {det.objective:.2f}; evaluation on {ev_trial.name}")
-        ev = evaluate(model, variant, ev_trial, det.shared, optimiser=config.optimiser,
-                      budget=b.evaluation_evaluations, seed=config.seed, settings=b.annealing, checkpoint=ev_ckpt,
-                      resume=resume and ev_ckpt.exists(), progress=progress, scheduler=scheduler)
+        ev = evaluate(model, variant, ev_trial, det.shared,
+                      search=SearchSettings(config.optimiser, b.evaluation_evaluations, config.seed, b.annealing),
+                      parallel=Parallelism(scheduler=scheduler),
+                      checkpoint=Checkpointing(ev_ckpt, resume and ev_ckpt.exists()), progress=progress)
         _stopped(ev, "evaluation", variant)
         outcome = VariantOutcome(variant, det, ev)
         for fit in (det, ev):
