@@ -11,6 +11,7 @@ import pytest
 
 from anglesim.search.annealing import AnnealingSettings
 from anglesim.search.fit import determine, evaluate
+from anglesim.search.settings import ProblemSettings
 from anglesim.search.space import LIMIT_FRACTION, build_space, load_bounds
 from anglesim.study.config import StudyConfig
 from anglesim.study.report import AT_LIMIT_MARK, at_limits_html, table2_csv, table2_markdown
@@ -58,14 +59,15 @@ def test_a_fit_pushed_onto_a_bound_says_so_in_fit_json_table2_and_the_report(bow
     name = f"{recorded.name}:ball_release_time"
     bounds = load_bounds()
     bounds["parameter"] = {f"{recorded.name}:{p}": {"fixed": v} for p, v in true_trial.items() if p != "ball_release_time"}
-    det = determine(bowler, "TM", [late], bounds=bounds, fixed=truth, budget=100, seed=0, settings=SETTINGS)
+    det = determine(bowler, "TM", [late], problem=ProblemSettings(bounds=bounds, fixed=truth), budget=100, seed=0,
+                    annealing=SETTINGS)
     assert set(det.at_limits) == {name}
     half = bounds["trial"]["ball_release_time"]["half_width"]
     assert det.at_limits[name]["limit"] == "lower"
     assert det.at_limits[name]["bound"] == pytest.approx(late.ball_release_time_s - half)
     paths = det.write(tmp_path / "determination")
     assert json.loads(paths["json"].read_text())["at_limits"][name]["limit"] == "lower"
-    ev = evaluate(bowler, "TM", recorded, det.shared, budget=20, seed=0, settings=SETTINGS)
+    ev = evaluate(bowler, "TM", recorded, det.shared, budget=20, seed=0, annealing=SETTINGS)
     outcome = StudyOutcome(StudyConfig(), bowler, {recorded.name: recorded}, {"TM": VariantOutcome("TM", det, ev)},
                            0.0)
     md = table2_markdown(outcome)

@@ -36,6 +36,7 @@ from anglesim.model.description import LAW_READINGS, ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.landmarks import with_point
 from anglesim.search.fit import evaluate
+from anglesim.search.settings import ProblemSettings, SearchSettings
 
 COMPONENTS = ("F1", "F2", "F3", "F4", "F")
 
@@ -192,9 +193,9 @@ def run_sensitivity(outcome, say: Callable[[str], None] = lambda s: None) -> lis
                            note=str(exc), at_limits=[])
                 rows.append(row)
                 continue
-            fit = evaluate(m, variant, trial, o.determination.shared, optimiser=config.optimiser,
-                           budget=b.evaluation_evaluations, seed=config.seed, settings=b.annealing,
-                           scoring_window=window)
+            fit = evaluate(m, variant, trial, o.determination.shared,
+                           search=SearchSettings(config.optimiser, b.evaluation_evaluations, config.seed, b.annealing),
+                           problem=ProblemSettings(scoring_window=window))
             s = fit.scores[0]
             for c in COMPONENTS:
                 row[c] = float(getattr(s, c))
