@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
+from anglesim.files import atomic_path  # noqa: E402
 from anglesim.simulation.mechanics import stick_figure  # noqa: E402
 from anglesim.simulation.simulate import SimulationResult, Simulator  # noqa: E402
 
@@ -25,11 +26,11 @@ VARIANT_COLOURS = {"PM": "#d95f02", "HM": "#7570b3", "TM": "#1b9e77"}
 
 def _save(fig, path: str | Path) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -162,11 +163,11 @@ def animate_stick_figure(sim: Simulator, result: SimulationResult, path: str | P
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=True)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    anim.save(tmp, writer=PillowWriter(fps=fps))
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_path(path) as tmp:
+            anim.save(tmp, writer=PillowWriter(fps=fps))
+    finally:
+        plt.close(fig)
     return path
 
 

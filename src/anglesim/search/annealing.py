@@ -55,7 +55,8 @@ def _new_state(start: np.ndarray, lower: np.ndarray, upper: np.ndarray, settings
 def anneal(objective: Callable[[np.ndarray], tuple[float, Any]], lower: np.ndarray, upper: np.ndarray,
            start: np.ndarray, *, budget: int, seed: int = 0, settings: AnnealingSettings = AnnealingSettings(),
            checkpoint: str | Path | None = None, resume: bool = False, checkpoint_every_s: float = 60.0,
-           pause_after: int | None = None, progress: bool = False, report=None, label: str = "annealing") -> SearchResult:
+           pause_after: int | None = None, progress: bool = False, report=None,
+           should_stop: Callable[[], bool] | None = None, label: str = "annealing") -> SearchResult:
     """Minimise ``objective`` within bounds by Corana's simulated annealing.
 
     Parameters
@@ -80,6 +81,9 @@ def anneal(objective: Callable[[np.ndarray], tuple[float, Any]], lower: np.ndarr
         time left.
     report : callable, optional
         ``report(evaluations, best)`` every 50 evaluations (a parent's progress bar).
+    should_stop : callable, optional
+        Asked between two proposals whether to stop as if interrupted (a worker's parent
+        caught the signal).
     """
     lower, upper, start = (np.asarray(a, dtype=float) for a in (lower, upper, start))
     if resume:
@@ -115,15 +119,16 @@ def anneal(objective: Callable[[np.ndarray], tuple[float, Any]], lower: np.ndarr
         saver.save(state)
 
     status = "completed"
-    with interruption() as stop:
+    with interruption(also=should_stop) as stop:
         try:
-            if state["f"] is None:
-                state["f"], _ = evaluate(state["x"])
             while not state["done"]:
                 reason = stop_now(state, budget, stop, pause_after, evaluations_here)
                 if reason:
                     status = reason
                     break
+                if state["f"] is None:  # the start point, once
+                    state["f"], _ = evaluate(state["x"])
+                    continue
                 _propose(state, rng, lower, upper, evaluate)
                 _advance(state, settings, lower, upper, n)
                 if saver.due():

@@ -22,6 +22,7 @@ def cma_es(objective_many: Callable[[Sequence[np.ndarray]], list[tuple[float, An
            upper: np.ndarray, start: np.ndarray, *, budget: int, seed: int = 0, sigma0: float = 0.25,
            population: int | None = None, checkpoint: str | Path | None = None, resume: bool = False,
            checkpoint_every_s: float = 60.0, pause_after: int | None = None, progress: bool = False, report=None,
+           should_stop: Callable[[], bool] | None = None,
            label: str = "cma-es") -> SearchResult:
     """Minimise by CMA-ES within bounds; arguments as :func:`anglesim.search.annealing.anneal`.
 
@@ -59,7 +60,7 @@ def cma_es(objective_many: Callable[[Sequence[np.ndarray]], list[tuple[float, An
     saver = Checkpointer(checkpoint, checkpoint_every_s)
 
     status = "completed"
-    with interruption() as stop:
+    with interruption(also=should_stop) as stop:
         try:
             while not state["done"]:
                 reason = stop_now(state, budget, stop, pause_after, evaluations_here)

@@ -16,19 +16,22 @@ from __future__ import annotations
 import json
 import math
 import multiprocessing
+import os
+import signal
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.parameters import dump_parameters
 from anglesim.model.trial import RecordedTrial
-from anglesim.score.score import TrialScore
+from anglesim.score.score import DIVERGED_SCORE, TrialScore
 from anglesim.search.annealing import AnnealingSettings, anneal
+from anglesim.search.checkpoint import CheckpointError
 from anglesim.search.cmaes import cma_es
 from anglesim.search.objective import Objective, Problem, make_evaluator
-from anglesim.search.result import SearchResult
+from anglesim.search.result import SearchResult, interruption
 from anglesim.search.space import build_space, load_bounds
 
 OPTIMISERS = ("annealing", "cma-es")
@@ -64,8 +67,36 @@ class FitResult:
     restarts: list[SearchResult] = field(default_factory=list)
 
     @property
+    def searches(self) -> list[SearchResult]:
+        return self.restarts or [self.search]
+
+    @property
+    def status(self) -> str:
+        """``"interrupted"`` or ``"paused"`` if any search was, else ``"completed"``."""
+        statuses = {r.status for r in self.searches}
+        return next((s for s in ("interrupted", "paused") if s in statuses), "completed")
+
+    @property
+    def problems(self) -> list[str]:
+        """Why this fit is not a success (empty when it is): a search that did not end by
+        its own rule, a trial whose simulation diverged or was refused at the best point,
+        or a penalty that fired there (the answer breaks the model's limits)."""
+        out = [f"search of seed {r.seed} {r.message}" for r in self.searches if not r.success]
+        if not self.scores:
+            out.append("no point was evaluated")
+        diverged = [s.trial for s in self.scores if not math.isfinite(s.F) or s.F >= DIVERGED_SCORE]
+        if diverged:
+            out.append(f"the simulation of {', '.join(diverged)} diverged or was refused at the best point found")
+        penalised = {t: p for t, p in self.penalties.items() if t not in diverged}
+        if penalised:
+            out.append("penalties fired at the best point found (" +
+                       "; ".join(f"{t}: {', '.join(p)}" for t, p in penalised.items()) + ")")
+        return out
+
+    @property
     def success(self) -> bool:
-        return self.search.success
+        """Every search ended by its own rule and the best point is a valid answer."""
+        return not self.problems
 
     @property
     def nfev(self) -> int:
@@ -78,27 +109,34 @@ class FitResult:
     def as_dict(self) -> dict[str, Any]:
         return {
             "variant": self.variant, "stage": self.stage, "trials": self.trials, "objective": self.objective,
-            "success": self.success, "message": self.search.message, "optimiser": self.search.optimiser,
+            "success": self.success, "status": self.status, "problems": self.problems,
+            "message": self.search.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
             "shared": self.shared, "per_trial": self.per_trial, "scores": [s.as_dict() for s in self.scores],
             "penalties": self.penalties,
-            "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "message": r.message}
-                         for r in self.restarts],
+            "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": r.status,
+                          "message": r.message} for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],
         }
 
     def write(self, folder: str | Path) -> dict[str, Path]:
-        """``fit.json`` (everything) and ``parameters.toml`` (shared, then per trial)."""
-        from anglesim.files import atomic_write_text
+        """``fit.json`` (everything) and ``parameters.toml`` (shared, then per trial),
+        both or neither. A result that is not a success says so in both files' heads."""
+        from anglesim.files import atomic_write_many
 
         folder = Path(folder)
         paths = {"json": folder / "fit.json", "parameters": folder / "parameters.toml"}
-        atomic_write_text(paths["json"], json.dumps(self.as_dict(), indent=2, default=float) + "\n")
-        text = f"# {self.stage} of variant {self.variant} on {', '.join(self.trials)}: F = {self.objective:.3f}\n"
-        text += dump_parameters(self.shared)
+        head = f"# {self.stage} of variant {self.variant} on {', '.join(self.trials)}: F = {self.objective:.3f}\n"
+        if self.status != "completed":
+            head = (f"# PARTIAL: {self.status} after {self.nfev} evaluations, not the end of the search; "
+                    "resume it from its checkpoint\n") + head
+        elif not self.success:
+            head = f"# NOT A SUCCESS: {'; '.join(self.problems)}\n" + head
+        text = head + dump_parameters(self.shared)
         for trial, values in self.per_trial.items():
             text += f"\n# trial {trial}\n" + "\n".join(f"# {k} = {v!r}" for k, v in values.items()) + "\n"
-        atomic_write_text(paths["parameters"], text)
+        atomic_write_many({paths["json"]: json.dumps(self.as_dict(), indent=2, default=float) + "\n",
+                           paths["parameters"]: text})
         return paths
 
 
@@ -116,29 +154,68 @@ def _objective_functions(objective: Objective):
 def run_search(problem: Problem, optimiser: str = "annealing", *, budget: int, seed: int = 0,
                settings: AnnealingSettings | None = None, checkpoint: str | Path | None = None,
                resume: bool = False, pause_after: int | None = None, progress: bool = False, workers: int | None = None,
-               scheduler: str | None = None, label: str | None = None, progress_queue=None) -> SearchResult:
+               scheduler: str | None = None, label: str | None = None, progress_queue=None,
+               should_stop: Callable[[], bool] | None = None) -> SearchResult:
     """One search of ``problem``'s space (run here, or as a task on a worker).
 
     ``progress_queue`` (a multiprocessing queue) receives ``(seed, evaluations, best)``
-    every 50 evaluations, for a progress bar in the parent process.
+    every 50 evaluations, for a progress bar in the parent process. ``should_stop`` is
+    asked between two proposals whether to stop as if interrupted.
     """
     if optimiser not in OPTIMISERS:
         raise ValueError(f"unknown optimiser {optimiser!r}: choose {', '.join(OPTIMISERS)}")
+    if resume and checkpoint is not None and not Path(checkpoint).exists() and _never_started(checkpoint):
+        resume = False  # one of several searches stopped before it began: it begins now
     objective = Objective(problem, make_evaluator(problem, workers, scheduler))
     single, many = _objective_functions(objective)
     space = problem.space
     label = label or f"{problem.variant} {optimiser}"
     report = None if progress_queue is None else (lambda n, best: progress_queue.put((seed, n, best)))
+    common = dict(budget=budget, seed=seed, checkpoint=checkpoint, resume=resume, pause_after=pause_after,
+                  progress=progress, report=report, label=label, should_stop=should_stop)
     try:
         if optimiser == "annealing":
-            return anneal(single, space.free_lower, space.free_upper, space.free_start, budget=budget, seed=seed,
-                          settings=settings or AnnealingSettings(), checkpoint=checkpoint, resume=resume,
-                          pause_after=pause_after, progress=progress, report=report, label=label)
-        return cma_es(many, space.free_lower, space.free_upper, space.free_start, budget=budget, seed=seed,
-                      checkpoint=checkpoint, resume=resume, pause_after=pause_after, progress=progress,
-                      report=report, label=label)
+            return anneal(single, space.free_lower, space.free_upper, space.free_start,
+                          settings=settings or AnnealingSettings(), **common)
+        return cma_es(many, space.free_lower, space.free_upper, space.free_start, **common)
     finally:
         objective.close()
+
+
+def _never_started(checkpoint: str | Path) -> bool:
+    """Whether the searches beside ``checkpoint`` (``name.0``, ``name.1``, ...) were
+    stopped, some before they began: then a missing one is a search to begin afresh."""
+    path = Path(checkpoint)
+    stem, _, k = path.name.rpartition(".")
+    return bool(stem) and k.isdigit() and any(path.parent.glob(f"{stem}.[0-9]*"))
+
+
+class SearchFailed(RuntimeError):
+    """A search of several failed (its worker died, say); the others were stopped and
+    checkpointed."""
+
+
+# A worker process's link to the parent that runs the searches: set by the pool's initialiser.
+_WORKER: dict[str, Any] = {}
+
+
+def _search_worker_start(stop, queue, parent: int) -> None:
+    """Initialise a search worker: the parent stops it through ``stop`` (a signal to the
+    whole process group is caught by each search in its own loop; idle, it is ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _WORKER.update(stop=stop, queue=queue, parent=parent)
+
+
+def _worker_should_stop() -> bool:
+    # a worker whose parent died (killed outright) stops and checkpoints rather than
+    # running on unseen
+    return _WORKER["stop"].is_set() or os.getppid() != _WORKER["parent"]
+
+
+def _worker_search(problem: Problem, optimiser: str, **kwargs) -> SearchResult:
+    return run_search(problem, optimiser, progress_queue=_WORKER["queue"], should_stop=_worker_should_stop,
+                      **kwargs)
 
 
 def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts: int, settings, checkpoint,
@@ -154,6 +231,8 @@ def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts
                            workers=workers, scheduler=scheduler)]
     kwargs = [dict(budget=budget, seed=seed + k, settings=settings, checkpoint=checkpoint_of(k), resume=resume,
                    pause_after=pause_after) for k in range(restarts)]
+    if resume and checkpoint is not None and not any(Path(kw["checkpoint"]).exists() for kw in kwargs):
+        raise CheckpointError(f"{checkpoint}.0 ... .{restarts - 1}: no checkpoint to resume from")
     if scheduler:
         from distributed import Client
 
@@ -163,19 +242,65 @@ def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts
             return client.gather(futures)
         finally:
             client.close()
-    with ProcessPoolExecutor(max_workers=min(restarts, workers or restarts)) as pool:
-        if not progress:
-            futures = [pool.submit(run_search, problem, optimiser, **kw) for kw in kwargs]
-            return [f.result() for f in futures]
-        with multiprocessing.Manager() as manager:
-            queue = manager.Queue()
-            futures = [pool.submit(run_search, problem, optimiser, progress_queue=queue, **kw) for kw in kwargs]
-            _follow(futures, queue, restarts * budget, f"{problem.variant} {optimiser} x{restarts}")
-            return [f.result() for f in futures]
+    return _pool_searches(problem, optimiser, kwargs, min(restarts, workers or restarts), progress)
 
 
-def _follow(futures, queue, total: int, label: str) -> None:
-    """One progress bar over several searches in worker processes, fed by their reports."""
+def _pool_searches(problem: Problem, optimiser: str, kwargs: list[dict], workers: int,
+                   progress: bool) -> list[SearchResult]:
+    """Several searches on a local process pool, all stopped together.
+
+    SIGINT or SIGTERM to this process stops every search between two proposals, each
+    writing its checkpoint (one not yet begun stops at once); the pool then ends with
+    no process left behind. A search that fails stops the others the same way, and
+    :class:`SearchFailed` names it.
+    """
+    context = multiprocessing.get_context()
+    stop = context.Event()
+    queue = context.Queue() if progress else None
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_search_worker_start,
+                               initargs=(stop, queue, os.getpid()))
+    with interruption(on_signal=stop.set):
+        try:
+            futures = [pool.submit(_worker_search, problem, optimiser, **kw) for kw in kwargs]
+            if progress:
+                _follow(futures, queue, sum(kw["budget"] for kw in kwargs),
+                        f"{problem.variant} {optimiser} x{len(kwargs)}", stop)
+            else:
+                _wait_all(futures, stop)
+        finally:
+            stop.set()  # whatever ended the wait (an error here too), no search runs on
+            pool.shutdown(wait=True)
+            if queue is not None:
+                queue.close()
+                queue.join_thread()
+    results, failures = [], []
+    for kw, f in zip(kwargs, futures):
+        try:
+            results.append(f.result())
+        except BaseException as exc:  # noqa: BLE001 - reported below, with which search it was
+            failures.append(f"the search of seed {kw['seed']} failed ({type(exc).__name__}: {exc})")
+    if failures:
+        saved = [str(kw["checkpoint"]) for kw in kwargs if kw["checkpoint"] and Path(kw["checkpoint"]).exists()]
+        raise SearchFailed("; ".join(failures) + (f"; the checkpoints {', '.join(saved)} let it resume"
+                                                  if saved else ""))
+    return results
+
+
+def _wait_all(futures, stop) -> None:
+    """Wait for every search; the first that fails stops the others."""
+    from concurrent.futures import FIRST_EXCEPTION, wait
+
+    pending = futures
+    while pending:
+        done, pending = wait(pending, return_when=FIRST_EXCEPTION)
+        if any(f.exception() is not None for f in done):
+            stop.set()
+
+
+def _follow(futures, queue, total: int, label: str, stop) -> None:
+    """One progress bar over several searches in worker processes, fed by their reports;
+    the first search that fails stops the others."""
+    import queue as queues
     from concurrent.futures import wait
 
     from anglesim.search.result import progress_bar
@@ -186,8 +311,13 @@ def _follow(futures, queue, total: int, label: str) -> None:
     try:
         while True:
             finished_all = all(f.done() for f in futures)
-            while not queue.empty():
-                seed, n, value = queue.get()
+            if any(f.done() and f.exception() is not None for f in futures):
+                stop.set()
+            while True:
+                try:
+                    seed, n, value = queue.get_nowait()
+                except queues.Empty:
+                    break
                 bar.update(n - done.get(seed, 0), best=min(best, value))
                 best = min(best, value)
                 done[seed] = n

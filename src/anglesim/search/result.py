@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -99,15 +99,32 @@ class interruption:
 
     A search checks the flag between two proposals, so that it stops at a point its
     checkpoint describes exactly. Outside the main thread signals cannot be caught and
-    the context does nothing.
+    only ``also`` can stop the search.
+
+    Parameters
+    ----------
+    also : callable, optional
+        Asked too whether to stop: a search in a worker process is stopped by its parent
+        (which caught the signal) this way.
+    on_signal : callable, optional
+        Called (in the main thread) when a signal arrives: a parent passes the stop on to
+        its workers.
     """
 
-    def __init__(self) -> None:
-        self.requested = False
+    def __init__(self, also: Callable[[], bool] | None = None, on_signal: Callable[[], None] | None = None) -> None:
+        self.signalled = False
+        self.also = also
+        self.on_signal = on_signal
         self._previous: dict[int, Any] = {}
 
+    @property
+    def requested(self) -> bool:
+        return self.signalled or (self.also is not None and self.also())
+
     def _handler(self, signum, frame) -> None:  # noqa: ARG002 - the signal module's signature
-        self.requested = True
+        self.signalled = True
+        if self.on_signal is not None:
+            self.on_signal()
 
     def __enter__(self) -> "interruption":
         import signal
