@@ -29,14 +29,27 @@ def test_fit_then_evaluate_on_synthetic_trials(tmp_path, capsys):
 def test_fit_resumes_from_its_checkpoint(tmp_path):
     ckpt = tmp_path / "fit.ckpt"
     base = ["fit", "synthetic:1", "--quiet", "--seed", "4", "--checkpoint", str(ckpt)]
-    assert main(base + ["--budget", "40", "--out", str(tmp_path / "a")]) == 0
+    main(base + ["--budget", "40", "--out", str(tmp_path / "a")])
+    assert ckpt.exists()
     # a longer budget continues the finished search from where it stopped
-    assert main(base + ["--budget", "80", "--resume", "--out", str(tmp_path / "b")]) == 0
+    resumed = main(base + ["--budget", "80", "--resume", "--out", str(tmp_path / "b")])
     whole = ["fit", "synthetic:1", "--quiet", "--seed", "4", "--budget", "80", "--out", str(tmp_path / "c")]
-    assert main(whole) == 0
+    assert main(whole) == resumed
     b = json.loads((tmp_path / "b" / "fit.json").read_text())
     c = json.loads((tmp_path / "c" / "fit.json").read_text())
     assert b["evaluations"] == c["evaluations"] == 80
+    assert b["objective"] == c["objective"] and b["shared"] == c["shared"]
+    assert (tmp_path / "c" / "fit.ckpt").exists()  # checkpoints by default, in the output folder
+
+
+def test_a_fit_that_is_not_a_success_exits_1_and_says_why_in_quiet_mode_too(tmp_path, capsys):
+    # 40 evaluations from the bundled start leave the best point penalised: no valid answer
+    assert main(["fit", "synthetic:1", "--quiet", "--seed", "4", "--budget", "40", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "not a success" in err and "penalties fired" in err
+    fit = json.loads((tmp_path / "fit.json").read_text())
+    assert not fit["success"] and fit["problems"]
+    assert (tmp_path / "parameters.toml").read_text().startswith("# NOT A SUCCESS")
 
 
 def test_unknown_trial_is_a_clear_error(tmp_path, capsys):

@@ -20,8 +20,14 @@ TRIALS = "synthetic:1,synthetic:2,synthetic:3,synthetic:4"
 def study(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("study")
     code = main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--out", str(out), "--quiet"])
-    assert code == 0
+    assert code == _expected_code(out)
     return out
+
+
+def _expected_code(out: Path) -> int:
+    """A tiny budget may leave a fit penalised: the exit code must say whether every fit succeeded."""
+    fits = json.loads((out / "results.json").read_text())["variants"]
+    return 0 if all(f["success"] for v in fits.values() for f in v.values()) else 1
 
 
 def test_every_output_is_written_and_parses(study):
@@ -48,6 +54,12 @@ def test_every_output_is_written_and_parses(study):
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     for v in ("PM", "HM", "TM"):
         assert json.loads((study / "fits" / v / "determination" / "fit.json").read_text())["variant"] == v
+        for k in (1, 2, 3, 4):  # each fitted simulation's time series, for a lab to plot its own way
+            with (study / "simulations" / v / f"synthetic{k}" / "timeseries.csv").open() as f:
+                rows = list(csv.DictReader(f))
+            assert len(rows) > 10 and "time_s" in rows[0]
+            summary = json.loads((study / "simulations" / v / f"synthetic{k}" / "summary.json").read_text())
+            assert summary["variant"] == v and summary["trial"] == f"synthetic{k}"
     html = (study / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 4 and "data:image/gif;base64," in html
     assert "Table 1" in html and "Table 2" in html
@@ -58,7 +70,7 @@ def test_a_resumed_study_ends_where_the_first_did(study, tmp_path):
     copy = tmp_path / "again"
     shutil.copytree(study, copy)
     assert main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--out", str(copy), "--quiet",
-                 "--resume"]) == 0
+                 "--resume"]) == _expected_code(study)
     a = json.loads((study / "results.json").read_text())["table1"]
     b = json.loads((copy / "results.json").read_text())["table1"]
     assert a == b

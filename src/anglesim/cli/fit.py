@@ -4,18 +4,35 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from anglesim.cli.options import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
     add_model_options,
+    add_output_option,
     add_quiet_option,
     add_recording_options,
     model_from_args,
+    positive_float,
+    positive_int,
+    prepare_output,
     trial_from_args,
     trials_from_args,
 )
+
+
+def checkpoint_path(args: argparse.Namespace, command: str) -> Path | None:
+    """The search's checkpoint: ``--checkpoint``, else ``OUT/COMMAND.ckpt``; none with
+    ``--no-checkpoint`` (then ``--resume`` is refused)."""
+    if args.no_checkpoint:
+        if args.resume:
+            raise ValueError("--resume needs a checkpoint: drop --no-checkpoint")
+        if args.checkpoint:
+            raise ValueError("--checkpoint and --no-checkpoint contradict each other: choose one")
+        return None
+    return Path(args.checkpoint) if args.checkpoint else Path(args.out) / f"{command}.ckpt"
 
 
 def run_fit(args: argparse.Namespace) -> int:
@@ -23,12 +40,14 @@ def run_fit(args: argparse.Namespace) -> int:
     from anglesim.search.annealing import AnnealingSettings
     from anglesim.search.fit import determine
 
+    checkpoint = checkpoint_path(args, "fit")
+    prepare_output(args)
     model = model_from_args(args, args.trials)
     trials = trials_from_args(args, args.trials, model)
     settings = AnnealingSettings(initial_temperature=args.temperature)
     fit = determine(model, args.variant, trials, bounds=args.bounds, optimiser=args.optimiser, budget=args.budget,
                     seed=args.seed, restarts=args.restarts, settings=settings, workers=args.workers,
-                    scheduler=args.scheduler, checkpoint=args.checkpoint, resume=args.resume,
+                    scheduler=args.scheduler, checkpoint=checkpoint, resume=args.resume,
                     progress=not args.quiet)
     return _report_fit(fit, args, "fit")
 
@@ -39,25 +58,34 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from anglesim.search.annealing import AnnealingSettings
     from anglesim.search.fit import evaluate
 
+    checkpoint = checkpoint_path(args, "evaluate")
+    prepare_output(args)
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
     shared = check_shared(model, load_parameters(args.parameters), where=str(args.parameters))
     fit = evaluate(model, args.variant, trial, shared, bounds=args.bounds, optimiser=args.optimiser,
                    budget=args.budget, seed=args.seed, settings=AnnealingSettings(initial_temperature=args.temperature),
-                   checkpoint=args.checkpoint, resume=args.resume, progress=not args.quiet, scheduler=args.scheduler)
+                   checkpoint=checkpoint, resume=args.resume, progress=not args.quiet, scheduler=args.scheduler)
     return _report_fit(fit, args, "evaluate")
 
 
 def _report_fit(fit, args: argparse.Namespace, command: str) -> int:  # noqa: ANN001
-    """Write a fit's files, print its table, and choose the exit code."""
+    """Write a fit's files, print its table, and choose the exit code: 130 when a search
+    was stopped (it resumes from its checkpoint), 1 with the reasons when the fit is not
+    a success (printed with ``--quiet`` too)."""
     paths = fit.write(args.out)
     if not args.quiet:
         print_fit(fit)
         print(f"-> {paths['json']}, {paths['parameters']}")
-    if fit.search.status in ("interrupted", "paused"):
-        print(f"anglesim {command}: {fit.search.message}", file=sys.stderr)
+    if fit.status != "completed":
+        stopped = "; ".join(r.message for r in fit.searches if r.status != "completed")
+        print(f"anglesim {command}: {fit.status}, the result is partial ({stopped}); run again with --resume",
+              file=sys.stderr)
         return EXIT_INTERRUPTED
-    return EXIT_OK if fit.success else EXIT_FAILED
+    if not fit.success:
+        print(f"anglesim {command}: not a success: {'; '.join(fit.problems)}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
 
 
 def print_fit(fit) -> None:  # noqa: ANN001
@@ -70,19 +98,24 @@ def print_fit(fit) -> None:  # noqa: ANN001
               f"{', '.join(sorted(s.penalties)) or '-'}")
 
 
-def _add_search_options(p: argparse.ArgumentParser, budget: int) -> None:
+def _add_search_options(p: argparse.ArgumentParser, budget: int, command: str, out: str) -> None:
     add_model_options(p)
     add_recording_options(p)
     p.add_argument("--bounds", default=None, help="bounds TOML (default: the bundled data/bounds/default.toml)")
     p.add_argument("--optimiser", default="annealing", choices=["annealing", "cma-es"],
                    help="simulated annealing (Corana et al. 1987) or CMA-ES (default annealing)")
-    p.add_argument("--budget", type=int, default=budget, help=f"objective evaluations per search (default {budget})")
+    p.add_argument("--budget", type=positive_int, default=budget,
+                   help=f"objective evaluations per search (default {budget})")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--temperature", type=float, default=2.0, help="annealing's initial temperature, score points")
+    p.add_argument("--temperature", type=positive_float, default=2.0,
+                   help="annealing's initial temperature, score points")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786): run there")
-    p.add_argument("--checkpoint", default=None, help="checkpoint file, written every minute and on Ctrl-C")
-    p.add_argument("--resume", action="store_true", help="continue the search saved in --checkpoint")
-    p.add_argument("--out", default="fit-output", help="output folder (default ./fit-output)")
+    p.add_argument("--checkpoint", default=None,
+                   help=f"checkpoint file, written every minute and on Ctrl-C or SIGTERM (default OUT/{command}.ckpt; "
+                        "several searches add .0, .1, ...)")
+    p.add_argument("--no-checkpoint", action="store_true", help="write no checkpoint (a stopped search is lost)")
+    p.add_argument("--resume", action="store_true", help="continue the search saved in the checkpoint")
+    add_output_option(p, out)
     add_quiet_option(p, "no progress bar, print nothing but errors")
 
 
@@ -93,9 +126,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                                      "parameters for the trials, each trial's own four values free. Trials: "
                                      "C3D files, reference:N (the bundled bowler) or synthetic:K.")
     fit.add_argument("trials", nargs="+", help="the trials fitted together (the paper: three)")
-    _add_search_options(fit, budget=20000)
-    fit.add_argument("--restarts", type=int, default=1, help="independent searches in parallel; the best is kept")
-    fit.add_argument("--workers", type=int, default=None, help="local processes (default: one per restart)")
+    _add_search_options(fit, budget=20000, command="fit", out="fit-output")
+    fit.add_argument("--restarts", type=positive_int, default=1,
+                     help="independent searches in parallel; the best is kept")
+    fit.add_argument("--workers", type=positive_int, default=None, help="local processes (default: one per restart)")
     fit.set_defaults(func=run_fit)
 
     ev = sub.add_parser("evaluate", help="match a further trial with the shared parameters fixed",
@@ -103,5 +137,5 @@ def register(sub: argparse._SubParsersAction) -> None:
                                     "four values varied within tight bounds.")
     ev.add_argument("trial", help="the trial to evaluate on")
     ev.add_argument("--parameters", required=True, help="the shared parameters (a fit's parameters.toml)")
-    _add_search_options(ev, budget=2000)
+    _add_search_options(ev, budget=2000, command="evaluate", out="evaluate-output")
     ev.set_defaults(func=run_evaluate)

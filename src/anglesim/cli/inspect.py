@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -44,7 +45,9 @@ def run(args: argparse.Namespace) -> int:
         else:
             summary["plot"] = str(plot_trial(trial, args.plot))
     if args.quiet:
-        pass
+        if trial is None:  # errors are printed with --quiet too
+            problems = "; ".join(str(p) for p in summary.get("problems", [])) or "the trial could not be prepared"
+            print(f"anglesim inspect: {problems}", file=sys.stderr)
     elif args.json:
         print(json.dumps(_jsonable(summary), indent=2))
     else:
@@ -66,6 +69,6 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="OUT.png", default=None,
                    help="draw the projected stick figure over the phase beside the force")
     add_recording_options(p)
-    add_quiet_option(p, "print nothing (the exit code says whether the trial could be prepared)")
+    add_quiet_option(p, "print nothing but the problems of a trial that cannot be prepared")
     p.set_defaults(func=run)
     return p

@@ -9,14 +9,61 @@ needs is added here once, so every command that reads a recording takes it.
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any, Sequence
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 #: The optional extras (``pip install 'anglesim[EXTRA]'``) by the top-level module they bring.
 EXTRAS = {"mujoco": "reference", "dask": "cluster", "distributed": "cluster", "cma": "optimizers"}
 
 VARIANT_CHOICES = ("PM", "HM", "TM")
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: a whole number of at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not allowed: at least 1")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number greater than 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"{value} is not allowed: a finite number greater than 0")
+    return value
+
+
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{value} is not allowed: a finite number")
+    return value
+
+
+def add_output_option(parser: argparse.ArgumentParser, default: str) -> None:
+    """``--out``: the output folder, created and checked writable before any work."""
+    parser.add_argument("--out", default=default, help=f"output folder (default ./{default}); made and checked "
+                                                       "writable before any work starts")
+
+
+def prepare_output(args: argparse.Namespace) -> None:
+    """Create ``args.out`` and prove it writable (bad input, exit 2, if it is not)."""
+    from anglesim.files import prepare_output as prepare
+
+    prepare(args.out, "--out")
 
 
 def add_quiet_option(parser: argparse.ArgumentParser, what: str = "print nothing but errors") -> None:

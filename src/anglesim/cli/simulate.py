@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from anglesim.cli.options import (
@@ -12,8 +13,12 @@ from anglesim.cli.options import (
     VARIANT_CHOICES,
     add_model_options,
     add_quiet_option,
+    add_output_option,
     add_recording_options,
+    finite_float,
     model_from_args,
+    positive_float,
+    prepare_output,
     recording_options,
 )
 
@@ -25,6 +30,7 @@ def run(args: argparse.Namespace) -> int:
     from anglesim.simulation.output import write_result
     from anglesim.simulation.trials import load_trial
 
+    prepare_output(args)
     model = model_from_args(args, [args.trial])
     variants = VARIANTS if args.variant == "all" else (args.variant,)
     out = Path(args.out)
@@ -37,14 +43,17 @@ def run(args: argparse.Namespace) -> int:
         trial = load_trial(args.trial, model, variant, shared, output_rate_hz=args.output_rate,
                            **recording_options(args))
         sim = trial.simulator(max_step_s=args.max_step)
-        per_trial = dict(trial.per_trial)
+        per_trial = dict(trial.per_trial) | trial_values(args.parameters, trial.name)
         if args.release_time is not None:
             per_trial["ball_release_time"] = args.release_time
         result = sim.run(shared, per_trial)
         folder = out / variant if len(variants) > 1 else out
         paths = write_result(sim, result, folder, extra={"trial": trial.name, "parameters": str(args.parameters)})
         results[variant], sims[variant] = result, sim
-        failed |= not result.success
+        if not result.success:
+            failed = True
+            print(f"anglesim simulate: {variant} did not succeed: {result.message} (written to {folder})",
+                  file=sys.stderr)
         if not args.quiet:
             s = json.loads(paths["summary"].read_text())
             speed = s["ball_release_speed_m_per_s"]
@@ -69,6 +78,25 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_FAILED if failed else EXIT_OK
 
 
+def trial_values(parameters: str, trial: str) -> dict[str, float]:
+    """The per-trial values the parameter file gives ``trial`` (a fit's ``[trials."NAME"]``
+    table, or top-level values for any trial); a file with values for other trials only
+    is refused, naming them."""
+    from anglesim.model.parameters import ParameterError, load_trial_values
+
+    if parameters == "paper":
+        return {}
+    values = load_trial_values(parameters)
+    if trial in values:
+        return values[trial]
+    if "" in values:
+        return values[""]
+    if values:
+        raise ParameterError(f"{parameters}: per-trial values for {', '.join(values)}, none for trial {trial}: "
+                             f"simulate one of those trials, or give {trial}'s values in a [trials.\"{trial}\"] table")
+    return {}
+
+
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add ``simulate`` to the command line."""
     p = sub.add_parser("simulate", help="simulate one trial and write timeseries.csv, summary.json and plots",
@@ -80,12 +108,14 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_recording_options(p)
     add_model_options(p, (*VARIANT_CHOICES, "all"))
     p.add_argument("--parameters", default="paper",
-                   help="viscoelastic parameter TOML, or 'paper' for the paper's Table 2 values of the variant")
-    p.add_argument("--release-time", type=float, default=None, help="ball release time, s (default: the trial's)")
-    p.add_argument("--output-rate", type=float, default=None,
+                   help="viscoelastic parameter TOML (a fit's parameters.toml: its values for this trial are "
+                        "used too), or 'paper' for the paper's Table 2 values of the variant")
+    p.add_argument("--release-time", type=finite_float, default=None,
+                   help="ball release time, s (default: the parameter file's for the trial, else the trial's)")
+    p.add_argument("--output-rate", type=positive_float, default=None,
                    help="output samples per second (default: the recording's frame rate)")
-    p.add_argument("--max-step", type=float, default=1e-4, help="largest integration step, s (default 1e-4)")
-    p.add_argument("--out", default="simulation-output", help="output folder (default ./simulation-output)")
+    p.add_argument("--max-step", type=positive_float, default=1e-4, help="largest integration step, s (default 1e-4)")
+    add_output_option(p, "simulation-output")
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures and the animation")
     add_quiet_option(p)
     p.set_defaults(func=run)

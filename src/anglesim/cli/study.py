@@ -6,7 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from anglesim.cli.options import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, add_quiet_option
+from anglesim.cli.options import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    add_output_option,
+    add_quiet_option,
+    positive_int,
+)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -19,7 +26,10 @@ def run(args: argparse.Namespace) -> int:
 
     config = load_config(args.config)
     if args.budget is not None:
-        config = config.with_budget(args.budget)
+        try:
+            config = config.with_budget(args.budget)
+        except ValueError as exc:
+            raise ValueError(f"--budget: {exc}") from None
     changes = {k: v for k, v in (("seed", args.seed), ("optimiser", args.optimiser), ("restarts", args.restarts))
                if v is not None}
     if args.trials:
@@ -39,8 +49,12 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(Path(paths["table1_md"]).read_text())
         print(f"report: {paths['report']} (and results.json, tables, figures in {args.out})")
-    return EXIT_OK if all(o.determination.success and o.evaluation.success for o in outcome.variants.values()) \
-        else EXIT_FAILED
+    failed = [f"{v} {fit.stage}: {'; '.join(fit.problems)}" for v, o in outcome.variants.items()
+              for fit in (o.determination, o.evaluation) if not fit.success]
+    if failed:
+        print(f"anglesim study: not a success: {' | '.join(failed)}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -54,12 +68,12 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     st.add_argument("--trials", default=None,
                     help="comma-separated trials, the last for evaluation (default: the config's)")
     st.add_argument("--optimiser", default=None, choices=["annealing", "cma-es"])
-    st.add_argument("--restarts", type=int, default=None, help="independent searches per determination")
+    st.add_argument("--restarts", type=positive_int, default=None, help="independent searches per determination")
     st.add_argument("--seed", type=int, default=None)
-    st.add_argument("--workers", type=int, default=None, help="local processes (default: one per restart)")
+    st.add_argument("--workers", type=positive_int, default=None, help="local processes (default: one per restart)")
     st.add_argument("--scheduler", default=None, help="Dask scheduler address: run the searches there")
     st.add_argument("--resume", action="store_true", help="continue from the checkpoints in the output folder")
-    st.add_argument("--out", default="study-output", help="output folder (default ./study-output)")
+    add_output_option(st, "study-output")
     add_quiet_option(st, "no progress, print nothing but errors")
     st.set_defaults(func=run)
     return st

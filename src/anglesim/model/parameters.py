@@ -22,6 +22,8 @@ A parameter file is TOML with one table per point or group::
 
 from __future__ import annotations
 
+import math
+
 from importlib import resources
 from pathlib import Path
 from typing import Mapping
@@ -108,6 +110,47 @@ def load_parameters(path: str | Path) -> dict[str, float]:
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
             flat[key] = float(value)
     return flat
+
+
+def load_trial_values(path: str | Path) -> dict[str, dict[str, float]]:
+    """The per-trial values a parameter file holds: each ``[trials."NAME"]`` table (as a
+    fit writes them) by trial name, and top-level ones (``ball_release_time = ...``)
+    under ``""``, for any trial.
+
+    Raises
+    ------
+    ParameterError
+        An unknown or non-finite per-trial value, named with its file and table.
+    """
+    raw = read_toml(path, ParameterError, "parameter file")
+    tables = raw.get("trials", {})
+    if not isinstance(tables, dict) or not all(isinstance(t, dict) for t in tables.values()):
+        raise ParameterError(f"{path}: [trials] must hold one table per trial, [trials.\"NAME\"]")
+    found = {"": {k: v for k, v in raw.items() if k in TRIAL_PARAMETERS}} | dict(tables)
+    out: dict[str, dict[str, float]] = {}
+    for trial, values in found.items():
+        where = f"{path}: [trials.{trial!r}]" if trial else f"{path}:"
+        unknown = sorted(set(values) - set(TRIAL_PARAMETERS))
+        if unknown:
+            raise ParameterError(f"{where} unknown per-trial value(s) {', '.join(unknown)}; "
+                                 f"known: {', '.join(TRIAL_PARAMETERS)}")
+        for k, v in values.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(f"{where} {k} must be a finite number ({TRIAL_PARAMETERS[k]}), not {v!r}")
+        if values:
+            out[trial] = {k: float(v) for k, v in values.items()}
+    return out
+
+
+def dump_trial_values(per_trial: Mapping[str, Mapping[str, float]]) -> str:
+    """Per-trial values as ``[trials."NAME"]`` tables (read back by :func:`load_trial_values`)."""
+    import json
+
+    text = ""
+    for trial, values in per_trial.items():
+        text += f"\n[trials.{json.dumps(trial)}]\n" + "".join(
+            f"{k} = {v!r}  # {parameter_unit(k)}\n" for k, v in values.items())
+    return text
 
 
 def dump_parameters(values: Mapping[str, float]) -> str:

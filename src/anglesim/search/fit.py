@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from anglesim.model.description import ModelDescription, check_variant
-from anglesim.model.parameters import dump_parameters
+from anglesim.model.parameters import dump_parameters, dump_trial_values
 from anglesim.model.trial import RecordedTrial
 from anglesim.score.score import DIVERGED_SCORE, TrialScore
 from anglesim.search.annealing import AnnealingSettings, anneal
@@ -132,9 +132,7 @@ class FitResult:
                     "resume it from its checkpoint\n") + head
         elif not self.success:
             head = f"# NOT A SUCCESS: {'; '.join(self.problems)}\n" + head
-        text = head + dump_parameters(self.shared)
-        for trial, values in self.per_trial.items():
-            text += f"\n# trial {trial}\n" + "\n".join(f"# {k} = {v!r}" for k, v in values.items()) + "\n"
+        text = head + dump_parameters(self.shared) + dump_trial_values(self.per_trial)
         atomic_write_many({paths["json"]: json.dumps(self.as_dict(), indent=2, default=float) + "\n",
                            paths["parameters"]: text})
         return paths

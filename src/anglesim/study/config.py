@@ -78,6 +78,8 @@ def parse_budget(value: str | int) -> Budget:
     gets a tenth, at least 100), with the demo's annealing schedule."""
     if isinstance(value, str) and value in BUDGETS:
         return BUDGETS[value]
+    if isinstance(value, bool) or isinstance(value, float):
+        raise ValueError(f"budget {value!r}: use {', '.join(BUDGETS)} or a whole number of evaluations")
     try:
         n = int(value)
     except (TypeError, ValueError):
@@ -98,19 +100,35 @@ def load_config(path: str | Path | None) -> StudyConfig:
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ValueError(f"{path}: unknown key(s) in [study]: {', '.join(unknown)}")
+    if not isinstance(raw, dict):
+        raise ValueError(f"{path}: [study] must be a table")
     cfg = StudyConfig(source=str(path))
     changes: dict[str, Any] = {}
     for key in ("name", "evaluation", "optimiser", "measurements", "model"):
         if key in raw:
-            changes[key] = str(raw[key]) or None
+            if not isinstance(raw[key], str):
+                raise ValueError(f"{path}: [study] {key} must be a string, not {raw[key]!r}")
+            changes[key] = raw[key] or None
     for key in ("determination", "variants"):
         if key in raw:
-            changes[key] = tuple(str(v) for v in raw[key])
-    for key in ("restarts", "seed"):
+            value = raw[key]
+            if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+                raise ValueError(f"{path}: [study] {key} must be a list of strings (e.g. [\"reference:1\", "
+                                 f"\"reference:2\"]), not {value!r}")
+            changes[key] = tuple(value)
+    for key, least in (("restarts", 1), ("seed", 0)):
         if key in raw:
-            changes[key] = int(raw[key])
+            value = raw[key]
+            if not isinstance(value, int) or isinstance(value, bool) or value < least:
+                raise ValueError(f"{path}: [study] {key} must be a whole number of at least {least}, not {value!r}")
+            changes[key] = value
+    if raw.get("optimiser", "annealing") not in ("annealing", "cma-es"):
+        raise ValueError(f"{path}: [study] optimiser must be \"annealing\" or \"cma-es\", not {raw['optimiser']!r}")
     if "budget" in raw:
-        changes["budget"] = parse_budget(raw["budget"])
+        try:
+            changes["budget"] = parse_budget(raw["budget"])
+        except ValueError as exc:
+            raise ValueError(f"{path}: [study] {exc}") from None
     cfg = replace(cfg, **changes)
     bad = [v for v in cfg.variants if v not in VARIANTS]
     if bad:

@@ -13,11 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from anglesim.files import prepare_output
 from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.athlete import select_model
 from anglesim.search.fit import FitResult, determine, evaluate
 from anglesim.search.trials import resolve_trials
+from anglesim.simulation.output import write_result
 from anglesim.simulation.simulate import SimulationResult, Simulator
 from anglesim.study.config import StudyConfig
 
@@ -54,9 +56,15 @@ def study_model(config: StudyConfig) -> ModelDescription:
 def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, progress: bool = False,
               say: Callable[[str], None] = lambda s: None, workers: int | None = None,
               scheduler: str | None = None) -> StudyOutcome:
-    """Run the study of ``config``, checkpointing into ``out/checkpoints``."""
+    """Run the study of ``config``, checkpointing into ``out/checkpoints``.
+
+    ``out`` is made and checked writable first. Each fit is written to
+    ``out/fits/VARIANT/STAGE`` (a stopped one too, headed partial, before
+    :class:`StudyInterrupted`), and each fitted simulation's time series and summary to
+    ``out/simulations/VARIANT/TRIAL``.
+    """
     t0 = time.monotonic()
-    out = Path(out)
+    out = prepare_output(out, "--out")
     model = study_model(config)
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
@@ -77,12 +85,13 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
                         seed=config.seed, restarts=config.restarts, settings=b.annealing, workers=workers,
                         scheduler=scheduler, checkpoint=det_ckpt,
                         resume=resume and _exists(det_ckpt, config.restarts), progress=progress)
-        _stopped(det, "determination", variant)
+        fit_dir = out / "fits" / variant
+        _stopped(det, "determination", variant, fit_dir)
         say(f"{variant}: determination F = {det.objective:.2f}; evaluation on {ev_trial.name}")
         ev = evaluate(model, variant, ev_trial, det.shared, optimiser=config.optimiser,
                       budget=b.evaluation_evaluations, seed=config.seed, settings=b.annealing, checkpoint=ev_ckpt,
                       resume=resume and ev_ckpt.exists(), progress=progress, scheduler=scheduler)
-        _stopped(ev, "evaluation", variant)
+        _stopped(ev, "evaluation", variant, fit_dir)
         outcome = VariantOutcome(variant, det, ev)
         for fit in (det, ev):
             for name, values in fit.per_trial.items():
@@ -90,8 +99,10 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
                 sim = Simulator(model, variant, t.drive, t.t_start, t.t_end, t.initial, t.frame_interval_s)
                 outcome.simulators[name] = sim
                 outcome.simulations[name] = sim.run(fit.shared, values)
+                write_result(sim, outcome.simulations[name], out / "simulations" / variant / name,
+                             extra={"trial": name, "variant": variant, "stage": fit.stage,
+                                    "parameters": str(fit_dir / fit.stage / "parameters.toml")})
         variants[variant] = outcome
-        fit_dir = out / "fits" / variant
         det.write(fit_dir / "determination")
         ev.write(fit_dir / "evaluation")
         say(f"{variant}: evaluation F = {ev.objective:.2f}")
@@ -99,19 +110,25 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
 
 
 def _exists(checkpoint: Path, restarts: int) -> bool:
+    """Whether a fit has a checkpoint to resume (of several searches, a missing one was
+    stopped before it began, and begins afresh)."""
     if restarts == 1:
         return checkpoint.exists()
-    return all(Path(f"{checkpoint}.{k}").exists() for k in range(restarts))
+    return any(Path(f"{checkpoint}.{k}").exists() for k in range(restarts))
 
 
 class StudyInterrupted(RuntimeError):
     """A fit stopped before its end; its checkpoint lets the study resume."""
 
 
-def _stopped(fit: FitResult, stage: str, variant: str) -> None:
-    statuses = [r.status for r in (fit.restarts or [fit.search])]
-    if any(s in ("interrupted", "paused") for s in statuses):
-        raise StudyInterrupted(f"{variant} {stage} stopped ({fit.search.message}); run again with --resume")
+def _stopped(fit: FitResult, stage: str, variant: str, fit_dir: Path) -> None:
+    """Raise :class:`StudyInterrupted` if a search of ``fit`` was stopped, after writing
+    the partial fit (headed so) where the finished one would go."""
+    if fit.status != "completed":
+        paths = fit.write(fit_dir / stage)
+        stopped = "; ".join(r.message for r in fit.searches if r.status != "completed")
+        raise StudyInterrupted(f"{variant} {stage} {fit.status} ({stopped}); the partial fit is in "
+                               f"{paths['json'].parent}; run again with --resume")
 
 
 def outcome_json(outcome: StudyOutcome) -> dict:
