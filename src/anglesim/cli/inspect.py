@@ -44,10 +44,11 @@ def run(args: argparse.Namespace) -> int:
             summary["problems"].append(f"no plot: the trial could not be prepared, so {args.plot} was not drawn")
         else:
             summary["plot"] = str(plot_trial(trial, args.plot))
+    if trial is None:  # on stderr, with --quiet too
+        problems = "; ".join(str(p) for p in summary.get("problems", [])) or "the trial could not be prepared"
+        print(f"anglesim inspect: {problems}", file=sys.stderr)
     if args.quiet:
-        if trial is None:  # errors are printed with --quiet too
-            problems = "; ".join(str(p) for p in summary.get("problems", [])) or "the trial could not be prepared"
-            print(f"anglesim inspect: {problems}", file=sys.stderr)
+        pass
     elif args.json:
         print(json.dumps(_jsonable(summary), indent=2))
     else:

@@ -27,6 +27,7 @@ from typing import Any
 import ezc3d
 import numpy as np
 
+from .c3d_structure import check_c3d_structure
 from .errors import RecordingError
 from .mapping import Mapping, apply_mapping, axis_index, load_mapping
 from .series import ForceSeries, PointSeries, Recording, require_upward
@@ -141,6 +142,7 @@ def vertical_axis_from_markers(points: MappingABC[str, np.ndarray]) -> int | Non
 
 
 def _read(path: Path) -> Any:
+    check_c3d_structure(path)  # a damaged parameter section can crash ezc3d, past any except
     try:
         return ezc3d.c3d(str(path), extract_forceplat_data=True)
     except Exception as with_plates:  # ezc3d raises bare RuntimeError/ValueError
