@@ -25,7 +25,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.parameters import dump_parameters, dump_trial_values
-from anglesim.model.trial import RecordedTrial
+from anglesim.model.trial import RecordedTrial, TrialValues
 from anglesim.score.score import DIVERGED_SCORE, TrialScore
 from anglesim.search.annealing import AnnealingSettings, anneal
 from anglesim.search.checkpoint import CheckpointError
@@ -46,7 +46,7 @@ class FitResult:
     stage : {"determination", "evaluation"}
     shared : dict
         The shared viscoelastic parameters (fitted, or fixed for an evaluation).
-    per_trial : dict trial -> dict
+    per_trial : dict trial -> TrialValues
         Each trial's own four values.
     scores : list of TrialScore
         Each trial's F1–F4, F and penalties at the best point.
@@ -60,7 +60,7 @@ class FitResult:
     stage: str
     trials: list[str]
     shared: dict[str, float]
-    per_trial: dict[str, dict[str, float]]
+    per_trial: dict[str, TrialValues]
     scores: list[TrialScore]
     objective: float
     search: SearchResult
@@ -99,6 +99,11 @@ class FitResult:
         return not self.problems
 
     @property
+    def parameters(self) -> dict[str, float]:
+        """The shared parameters: what :func:`evaluate` and a simulation take."""
+        return self.shared
+
+    @property
     def nfev(self) -> int:
         return sum(r.nfev for r in self.restarts) if self.restarts else self.search.nfev
 
@@ -112,7 +117,7 @@ class FitResult:
             "success": self.success, "status": self.status, "problems": self.problems,
             "message": self.search.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
-            "shared": self.shared, "per_trial": self.per_trial, "scores": [s.as_dict() for s in self.scores],
+            "shared": self.shared, "per_trial": {k: dict(v) for k, v in self.per_trial.items()}, "scores": [s.as_dict() for s in self.scores],
             "penalties": self.penalties,
             "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": r.status,
                           "message": r.message} for r in self.restarts],
