@@ -25,11 +25,14 @@ class OutputError(RuntimeError):
     ----------
     path : Path
         The file that was being written.
+    reason : str
+        Why not (the system's words: "No space left on device").
     """
 
     def __init__(self, path: str | Path, reason: str):
         super().__init__(f"{path}: cannot be written ({reason})")
         self.path = Path(path)
+        self.reason = reason
 
 
 class OutputFolderError(ValueError):

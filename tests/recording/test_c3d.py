@@ -432,7 +432,7 @@ def test_rates_that_do_not_divide(tmp_path):
 def test_not_a_c3d(tmp_path):
     path = tmp_path / "notes.c3d"
     path.write_text("not a c3d file")
-    with pytest.raises(RecordingError, match=r"notes\.c3d: series '<c3d>' cannot be read by ezc3d"):
+    with pytest.raises(RecordingError, match=r"notes\.c3d: series 'header' is incomplete.*not a C3D file"):
         read_c3d(path)
     with pytest.raises(FileNotFoundError):
         read_c3d(tmp_path / "absent.c3d")

@@ -49,7 +49,7 @@ def run_fit(args: argparse.Namespace) -> int:
                     seed=args.seed, restarts=args.restarts, settings=settings, workers=args.workers,
                     scheduler=args.scheduler, checkpoint=checkpoint, resume=args.resume,
                     progress=not args.quiet)
-    return _report_fit(fit, args, "fit")
+    return _report_fit(fit, args, "fit", checkpoint)
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
@@ -66,14 +66,24 @@ def run_evaluate(args: argparse.Namespace) -> int:
     fit = evaluate(model, args.variant, trial, shared, bounds=args.bounds, optimiser=args.optimiser,
                    budget=args.budget, seed=args.seed, settings=AnnealingSettings(initial_temperature=args.temperature),
                    checkpoint=checkpoint, resume=args.resume, progress=not args.quiet, scheduler=args.scheduler)
-    return _report_fit(fit, args, "evaluate")
+    return _report_fit(fit, args, "evaluate", checkpoint)
 
 
-def _report_fit(fit, args: argparse.Namespace, command: str) -> int:  # noqa: ANN001
+def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | None) -> int:  # noqa: ANN001
     """Write a fit's files, print its table, and choose the exit code: 130 when a search
     was stopped (it resumes from its checkpoint), 1 with the reasons when the fit is not
     a success (printed with ``--quiet`` too)."""
-    paths = fit.write(args.out)
+    from anglesim.files import OutputError
+
+    try:
+        paths = fit.write(args.out)
+    except OutputError as exc:
+        saved = [p for p in (checkpoint, *(Path(f"{checkpoint}.{k}") for k in range(len(fit.restarts))))
+                 if p is not None and p.exists()]
+        if saved:
+            raise OutputError(exc.path, f"{exc.reason}; the search is saved in {', '.join(map(str, saved))}: make "
+                                        "room and run again with --resume") from None
+        raise
     if not args.quiet:
         print_fit(fit)
         print(f"-> {paths['json']}, {paths['parameters']}")

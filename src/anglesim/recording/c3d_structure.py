@@ -46,6 +46,8 @@ def check_c3d_structure(path: str | Path) -> None:
     path = Path(path)
     try:
         data = path.read_bytes()
+    except FileNotFoundError:
+        raise
     except OSError as exc:
         raise RecordingError(path, "<c3d>", None, f"cannot be read ({exc.strerror or exc})") from None
     if len(data) < BLOCK:

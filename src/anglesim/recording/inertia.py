@@ -58,12 +58,14 @@ import io
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from os import PathLike
+from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
 import yeadon
 from numpy.typing import ArrayLike
 
+from anglesim.recording.errors import RecordingError
 from anglesim.recording.plane import SIDES, add_mid_points, segment_ends
 
 __all__ = [
@@ -185,10 +187,16 @@ def load_human(
     yeadon.Human
         In its zero (standing) configuration.
     """
+    path = Path(measurement_file)
+    if not path.is_file():
+        raise RecordingError(path, "<measurements>", None, "is not a file: pass the athlete's Yeadon measurement file")
     saved = copy.deepcopy(yeadon.Human.segmental_densities)
     try:
         with contextlib.redirect_stdout(io.StringIO()):
-            human = yeadon.Human(str(measurement_file), symmetric=symmetric, density_set=density_set)
+            human = yeadon.Human(str(path), symmetric=symmetric, density_set=density_set)
+    except Exception as exc:  # noqa: BLE001 - yeadon raises whatever its parser meets
+        raise RecordingError(path, "<measurements>", None, f"cannot be read as Yeadon measurements "
+                                                           f"({type(exc).__name__}: {exc})") from None
     finally:
         yeadon.Human.segmental_densities = saved
     return human

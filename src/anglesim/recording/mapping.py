@@ -205,6 +205,11 @@ def load_mapping(path: str | PathLike[str]) -> Mapping:
             document = tomllib.load(handle)
     except tomllib.TOMLDecodeError as error:
         raise RecordingError(path, "<toml>", None, f"is not valid TOML: {error}") from None
+    except UnicodeDecodeError as error:
+        raise RecordingError(path, "<toml>", None, f"is not UTF-8 text (byte {error.start}); TOML files are UTF-8") \
+            from None
+    except IsADirectoryError:
+        raise RecordingError(path, "<toml>", None, "is a folder, not a mapping file") from None
     return parse_mapping(document, path)
 
 
