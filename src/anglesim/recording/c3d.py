@@ -259,6 +259,10 @@ def _read_plates(c3d: Any, path: Path, analog_rate: float | None) -> list[tuple[
         position_scale = length_scale(str(platform["unit_position"]), path, f"{series} position")
         moment_scale = _moment_scale(str(platform["unit_moment"]), force_unit, position_scale, path, series)
         force = np.asarray(platform["force"], dtype=float).T
+        bad = np.flatnonzero(~np.isfinite(force).all(axis=1))
+        if bad.size:  # a damaged data section reads as NaN or inf: refuse, never average it in
+            raise RecordingError(path, f"{series} force", (int(bad[0]), int(bad[-1])), "is not a finite number "
+                                 f"({bad.size} samples)", rate_hz=analog_rate)
         # ezc3d gives the moment about the centre of the plate's corners; move
         # it to the lab origin so that plates add: M_O = M_c + c x F.
         centre = np.asarray(platform["corners"], dtype=float).mean(axis=1) * position_scale

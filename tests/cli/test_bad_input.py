@@ -1,0 +1,221 @@
+"""Bad input to every command ends in a message that names the file or option, and the
+right exit code: never a traceback, never a crash.
+
+The damaged files are made from the bundled reference recording ``bowl_01.c3d`` (real
+ezc3d output): cut short at several offsets, overwritten in its header, its parameter
+section and its data, edited through ezc3d (NaN and inf markers, unknown units), or with
+a rate patched to values ezc3d will not write. A damaged parameter section used to crash
+or hang ezc3d itself (the process died with SIGSEGV), so the cases run as real commands
+in their own processes where a crash would show; the quick ones run in this process.
+"""
+
+from __future__ import annotations
+
+import pickle
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import ezc3d
+import numpy as np
+import pytest
+
+from anglesim.cli import main
+
+SOURCE = Path(__file__).resolve().parents[2] / "src" / "anglesim" / "data" / "reference" / "bowl_01.c3d"
+DAMAGED_OFFSETS = (1, 515, 1200, 1700)  # magic byte; processor type; two parameter records
+
+
+def _patch_rate(data: bytes, old: float, new: float) -> bytes:
+    """Replace the float ``old`` stored just after a ``RATE`` parameter name by ``new``."""
+    content = bytearray(data)
+    at = content.find(b"RATE")
+    while at >= 0:
+        hit = content.find(struct.pack("<f", old), at, at + 16)
+        if hit >= 0:
+            content[hit:hit + 4] = struct.pack("<f", new)
+        at = content.find(b"RATE", at + 1)
+    return bytes(content)
+
+
+@pytest.fixture(scope="module")
+def bad(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("bad")
+    data = SOURCE.read_bytes()
+    for n in (0, 100, 600, 3000, 14848):  # empty; in the header; in the parameters; in the data
+        (d / f"cut{n}.c3d").write_bytes(data[:n])
+    (d / "cut_end.c3d").write_bytes(data[:len(data) - 1500])  # the last frames missing
+    for offset in DAMAGED_OFFSETS:
+        damaged = bytearray(data)
+        damaged[offset:offset + 64] = b"\xff" * 64
+        (d / f"damaged{offset}.c3d").write_bytes(bytes(damaged))
+    damaged = bytearray(data)
+    damaged[14848:14848 + 64] = b"\xff" * 64  # NaN force samples inside the phase
+    (d / "damaged_data.c3d").write_bytes(bytes(damaged))
+
+    def edited(name: str, change) -> None:  # noqa: ANN001
+        c3d = ezc3d.c3d(str(SOURCE))
+        change(c3d)
+        c3d.write(str(d / name))
+
+    def nan_toe(c3d) -> None:  # noqa: ANN001
+        points = c3d["data"]["points"]
+        points[0:3, 0, 20:26] = np.nan  # the front toe, inside the phase
+        c3d["data"]["points"] = points
+
+    def inf_frame(c3d) -> None:  # noqa: ANN001
+        points = c3d["data"]["points"]
+        points[0:3, :, 30] = np.inf
+        c3d["data"]["points"] = points
+
+    def furlongs(c3d) -> None:  # noqa: ANN001
+        c3d["parameters"]["POINT"]["UNITS"]["value"] = ["furlongs"]
+
+    edited("nan.c3d", nan_toe)
+    edited("inf.c3d", inf_frame)
+    edited("units.c3d", furlongs)
+    (d / "analog_rate.c3d").write_bytes(_patch_rate(data, 1200.0, 1000.0))  # not a multiple of 300 Hz
+    (d / "negative_rate.c3d").write_bytes(_patch_rate(data, 300.0, -300.0))
+    (d / "text.c3d").write_text("this is not a c3d file\n")
+    (d / "folder.c3d").mkdir()
+    (d / "folder.toml").mkdir()
+    (d / "afile").write_text("x\n")
+    (d / "latin1.toml").write_bytes("[heel]\nname = \"M\xfcller\"\n".encode("latin-1"))
+    (d / "malformed.toml").write_text("[heel\nvertical_stiffness = 1\n")
+    paper = (SOURCE.parents[1] / "parameters" / "paper_table2_TM.toml").read_text()
+    (d / "nan.toml").write_text(paper.replace("vertical_stiffness = ", "vertical_stiffness = nan #", 1))
+    (d / "negative.toml").write_text(paper.replace("vertical_stiffness = ", "vertical_stiffness = -", 1))
+    (d / "unknown.toml").write_text(paper + "\n[knee]\nstiffness = 3.0\n")
+    (d / "trial_values.toml").write_text(paper + '\n[trials."other_trial"]\nball_release_time = 0.12\n')
+    (d / "bad_trial_value.toml").write_text(paper + '\n[trials."bowl_01"]\nball_release_time = inf\n')
+    (d / "measurements.txt").write_text("hello world\nthis is not a Yeadon measurement file\n")
+    (d / "study_string.toml").write_text('[study]\ndetermination = "reference:1"\nevaluation = "reference:4"\n')
+    (d / "study_restarts.toml").write_text("[study]\nrestarts = 0\n")
+    (d / "study_unknown.toml").write_text("[study]\nbudgett = 3\n")
+    (d / "study_budget.toml").write_text("[study]\nbudget = -4\n")
+    (d / "study_variant.toml").write_text('[study]\nvariants = ["XM"]\n')
+    (d / "garbage.ckpt").write_bytes(b"\x80\x04garbage")
+    (d / "empty.ckpt").write_bytes(b"")
+    (d / "fieldless.ckpt").write_bytes(pickle.dumps({"format": "anglesim-search-checkpoint-1",
+                                                     "state": {"optimiser": "annealing"}}))
+    (d / "foreign.ckpt").write_bytes(pickle.dumps({"some": "dict"}))
+    return d
+
+
+# (command line with {d} for the folder of bad files, exit code, what the message must name)
+CASES = [
+    # C3D recordings: cut short, damaged, not one, absent, folders
+    ("inspect {d}/cut0.c3d", 2, "cut0.c3d"),
+    ("inspect {d}/cut100.c3d", 2, "cut100.c3d"),
+    ("inspect {d}/cut600.c3d", 2, "cut600.c3d"),
+    ("inspect {d}/cut3000.c3d", 2, "cut3000.c3d"),
+    ("inspect {d}/cut14848.c3d", 2, "cut14848.c3d"),
+    ("inspect {d}/cut_end.c3d", 2, "cut_end.c3d"),
+    ("inspect {d}/damaged1.c3d", 2, "damaged1.c3d"),
+    ("inspect {d}/damaged515.c3d", 2, "damaged515.c3d"),
+    ("inspect {d}/damaged1200.c3d", 2, "damaged1200.c3d"),
+    ("inspect {d}/damaged1700.c3d", 2, "damaged1700.c3d"),
+    ("inspect {d}/damaged_data.c3d", 2, "damaged_data.c3d"),
+    ("inspect {d}/text.c3d --quiet", 2, "text.c3d"),
+    ("inspect {d}/absent.c3d", 2, "absent.c3d"),
+    ("inspect {d}/folder.c3d", 2, "folder.c3d"),
+    # NaN, inf, units and rates inside a recording
+    ("inspect {d}/nan.c3d --quiet", 2, "nan.c3d"),
+    ("inspect {d}/inf.c3d", 2, "inf.c3d"),
+    ("inspect {d}/units.c3d", 2, "POINT:UNITS"),
+    ("inspect {d}/analog_rate.c3d", 2, "ANALOG:RATE"),
+    ("inspect {d}/negative_rate.c3d", 2, "negative_rate.c3d"),
+    ("simulate --trial {d}/nan.c3d --out {d}/o/nan --no-plots", 2, "nan.c3d"),
+    ("simulate --trial {d}/damaged1200.c3d --out {d}/o/damaged --quiet", 2, "damaged1200.c3d"),
+    ("fit {d}/cut3000.c3d reference:2 --budget 5 --out {d}/o/cut", 2, "cut3000.c3d"),
+    ("evaluate {d}/damaged515.c3d --parameters {d}/negative.toml --out {d}/o/ev", 2, "damaged515.c3d"),
+    # TOML: not UTF-8, malformed, folders, absent, NaN and absurd values, unknown names
+    ("inspect reference:1 --mapping {d}/latin1.toml", 2, "latin1.toml"),
+    ("inspect reference:1 --mapping {d}/malformed.toml", 2, "malformed.toml"),
+    ("simulate --parameters {d}/latin1.toml --out {d}/o/s", 2, "latin1.toml"),
+    ("simulate --parameters {d}/malformed.toml --out {d}/o/s", 2, "malformed.toml"),
+    ("simulate --parameters {d}/nan.toml --out {d}/o/s", 2, "nan.toml"),
+    ("simulate --parameters {d}/negative.toml --out {d}/o/s", 2, "toe.vertical_stiffness"),
+    ("simulate --parameters {d}/unknown.toml --out {d}/o/s", 2, "knee.stiffness"),
+    ("simulate --parameters {d}/folder.toml --out {d}/o/s", 2, "folder.toml"),
+    ("simulate --parameters {d}/absent.toml --out {d}/o/s", 2, "absent.toml"),
+    ("simulate --parameters {d}/trial_values.toml --out {d}/o/s", 2, "other_trial"),
+    ("simulate --parameters {d}/bad_trial_value.toml --out {d}/o/s", 2, "ball_release_time"),
+    ("simulate --model {d}/malformed.toml --out {d}/o/s", 2, "malformed.toml"),
+    ("fit synthetic:1 --bounds {d}/latin1.toml --budget 5 --out {d}/o/f", 2, "latin1.toml"),
+    ("fit synthetic:1 --bounds {d}/folder.toml --budget 5 --out {d}/o/f", 2, "folder.toml"),
+    ("evaluate synthetic:3 --parameters {d}/folder.toml --budget 5 --out {d}/o/e", 2, "folder.toml"),
+    ("evaluate synthetic:3 --parameters {d}/nan.toml --budget 5 --out {d}/o/e", 2, "nan.toml"),
+    # measurement files that are not one
+    ("simulate --measurements {d}/measurements.txt --out {d}/o/m", 2, "measurements.txt"),
+    ("fit reference:1 --measurements {d}/measurements.txt --budget 5 --out {d}/o/m", 2, "measurements.txt"),
+    ("athlete {d}/o/athlete.toml --measurements {d}/measurements.txt", 2, "measurements.txt"),
+    ("athlete {d}/o/athlete.toml --measurements {d}/folder.toml", 2, "folder.toml"),
+    # options out of range
+    ("fit synthetic:1 --budget 0 --out {d}/o/f", 2, "--budget"),
+    ("fit synthetic:1 --budget -5 --out {d}/o/f", 2, "--budget"),
+    ("fit synthetic:1 --restarts 0 --out {d}/o/f", 2, "--restarts"),
+    ("fit synthetic:1 --workers 0 --out {d}/o/f", 2, "--workers"),
+    ("fit synthetic:1 --temperature -1 --out {d}/o/f", 2, "--temperature"),
+    ("evaluate synthetic:3 --parameters x --budget -1 --out {d}/o/e", 2, "--budget"),
+    ("simulate --max-step 0 --out {d}/o/s", 2, "--max-step"),
+    ("simulate --output-rate -100 --out {d}/o/s", 2, "--output-rate"),
+    ("simulate --release-time nan --out {d}/o/s", 2, "--release-time"),
+    ("study --budget -3 --out {d}/o/st", 2, "--budget"),
+    ("study --budget lots --out {d}/o/st", 2, "--budget"),
+    ("study --restarts 0 --out {d}/o/st", 2, "--restarts"),
+    ("study --trials reference:1 --out {d}/o/st", 2, "--trials"),
+    ("fit synthetic:1 --budget 5 --no-checkpoint --resume --out {d}/o/f", 2, "--no-checkpoint"),
+    # output folders that cannot be one
+    ("simulate --out {d}/afile", 2, "afile"),
+    ("simulate --out {d}/afile/below", 2, "afile/below"),
+    ("fit synthetic:1 --budget 5 --out {d}/afile", 2, "afile"),
+    ("evaluate synthetic:3 --parameters {d}/negative.toml --out {d}/afile/below", 2, "afile/below"),
+    ("study --out {d}/afile", 2, "afile"),
+    ("athlete {d}/afile/below.toml", 2, "afile/below.toml"),
+    # checkpoints that cannot be resumed
+    ("fit synthetic:1 --budget 5 --resume --checkpoint {d}/garbage.ckpt --out {d}/o/c", 2, "garbage.ckpt"),
+    ("fit synthetic:1 --budget 5 --resume --checkpoint {d}/empty.ckpt --out {d}/o/c", 2, "empty.ckpt"),
+    ("fit synthetic:1 --budget 5 --resume --checkpoint {d}/fieldless.ckpt --out {d}/o/c", 2, "fieldless.ckpt"),
+    ("fit synthetic:1 --budget 5 --resume --checkpoint {d}/foreign.ckpt --out {d}/o/c", 2, "foreign.ckpt"),
+    ("fit synthetic:1 --budget 5 --resume --checkpoint {d}/folder.toml --out {d}/o/c", 2, "folder.toml"),
+    ("fit synthetic:1 --budget 5 --resume --out {d}/o/never", 2, "fit.ckpt"),
+    ("fit synthetic:1 --budget 5 --restarts 2 --resume --out {d}/o/never2", 2, "fit.ckpt"),
+    # study configurations
+    ("study {d}/study_string.toml --out {d}/o/st", 2, "determination"),
+    ("study {d}/study_restarts.toml --out {d}/o/st", 2, "restarts"),
+    ("study {d}/study_unknown.toml --out {d}/o/st", 2, "budgett"),
+    ("study {d}/study_budget.toml --out {d}/o/st", 2, "study_budget.toml"),
+    ("study {d}/study_variant.toml --out {d}/o/st", 2, "XM"),
+    ("study {d}/latin1.toml --out {d}/o/st", 2, "latin1.toml"),
+    ("study {d}/malformed.toml --out {d}/o/st", 2, "malformed.toml"),
+    ("study {d}/absent.toml --out {d}/o/st", 2, "absent.toml"),
+    ("study {d}/folder.toml --out {d}/o/st", 2, "folder.toml"),
+]
+# Cases where the recording library itself used to crash: run as real processes.
+IN_A_PROCESS = {i for i, (line, _, _) in enumerate(CASES) if "damaged" in line}
+
+
+def test_there_are_enough_cases_across_every_command():
+    commands = {line.split()[0] for line, _, _ in CASES}
+    assert len(CASES) >= 40 and commands == {"inspect", "simulate", "fit", "evaluate", "study", "athlete"}
+
+
+@pytest.mark.parametrize("index", range(len(CASES)), ids=[c[0].replace("{d}/", "") for c in CASES])
+def test_bad_input_is_named_with_the_right_exit_code(bad, index, capsys):
+    line, expected, named = CASES[index]
+    argv = line.format(d=bad).split()
+    if index in IN_A_PROCESS:
+        run = subprocess.run([sys.executable, "-m", "anglesim", *argv], capture_output=True, text=True, timeout=120)
+        code, out, err = run.returncode, run.stdout, run.stderr
+    else:
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse's own refusals (exit 2, naming the option)
+            code = exc.code
+        out, err = capsys.readouterr()
+    assert code == expected, err
+    assert "Traceback" not in out + err
+    assert named in err, err  # on stderr: with --quiet too
+    assert f"anglesim {argv[0]}" in err  # says which command refused it
