@@ -68,27 +68,6 @@ def check_c3d_structure(path: str | Path) -> None:
                                               f"file ({len(data)} bytes): the file is truncated")
     order = PROCESSORS[processor]
     _check_records(path, data, start + 4, end, order)
-    _check_data_size(path, data, order)
-
-
-def _check_data_size(path: Path, data: bytes, order: str) -> None:
-    """Refuse a file cut short in its data section (ezc3d reads the missing frames as
-    whatever its buffer held). The header's counts are used; a file of 65535 frames or
-    more states its length elsewhere and is left to ezc3d."""
-    n_points, n_analog, first, last = struct.unpack_from(f"{order}HHHH", data, 2)
-    scale = struct.unpack_from(f"{order}f", data, 12)[0]
-    block = struct.unpack_from(f"{order}H", data, 16)[0]
-    if last >= 0xFFFF or last < first or block < 2:
-        return
-    word = 4 if scale < 0 else 2
-    frames = last - first + 1
-    frame_bytes = (4 * n_points + n_analog) * word
-    needed = (block - 1) * BLOCK + frames * frame_bytes
-    if len(data) < needed:
-        whole = max(0, (len(data) - (block - 1) * BLOCK) // frame_bytes) if frame_bytes else 0
-        raise RecordingError(path, "data section", (whole, frames - 1),
-                             f"is missing: the file ends at byte {len(data)}, its {frames} frames need {needed} "
-                             f"(it is truncated)")
 
 
 def _check_records(path: Path, data: bytes, at: int, end: int, order: str) -> None:
