@@ -49,7 +49,7 @@ def run_fit(args: argparse.Namespace) -> int:
                     seed=args.seed, restarts=args.restarts, settings=settings, workers=args.workers,
                     scheduler=args.scheduler, checkpoint=checkpoint, resume=args.resume,
                     progress=not args.quiet)
-    return _report_fit(fit, args, "fit", checkpoint)
+    return _report_fit(fit, args, "fit", checkpoint, trials)
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
@@ -66,14 +66,18 @@ def run_evaluate(args: argparse.Namespace) -> int:
     fit = evaluate(model, args.variant, trial, shared, bounds=args.bounds, optimiser=args.optimiser,
                    budget=args.budget, seed=args.seed, settings=AnnealingSettings(initial_temperature=args.temperature),
                    checkpoint=checkpoint, resume=args.resume, progress=not args.quiet, scheduler=args.scheduler)
-    return _report_fit(fit, args, "evaluate", checkpoint)
+    return _report_fit(fit, args, "evaluate", checkpoint, [trial])
 
 
-def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | None) -> int:  # noqa: ANN001
-    """Write a fit's files, print its table, and choose the exit code: 130 when a search
-    was stopped (it resumes from its checkpoint), 1 with the reasons when the fit is not
-    a success (printed with ``--quiet`` too)."""
-    from anglesim.files import OutputError
+def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | None, trials=()) -> int:  # noqa: ANN001
+    """Write a fit's files (and ``recordings.json``: where each trial's input came from), print
+    its table, and choose the exit code: 130 when a search was stopped (it resumes from its
+    checkpoint), 1 with the reasons when the fit is not a success (printed with ``--quiet``
+    too)."""
+    import json
+
+    from anglesim.files import OutputError, atomic_write_text
+    from anglesim.recording.trial import recording_notes, recording_report
 
     try:
         paths = fit.write(args.out)
@@ -84,9 +88,16 @@ def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | 
             raise OutputError(exc.path, f"{exc.reason}; the search is saved in {', '.join(map(str, saved))}: make "
                                         "room and run again with --resume") from None
         raise
+    reports = [r for r in (recording_report(t) for t in trials) if r]
+    if reports:
+        paths["recordings"] = Path(args.out) / "recordings.json"
+        atomic_write_text(paths["recordings"], json.dumps(reports, indent=2, default=float) + "\n")
     if not args.quiet:
+        for trial in trials:
+            for note in recording_notes(trial):
+                print(note)
         print_fit(fit)
-        print(f"-> {paths['json']}, {paths['parameters']}")
+        print(f"-> {', '.join(str(p) for p in paths.values())}")
     if fit.status != "completed":
         stopped = "; ".join(r.message for r in fit.searches if r.status != "completed")
         print(f"anglesim {command}: {fit.status}, the result is partial ({stopped}); run again with --resume",
@@ -103,8 +114,11 @@ def print_fit(fit) -> None:  # noqa: ANN001
     print(f"{fit.stage} of {fit.variant} on {', '.join(fit.trials)}: objective {fit.objective:.3f} "
           f"after {fit.nfev} evaluations ({fit.search.message})")
     print(f"{'trial':<14}{'F1 %':>8}{'F2 %':>8}{'F3 deg':>8}{'F4 %':>8}{'F':>8}  penalties")
+    def cell(score, name: str) -> str:  # a component the recording cannot give is shown as "-"
+        return f"{'-':>8}" if name in getattr(score, "omitted", ()) else f"{getattr(score, name):8.2f}"
+
     for s in fit.scores:
-        print(f"{s.trial:<14}{s.F1:8.2f}{s.F2:8.2f}{s.F3:8.2f}{s.F4:8.2f}{s.F:8.2f}  "
+        print(f"{s.trial:<14}{cell(s, 'F1')}{cell(s, 'F2')}{cell(s, 'F3')}{cell(s, 'F4')}{s.F:8.2f}  "
               f"{', '.join(sorted(s.penalties)) or '-'}")
 
 

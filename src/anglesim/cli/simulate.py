@@ -28,9 +28,14 @@ def run(args: argparse.Namespace) -> int:
     from anglesim.model.description import VARIANTS
     from anglesim.simulation.run import simulate
 
+    from anglesim.recording.trial import recording_notes, recording_report
+
     prepare_output(args)
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
+    if not args.quiet:
+        for note in recording_notes(trial):
+            print(note)
     variants = VARIANTS if args.variant == "all" else (args.variant,)
     values = trial_values(args.parameters, trial.name)
     if args.release_time is not None:
@@ -42,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         simulation = simulate(model, trial, variant, parameters=args.parameters, values=values,
                               output_interval_s=interval, max_step_s=args.max_step)
         folder = out / variant if len(variants) > 1 else out
-        simulation.write(folder, extra={"parameters": str(args.parameters)})
+        simulation.write(folder, extra={"parameters": str(args.parameters), "recording": recording_report(trial)})
         done[variant] = simulation
         if not simulation.success:
             print(f"anglesim simulate: {variant} did not succeed: {simulation.message} (written to {folder})",
