@@ -1,9 +1,9 @@
 """Bad input to every command ends in a message that names the file or option, and the
 right exit code: never a traceback, never a crash.
 
-The damaged files are made from the bundled reference recording ``bowl_01.c3d`` (real
+The damaged files are made from the bundled reference recording ``reference:1`` (real
 ezc3d output): cut short at several offsets, overwritten in its header, its parameter
-section and its data, edited through ezc3d (NaN and inf markers, unknown units), or with
+section and its data (the offsets found from the file's own layout), edited through ezc3d (NaN and inf markers, unknown units), or with
 a rate patched to values ezc3d will not write. A damaged parameter section used to crash
 or hang ezc3d itself (the process died with SIGSEGV), so the cases run as real commands
 in their own processes where a crash would show; the quick ones run in this process.
@@ -22,9 +22,20 @@ import numpy as np
 import pytest
 
 from anglesim.cli import main
+from anglesim.recording.trial import trial_path
 
-SOURCE = Path(__file__).resolve().parents[2] / "src" / "anglesim" / "data" / "reference" / "bowl_01.c3d"
-DAMAGED_OFFSETS = (1, 515, 1200, 1700)  # magic byte; processor type; two parameter records
+SOURCE = trial_path("reference:1")
+PAPER = Path(__file__).resolve().parents[2] / "src" / "anglesim" / "data" / "parameters" / "paper_table2_TM.toml"
+
+
+def _layout(data: bytes) -> dict[str, int]:
+    """Where a C3D file's parts are (bytes), from its header (C3D.org user guide, ch. 3)."""
+    parameters = (data[0] - 1) * 512
+    n_points, n_analog, first, last = struct.unpack_from("<HHHH", data, 2)
+    start = (struct.unpack_from("<H", data, 16)[0] - 1) * 512
+    frame = (4 * n_points + n_analog) * 4  # float data
+    return {"parameters": parameters, "parameters_end": parameters + data[parameters + 2] * 512,
+            "data": start, "frame": frame, "points": 16 * n_points, "frames": last - first + 1}
 
 
 def _patch_rate(data: bytes, old: float, new: float) -> bytes:
@@ -43,16 +54,20 @@ def _patch_rate(data: bytes, old: float, new: float) -> bytes:
 def bad(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("bad")
     data = SOURCE.read_bytes()
-    for n in (0, 100, 600, 3000, 14848):  # empty; in the header; in the parameters; in the data
-        (d / f"cut{n}.c3d").write_bytes(data[:n])
-    (d / "cut_end.c3d").write_bytes(data[:len(data) - 1500])  # the last frames missing
-    for offset in DAMAGED_OFFSETS:
+    at = _layout(data)
+    data_end = at["data"] + at["frames"] * at["frame"]
+    cuts = {"empty": 0, "header": 100, "parameters": (at["parameters"] + at["parameters_end"]) // 2,
+            "data": (at["data"] + data_end) // 2, "end": data_end - 2 * at["frame"]}
+    for name, n in cuts.items():
+        (d / f"cut_{name}.c3d").write_bytes(data[:n])
+    middle = at["data"] + (at["frames"] // 2) * at["frame"] + at["points"]  # a frame's force samples
+    damages = {"magic": 1, "processor": at["parameters"] + 3,  # the records' lengths, types and dimensions:
+               "records_a": data.index(b"LABELS", at["parameters"]), "records_b": data.index(b"RATE") - 2,
+               "data": middle}
+    for name, offset in damages.items():
         damaged = bytearray(data)
         damaged[offset:offset + 64] = b"\xff" * 64
-        (d / f"damaged{offset}.c3d").write_bytes(bytes(damaged))
-    damaged = bytearray(data)
-    damaged[14848:14848 + 64] = b"\xff" * 64  # NaN force samples inside the phase
-    (d / "damaged_data.c3d").write_bytes(bytes(damaged))
+        (d / f"damaged_{name}.c3d").write_bytes(bytes(damaged))
 
     def edited(name: str, change) -> None:  # noqa: ANN001
         c3d = ezc3d.c3d(str(SOURCE))
@@ -75,20 +90,23 @@ def bad(tmp_path_factory) -> Path:
     edited("nan.c3d", nan_toe)
     edited("inf.c3d", inf_frame)
     edited("units.c3d", furlongs)
-    (d / "analog_rate.c3d").write_bytes(_patch_rate(data, 1200.0, 1000.0))  # not a multiple of 300 Hz
-    (d / "negative_rate.c3d").write_bytes(_patch_rate(data, 300.0, -300.0))
+    rates = ezc3d.c3d(str(SOURCE))["parameters"]
+    point_rate = float(rates["POINT"]["RATE"]["value"][0])
+    analog_rate = float(rates["ANALOG"]["RATE"]["value"][0])
+    (d / "analog_rate.c3d").write_bytes(_patch_rate(data, analog_rate, point_rate * 3.5))  # not a multiple
+    (d / "negative_rate.c3d").write_bytes(_patch_rate(data, point_rate, -point_rate))
     (d / "text.c3d").write_text("this is not a c3d file\n")
     (d / "folder.c3d").mkdir()
     (d / "folder.toml").mkdir()
     (d / "afile").write_text("x\n")
     (d / "latin1.toml").write_bytes("[heel]\nname = \"M\xfcller\"\n".encode("latin-1"))
     (d / "malformed.toml").write_text("[heel\nvertical_stiffness = 1\n")
-    paper = (SOURCE.parents[1] / "parameters" / "paper_table2_TM.toml").read_text()
+    paper = PAPER.read_text()
     (d / "nan.toml").write_text(paper.replace("vertical_stiffness = ", "vertical_stiffness = nan #", 1))
     (d / "negative.toml").write_text(paper.replace("vertical_stiffness = ", "vertical_stiffness = -", 1))
     (d / "unknown.toml").write_text(paper + "\n[knee]\nstiffness = 3.0\n")
     (d / "trial_values.toml").write_text(paper + '\n[trials."other_trial"]\nball_release_time = 0.12\n')
-    (d / "bad_trial_value.toml").write_text(paper + '\n[trials."bowl_01"]\nball_release_time = inf\n')
+    (d / "bad_trial_value.toml").write_text(paper + f'\n[trials."{SOURCE.stem}"]\nball_release_time = inf\n')
     (d / "measurements.txt").write_text("hello world\nthis is not a Yeadon measurement file\n")
     (d / "study_string.toml").write_text('[study]\ndetermination = "reference:1"\nevaluation = "reference:4"\n')
     (d / "study_restarts.toml").write_text("[study]\nrestarts = 0\n")
@@ -106,16 +124,15 @@ def bad(tmp_path_factory) -> Path:
 # (command line with {d} for the folder of bad files, exit code, what the message must name)
 CASES = [
     # C3D recordings: cut short, damaged, not one, absent, folders
-    ("inspect {d}/cut0.c3d", 2, "cut0.c3d"),
-    ("inspect {d}/cut100.c3d", 2, "cut100.c3d"),
-    ("inspect {d}/cut600.c3d", 2, "cut600.c3d"),
-    ("inspect {d}/cut3000.c3d", 2, "cut3000.c3d"),
-    ("inspect {d}/cut14848.c3d", 2, "cut14848.c3d"),
+    ("inspect {d}/cut_empty.c3d", 2, "cut_empty.c3d"),
+    ("inspect {d}/cut_header.c3d", 2, "cut_header.c3d"),
+    ("inspect {d}/cut_parameters.c3d", 2, "cut_parameters.c3d"),
+    ("inspect {d}/cut_data.c3d", 2, "cut_data.c3d"),
     ("inspect {d}/cut_end.c3d", 2, "cut_end.c3d"),
-    ("inspect {d}/damaged1.c3d", 2, "damaged1.c3d"),
-    ("inspect {d}/damaged515.c3d", 2, "damaged515.c3d"),
-    ("inspect {d}/damaged1200.c3d", 2, "damaged1200.c3d"),
-    ("inspect {d}/damaged1700.c3d", 2, "damaged1700.c3d"),
+    ("inspect {d}/damaged_magic.c3d", 2, "damaged_magic.c3d"),
+    ("inspect {d}/damaged_processor.c3d", 2, "damaged_processor.c3d"),
+    ("inspect {d}/damaged_records_a.c3d", 2, "damaged_records_a.c3d"),
+    ("inspect {d}/damaged_records_b.c3d", 2, "damaged_records_b.c3d"),
     ("inspect {d}/damaged_data.c3d", 2, "damaged_data.c3d"),
     ("inspect {d}/text.c3d --quiet", 2, "text.c3d"),
     ("inspect {d}/absent.c3d", 2, "absent.c3d"),
@@ -127,9 +144,10 @@ CASES = [
     ("inspect {d}/analog_rate.c3d", 2, "ANALOG:RATE"),
     ("inspect {d}/negative_rate.c3d", 2, "negative_rate.c3d"),
     ("simulate --trial {d}/nan.c3d --out {d}/o/nan --no-plots", 2, "nan.c3d"),
-    ("simulate --trial {d}/damaged1200.c3d --out {d}/o/damaged --quiet", 2, "damaged1200.c3d"),
-    ("fit {d}/cut3000.c3d reference:2 --budget 5 --out {d}/o/cut", 2, "cut3000.c3d"),
-    ("evaluate {d}/damaged515.c3d --parameters {d}/negative.toml --out {d}/o/ev", 2, "damaged515.c3d"),
+    ("simulate --trial {d}/damaged_records_a.c3d --out {d}/o/damaged --quiet", 2, "damaged_records_a.c3d"),
+    ("fit {d}/cut_parameters.c3d reference:2 --budget 5 --out {d}/o/cut", 2, "cut_parameters.c3d"),
+    ("evaluate {d}/damaged_processor.c3d --parameters {d}/negative.toml --out {d}/o/ev", 2,
+     "damaged_processor.c3d"),
     # TOML: not UTF-8, malformed, folders, absent, NaN and absurd values, unknown names
     ("inspect reference:1 --mapping {d}/latin1.toml", 2, "latin1.toml"),
     ("inspect reference:1 --mapping {d}/malformed.toml", 2, "malformed.toml"),

@@ -15,6 +15,7 @@ import pytest
 
 from anglesim.cli import main
 from anglesim.files import atomic_write_text
+from anglesim.recording.trial import trial_path
 
 DATA = Path(__file__).resolve().parents[2] / "src" / "anglesim" / "data"
 
@@ -58,7 +59,8 @@ def test_a_diverged_simulation_exits_1_and_says_so_in_quiet_mode(tmp_path, capsy
 def test_simulate_takes_the_per_trial_values_a_parameter_file_gives_its_trial(tmp_path):
     paper = (DATA / "parameters" / "paper_table2_TM.toml").read_text()
     given = tmp_path / "given.toml"
-    given.write_text(paper + '\n[trials."bowl_01"]\nball_release_time = 0.125\ninitial_com_velocity_x = 4.5\n')
+    name = trial_path("reference:1").stem  # simulate's default trial
+    given.write_text(paper + f'\n[trials."{name}"]\nball_release_time = 0.125\ninitial_com_velocity_x = 4.5\n')
     assert main(["simulate", "--parameters", str(given), "--no-plots", "--quiet", "--out", str(tmp_path / "s")]) in (0, 1)
     summary = json.loads((tmp_path / "s" / "summary.json").read_text())
     assert summary["ball_release_time_s"] == pytest.approx(0.125, abs=1e-12)
