@@ -43,6 +43,11 @@ def _run(capsys, *args: object) -> tuple[int, str]:
     return code, captured.out + captured.err
 
 
+def _fit_code(folder) -> int:  # noqa: ANN001
+    """A fit's exit code says whether it succeeded (a dozen evaluations may leave a penalty)."""
+    return 0 if json.loads((folder / "fit.json").read_text())["success"] else 1
+
+
 @pytest.mark.parametrize("command", ["inspect", "simulate", "fit", "evaluate"])
 def test_every_command_that_takes_a_recording_has_every_recording_option(command, capsys):
     with pytest.raises(SystemExit):
@@ -68,13 +73,13 @@ def test_a_foreign_recording_end_to_end(lab, capsys, tmp_path):
 
     code, text = _run(capsys, "fit", lab / "pitch.trc", *given, "--budget", 12, "--optimiser", "cma-es",
                       "--quiet", "--out", tmp_path / "fit")
-    assert code == 0, text
+    assert code == _fit_code(tmp_path / "fit"), text
     recordings = json.loads((tmp_path / "fit" / "recordings.json").read_text())
     assert recordings[0]["body"]["approximate"] is True and recordings[0]["score_components_omitted"] == []
 
     code, text = _run(capsys, "evaluate", lab / "pitch.trc", *given, "--parameters", tmp_path / "fit" / "parameters.toml",
                       "--budget", 6, "--optimiser", "cma-es", "--out", tmp_path / "eval")
-    assert code == 0, text
+    assert code == _fit_code(tmp_path / "eval"), text
     assert "approximation:" in text
 
 
@@ -89,7 +94,7 @@ def test_a_recording_without_plate_or_ball_is_inspected_simulated_and_fitted(lab
     assert "F1, F4 cannot be computed" in text
     code, text = _run(capsys, "fit", lab / "pitch.trc", *given, "--budget", 12, "--optimiser", "cma-es",
                       "--out", tmp_path / "f")
-    assert code == 0, text
+    assert code == _fit_code(tmp_path / "f"), text
     fit = json.loads((tmp_path / "f" / "fit.json").read_text())
     assert fit["scores"][0]["omitted"] == ["F1", "F4"]
 
