@@ -43,13 +43,19 @@ def test_fit_resumes_from_its_checkpoint(tmp_path):
 
 
 def test_a_fit_that_is_not_a_success_exits_1_and_says_why_in_quiet_mode_too(tmp_path, capsys):
-    # 40 evaluations from the bundled start leave the best point penalised: no valid answer
-    assert main(["fit", "synthetic:1", "--quiet", "--seed", "4", "--budget", "40", "--out", str(tmp_path)]) == 1
+    # the heel's spring held at 10 cm, far longer than the heel is high: the foot sinks beyond
+    # its 6 cm limit at every point searched, so the best point is penalised: no valid answer
+    from anglesim.search.space import default_bounds_path
+
+    bounds = tmp_path / "bounds.toml"
+    bounds.write_text(default_bounds_path().read_text() + '\n[parameter."heel.natural_length"]\nfixed = 0.10\n')
+    assert main(["fit", "synthetic:1", "--quiet", "--seed", "4", "--budget", "40", "--bounds", str(bounds),
+                 "--out", str(tmp_path / "fit")]) == 1
     err = capsys.readouterr().err
     assert "not a success" in err and "penalties fired" in err
-    fit = json.loads((tmp_path / "fit.json").read_text())
+    fit = json.loads((tmp_path / "fit" / "fit.json").read_text())
     assert not fit["success"] and fit["problems"]
-    assert (tmp_path / "parameters.toml").read_text().startswith("# NOT A SUCCESS")
+    assert (tmp_path / "fit" / "parameters.toml").read_text().startswith("# NOT A SUCCESS")
 
 
 def test_unknown_trial_is_a_clear_error(tmp_path, capsys):

@@ -25,8 +25,11 @@ def study(tmp_path_factory):
     if len(reference_trials()) < 4:
         pytest.skip("fewer than four bundled reference recordings")
     out = tmp_path_factory.mktemp("sensitivity")
-    assert main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--sensitivity",
-                 "--out", str(out), "--quiet"]) == 0
+    code = main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--sensitivity",
+                 "--out", str(out), "--quiet"])
+    # a tiny budget may leave a fit penalised: the exit code says whether every fit succeeded
+    fits = json.loads((out / "results.json").read_text())["variants"]
+    assert code == (0 if all(f["success"] for v in fits.values() for f in v.values()) else 1)
     return out
 
 

@@ -55,10 +55,10 @@ def run_fit(args: argparse.Namespace) -> int:
     """Parameter determination on the trials of ``args``; return the exit code."""
     from anglesim.search.fit import determine
 
-    checkpoint = checkpoint_path(args, "fit")
-    prepare_output(args)
     from anglesim.recording.landmarks import model_with_landmarks
 
+    checkpoint = checkpoint_path(args, "fit")
+    prepare_output(args)
     model = model_from_args(args, args.trials)
     trials = trials_from_args(args, args.trials, model)
     model = model_with_landmarks(model, trials)  # the seat and contact points the recordings measure
@@ -70,6 +70,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     """Model evaluation on the trial of ``args``; return the exit code."""
     from anglesim.model.parameters import check_shared, load_parameters
     from anglesim.search.fit import evaluate
+    from anglesim.recording.landmarks import model_with_landmarks
 
     checkpoint = checkpoint_path(args, "evaluate")
     prepare_output(args)
