@@ -268,3 +268,31 @@ def test_a_body_needs_both_mass_and_height_and_plausible_values():
         body_for(mass_kg=80.0)
     with pytest.raises(RecordingError, match=r"series 'height_m' is 1880 m"):
         body_for(mass_kg=80.0, height_m=1880.0)
+
+
+# ---------------------------------------------------------------- real recordings of other labs
+
+
+def test_a_real_c3d_event_group_named_by_a_mapping_agrees_with_the_plate(qualisys):
+    # Qualisys walking: the lab's own labels LHS/RTO, named as a mapping's [events] would.
+    from anglesim.recording.events import front_foot_contact, named_events
+
+    events = named_events({k: list(v) for k, v in qualisys.events.items()},
+                          {"front_foot_contact": "LHS", "ball_release": "RTO"})
+    assert events["front_foot_contact"] == pytest.approx(0.070, abs=1e-3)
+    assert events["ball_release"] == pytest.approx(0.165, abs=1e-3)  # the first toe-off after the strike
+    # The lab's heel strike and the 25 N rule on plate 0 agree within two frames (200 Hz).
+    assert abs(front_foot_contact(qualisys.plates[0]) - events["front_foot_contact"]) < 2.0 / qualisys.points.rate_hz
+
+
+def test_a_real_trc_and_mot_are_read_together(gait_folder):
+    recording = read_recording(gait_folder / "subject01_walk1.trc",
+                               RecordingOptions(forces=str(gait_folder / "subject01_walk1_grf.mot")))
+    assert recording.vertical_axis == 1 and recording.vertical_axis_source == "file convention"  # OpenSim: Y up
+    assert len(recording.plates) == 2 and recording.plates[0].rate_hz == 600.0 and recording.points.rate_hz == 60.0
+    peaks = [float(np.max(p.vertical_N)) for p in recording.plates]
+    assert all(600.0 < peak < 1200.0 for peak in peaks)  # about a body weight and a quarter while walking
+    # Declared otherwise, the plates' forces point down along it: refused, naming the file.
+    with pytest.raises(RecordingError, match=r"subject01_walk1_grf.mot: series 'plate 0 vertical force' is negative"):
+        read_recording(gait_folder / "subject01_walk1.trc",
+                       RecordingOptions(forces=str(gait_folder / "subject01_walk1_grf.mot"), vertical_axis="z"))
