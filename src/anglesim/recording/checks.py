@@ -157,7 +157,7 @@ def check_vertical(points: Mapping[str, np.ndarray], layout: Layout, up: np.ndar
     """Refuse a vertical axis that the body or a plate contradicts (module docstring)."""
     full = add_mid_points(points)
     root_top = layout.segments[layout.root][1]
-    feet = [n for n in layout.landmark_names() if n.endswith(("_ankle", "_mtp", "_toe", "_heel")) and n in full]
+    feet = [n for n in layout.front_foot_landmarks if n in full]
     if root_top in full and feet:
         top = _point(full, root_top)
         low = np.mean([_point(full, n) for n in feet], axis=0)
@@ -187,25 +187,27 @@ def check_vertical(points: Mapping[str, np.ndarray], layout: Layout, up: np.ndar
             )
 
 
-def stature_estimate(lengths: Mapping[str, float]) -> float | None:
+def stature_estimate(lengths: Mapping[str, float], root: str = "trunk") -> float | None:
     """Stature (m) from median segment lengths: shank + thigh + root (hip to head top), plus ankle height.
 
-    Uses the longest of the left and right shank and thigh; None without them.
+    Uses the longest of the segments named ``*_shank`` and ``*_thigh``; None for a model
+    without them (the check is then not made).
     """
     def side(kind: str) -> float | None:
         values = [v for k, v in lengths.items() if k.endswith(f"_{kind}")]
         return max(values) if values else None
 
     shank, thigh = side("shank"), side("thigh")
-    trunk = lengths.get("trunk")
+    trunk = lengths.get(root)
     if shank is None or thigh is None or trunk is None:
         return None
     return (shank + thigh + trunk) / (1.0 - _ANKLE_FRACTION)
 
 
-def check_stature(lengths: Mapping[str, float], source: Path | None, units_note: str = "") -> float | None:
+def check_stature(lengths: Mapping[str, float], source: Path | None, units_note: str = "",
+                  root: str = "trunk") -> float | None:
     """Refuse a body shorter than 1 m or taller than 2.5 m; return the estimate (m)."""
-    stature = stature_estimate(lengths)
+    stature = stature_estimate(lengths, root)
     if stature is not None and not STATURE_RANGE_M[0] <= stature <= STATURE_RANGE_M[1]:
         raise RecordingError(
             source, "length units", None,
@@ -217,21 +219,26 @@ def check_stature(lengths: Mapping[str, float], source: Path | None, units_note:
 
 
 def check_front_foot(points: Mapping[str, np.ndarray], frame: int, cop: np.ndarray, up: np.ndarray,
-                     front_foot: str, source: Path | None, file_frame: int) -> dict[str, object]:
+                     layout: Layout, front_foot: str, source: Path | None, file_frame: int) -> dict[str, object]:
     """Refuse a contact whose centre of pressure is nearer the other foot than the front foot.
 
-    Returns the horizontal distances (m) of the centre of pressure from each foot (mean of
-    its ankle, MTP and toe landmarks).
+    The front foot is the mean of the landmarks of the model's contact segments
+    (:attr:`Layout.front_foot_landmarks`: ankle, MTP and toe for the bowler), the other foot
+    that of their mirror images (``left`` and ``right`` exchanged). Returns the horizontal
+    distances (m) of the centre of pressure from each.
     """
+    from anglesim.model.handedness import swap_sides
+
+    other = "right" if front_foot == "left" else "left"
     distances: dict[str, float] = {}
-    for side in ("left", "right"):
-        names = [f"{side}_{p}" for p in ("ankle", "mtp", "toe") if f"{side}_{p}" in points]
-        if not names:
+    for side, names in ((front_foot, layout.front_foot_landmarks),
+                        (other, tuple(swap_sides(n) for n in layout.front_foot_landmarks))):
+        present = [n for n in names if n in points]
+        if not present or set(present) == set(layout.front_foot_landmarks) and side == other:
             continue
-        foot = np.mean([_point(points, n)[frame] for n in names], axis=0)
+        foot = np.mean([_point(points, n)[frame] for n in present], axis=0)
         offset = foot - cop
         distances[side] = float(np.linalg.norm(offset - np.dot(offset, up) * up))
-    other = "right" if front_foot == "left" else "left"
     check: dict[str, object] = {"cop_to_foot_m": distances, "front_foot": front_foot}
     if front_foot in distances and other in distances and np.isfinite(distances[front_foot]) \
             and distances[other] < distances[front_foot]:

@@ -20,7 +20,7 @@ must hold the points' (within one point period): a file that disagrees is refuse
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -103,7 +103,6 @@ class RecordingOptions:
     height_m: float | None = None
     measurements: str | None = None
     model: str | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.format is not None and self.format.lower() not in FORMATS:
@@ -130,7 +129,7 @@ class RecordingOptions:
     @classmethod
     def from_dict(cls, values: dict[str, Any], where: str = "options") -> RecordingOptions:
         """Options from a dict (a study's per-trial entry); unknown keys are refused."""
-        known = {f for f in cls.__dataclass_fields__ if f != "extra"}
+        known = set(cls.__dataclass_fields__)
         names = {k.replace("-", "_"): v for k, v in values.items()}
         unknown = sorted(set(names) - known)
         if unknown:
@@ -142,7 +141,7 @@ class RecordingOptions:
         out = {}
         for name in self.__dataclass_fields__:
             value = getattr(self, name)
-            if name != "extra" and value is not None:
+            if value is not None:
                 out[name] = list(value) if isinstance(value, tuple) else value
         return out
 

@@ -478,8 +478,10 @@ def prepare_trial(
     has_ball = ball_name is not None and ball_name in points
     has_plates = bool(recording.plates)
     times = points.time_s
-    labels = load_mapping(options.mapping).events if options.mapping is not None else (
-        mapping.events if isinstance(mapping, JointCentreMapping) else {})
+    if options.mapping is not None or isinstance(mapping, (str, PathLike)):
+        labels = load_mapping(options.mapping if options.mapping is not None else mapping).events
+    else:
+        labels = mapping.events if isinstance(mapping, JointCentreMapping) else {}
     given, origin = given_events(recording, options, labels)
     measured_body = body.measurement_file if model.metadata.get("body") is not None or options.model is None else None
     hand = None
@@ -500,7 +502,7 @@ def prepare_trial(
     total = recording.total_grf() if has_plates else None
     if total is not None:
         cop = total.resample([float(times[contact])]).cop_m[0]
-        front_foot_check = check_front_foot(points.points, contact, cop, up, foot, source,
+        front_foot_check = check_front_foot(points.points, contact, cop, up, layout, foot, source,
                                             points.first_index + contact)
     else:
         front_foot_check = {"front_foot": foot, "status": "no plate"}
@@ -513,7 +515,7 @@ def prepare_trial(
     check_frozen(checked, list(checked), source, points.first_index + start)
     check_vertical(checked, layout, up, axis_text, source, recording.plates, points.first_index + start)
     lengths = check_segment_lengths(checked, layout, source, points.first_index + start)
-    stature = check_stature(lengths, source, points.units_note)
+    stature = check_stature(lengths, source, points.units_note, layout.root)
 
     if "ball_release" in given:
         release = _frame_at(recording, given["ball_release"], "ball_release", origin["ball_release"])
