@@ -83,10 +83,10 @@ def test_a_recording_without_plate_or_ball_is_inspected_simulated_and_fitted(lab
     code, text = _run(capsys, "inspect", lab / "pitch.trc", *given)
     assert code == 0, text
     assert "force       none recorded (F1 left out of the score)" in text
-    assert "score       F1, F4 cannot be computed from this recording and are left out" in text
+    assert "score       left out (this recording cannot give them): F1, F4" in text
     code, text = _run(capsys, "simulate", "--trial", lab / "pitch.trc", *given, "--no-plots", "--out", tmp_path / "s")
     assert code == 0, text
-    assert "F1, F4 cannot be computed" in text
+    assert "left out of the score (this recording cannot give them): F1, F4" in text
     code, text = _run(capsys, "fit", lab / "pitch.trc", *given, "--budget", 12, "--optimiser", "cma-es",
                       "--out", tmp_path / "f")
     assert code == 0, text

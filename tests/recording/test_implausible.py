@@ -56,8 +56,7 @@ def test_segment_lengths_not_constant_left_and_right_knees_swapped(tmp_path, cap
 
     code, text = _inspect(capsys, _c3d(tmp_path, "knees.c3d", swap))
     assert code == 2
-    assert re.search(r"knees.c3d: series '(left|right)_thigh length \((left|right)_hip to (left|right)_knee\)' "
-                     r"is not constant", text)
+    assert re.search(r"knees.c3d: series '(left|right)_(thigh|shank) length \(\w+ to \w+\)' is not constant", text)
     assert "at frames " in text and "tolerance 10 %" in text
 
 
@@ -158,5 +157,5 @@ def test_units_that_make_the_body_too_short_or_too_tall_are_refused(tmp_path):
                                              r"1-2.5 m"):
         prepare_trial(trc, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
     tall, mot = _trc_and_mot(tmp_path, units="m", scale=1.5)  # a body one and a half times too tall
-    with pytest.raises(RecordingError, match=r"series 'length units' make the body 2.89 m tall"):
+    with pytest.raises(RecordingError, match=r"series 'length units' make the body 2.9\d* m tall"):
         prepare_trial(tall, options=RecordingOptions(forces=str(mot), vertical_axis="z"))

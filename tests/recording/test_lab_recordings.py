@@ -296,3 +296,57 @@ def test_a_real_trc_and_mot_are_read_together(gait_folder):
     with pytest.raises(RecordingError, match=r"subject01_walk1_grf.mot: series 'plate 0 vertical force' is negative"):
         read_recording(gait_folder / "subject01_walk1.trc",
                        RecordingOptions(forces=str(gait_folder / "subject01_walk1_grf.mot"), vertical_axis="z"))
+
+
+TENNIS_MAPPING = """
+vertical_axis = "z"
+optional = ["ball"]
+
+[joint_centres]
+left_toe = "LTOE"
+left_mtp = { midpoint = ["LTOE", "LTOE", "LHEE"] }
+left_ankle = "LANK"
+left_knee = "LKNE"
+left_hip = { midpoint = ["LASI", "LPSI"] }
+left_shoulder = "LSHO"
+left_elbow = "LELB"
+left_wrist = { midpoint = ["LWRA", "LWRB"] }
+left_hand = "LFIN"
+right_toe = "RTOE"
+right_mtp = { midpoint = ["RTOE", "RTOE", "RHEE"] }
+right_ankle = "RANK"
+right_knee = "RKNE"
+right_hip = { midpoint = ["RASI", "RPSI"] }
+right_shoulder = "RSHO"
+right_elbow = "RELB"
+right_wrist = { midpoint = ["RWRA", "RWRB"] }
+right_hand = "RFIN"
+head_top = { midpoint = ["LFHD", "RFHD", "LBHD", "RBHD"], offset_m = [0, 0, 0.08] }
+
+[markers]
+ball = "BALL"
+"""
+
+
+def test_a_real_serve_with_markers_only_is_inspected_on_what_it_has(tennis_path, tmp_path):
+    # OptiTrack markers at 50 Hz, no plate, no ball, no events: the lab's events file and a
+    # radar ball speed; skin markers as joint centres.
+    from anglesim.recording.inspect import inspect_file
+
+    mapping = tmp_path / "tennis.toml"
+    mapping.write_text(TENNIS_MAPPING)
+    events = write_events(tmp_path / "events.csv", {"front_foot_contact": 6.8, "ball_release": 7.62})
+    options = RecordingOptions(mapping=str(mapping), events=str(events), ball_speed=50.0)
+    # An acromion marker is no shoulder centre: overhead, its distance to the elbow marker
+    # changes by 13 %, beyond the default tolerance, and the message says where.
+    summary, trial = inspect_file(tennis_path, options=options)
+    assert trial is None
+    assert "series 'left_upper_arm length (left_shoulder to left_elbow)' is not constant" in summary["problems"][0]
+    summary, trial = inspect_file(tennis_path, options=replace(options, segment_length_tolerance=0.2))
+    assert trial is not None, summary["problems"]
+    assert summary["score_components_omitted"] == ["F1"]
+    assert summary["ground"]["from"] == "the front foot's lowest contact point at contact"
+    assert summary["ball_release_speed_m_per_s"] == pytest.approx(50.0)
+    # The server moves along the lab's -y: the plane says so, against each lab axis.
+    angles = summary["plane"]["forward_angle_to_lab_axes_deg"]
+    assert angles["y"] > 150.0 and angles["z"] == pytest.approx(90.0)

@@ -66,11 +66,14 @@ def add_recording_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--height-m", type=float, default=None, help="the athlete's height, m (with --mass-kg)")
     g.add_argument("--measurements", metavar="F", default=None,
                    help="the athlete's Yeadon measurement file (default: the bundled athlete's)")
+    g.add_argument("--segment-length-tolerance", metavar="FRACTION", type=float, default=None,
+                   help="largest relative change of a rigid segment's length before the recording is refused "
+                        "(default 0.10, or 20 mm; more for skin markers used as joint centres)")
 
 
 _RECORDING_OPTIONS = ("format", "forces", "mapping", "vertical_axis", "events", "front_foot", "bowling_arm",
                       "ball_release_velocity", "ball_speed", "plane_direction", "ground_height", "mass_kg",
-                      "height_m", "measurements")
+                      "height_m", "measurements", "segment_length_tolerance")
 
 
 def recording_options(args: argparse.Namespace) -> dict[str, Any]:

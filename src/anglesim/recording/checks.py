@@ -1,7 +1,9 @@
 """Implausible recordings refused: each check names the file, the series and the frames.
 
-Run by :func:`~anglesim.recording.trial.prepare_trial` over the frames it uses (the
-phase and the splines' margins) before anything is fitted. Each failure is a
+Run by :func:`~anglesim.recording.trial.prepare_trial` before anything is fitted: the
+axes, units and sides around front-foot contact (before the release rule, which wrong
+units or swapped sides would fail first), the markers and segment lengths over the frames
+the splines are fitted to (the phase and its margins). Each failure is a
 :class:`~anglesim.recording.errors.RecordingError` (exit 2 on the command line):
 
 =========================  ==================================================================
@@ -57,6 +59,7 @@ __all__ = [
     "check_segment_lengths",
     "check_stature",
     "check_vertical",
+    "median_lengths",
     "stature_estimate",
 ]
 
@@ -90,6 +93,20 @@ def _point(points: Mapping[str, np.ndarray], name: str) -> np.ndarray:
     return np.asarray(points[name], dtype=float)
 
 
+def _lengths(points: Mapping[str, np.ndarray], layout: Layout) -> dict[str, tuple[np.ndarray, str, str]]:
+    full = add_mid_points(points)
+    out = {}
+    for segment, (proximal, distal) in layout.segments.items():
+        if proximal in full and distal in full:
+            out[segment] = (np.linalg.norm(_point(full, distal) - _point(full, proximal), axis=1), proximal, distal)
+    return out
+
+
+def median_lengths(points: Mapping[str, np.ndarray], layout: Layout) -> dict[str, float]:
+    """Each segment's median 3D landmark distance (m) over the frames given."""
+    return {segment: float(np.nanmedian(length)) for segment, (length, _, _) in _lengths(points, layout).items()}
+
+
 def check_segment_lengths(points: Mapping[str, np.ndarray], layout: Layout, source: Path | None,
                           first_frame: int = 0, tolerance: float = SEGMENT_LENGTH_TOLERANCE) -> dict[str, float]:
     """Refuse rigid segments whose 3D length is not constant; return the median lengths (m).
@@ -106,12 +123,8 @@ def check_segment_lengths(points: Mapping[str, np.ndarray], layout: Layout, sour
     tolerance : float
         Largest relative deviation from the median length.
     """
-    full = add_mid_points(points)
     lengths: dict[str, float] = {}
-    for segment, (proximal, distal) in layout.segments.items():
-        if proximal not in full or distal not in full:
-            continue
-        length = np.linalg.norm(_point(full, distal) - _point(full, proximal), axis=1)
+    for segment, (length, proximal, distal) in _lengths(points, layout).items():
         median = float(np.nanmedian(length))
         lengths[segment] = median
         if segment in layout.driven_lengths or not median > 0:

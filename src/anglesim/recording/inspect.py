@@ -291,8 +291,8 @@ def format_summary(summary: dict[str, Any]) -> str:
         out.append(f"ball from   {summary['ball_release_velocity_from']}")
         out.append(f"body        {summary['body']['note']}")
         if summary["score_components_omitted"]:
-            out.append(f"score       {', '.join(summary['score_components_omitted'])} cannot be computed from this "
-                       "recording and are left out")
+            out.append(f"score       left out (this recording cannot give them): "
+                       f"{', '.join(summary['score_components_omitted'])}")
         check = summary["mass_check"]
         out.append(f"athlete     {summary['athlete_mass_kg']:.2f} kg (Yeadon segments); file mass: {check['status']}")
         rows = []

@@ -86,6 +86,10 @@ class RecordingOptions:
         The athlete's Yeadon measurement file.
     model : path, optional
         A model description TOML (default: the bundled bowler, handed).
+    segment_length_tolerance : float, optional
+        The largest relative change of a rigid segment's landmark distance (default 0.10,
+        :data:`anglesim.recording.checks.SEGMENT_LENGTH_TOLERANCE`): skin markers used as
+        joint centres (an acromion marker for the shoulder) need more on overhead movements.
     """
 
     format: str | None = None
@@ -103,6 +107,7 @@ class RecordingOptions:
     height_m: float | None = None
     measurements: str | None = None
     model: str | None = None
+    segment_length_tolerance: float | None = None
 
     def __post_init__(self) -> None:
         if self.format is not None and self.format.lower() not in FORMATS:
@@ -125,6 +130,9 @@ class RecordingOptions:
         object.__setattr__(self, "plane_direction", direction)
         if self.vertical_axis is not None:
             axis_index(self.vertical_axis, series="vertical_axis")
+        tolerance = self.segment_length_tolerance
+        if tolerance is not None and not 0.0 < float(tolerance) < 1.0:
+            raise ValueError(f"segment_length_tolerance is a fraction of the length in (0, 1), not {tolerance}")
 
     @classmethod
     def from_dict(cls, values: dict[str, Any], where: str = "options") -> RecordingOptions:

@@ -49,6 +49,7 @@ from anglesim.recording.checks import (
     check_segment_lengths,
     check_stature,
     check_vertical,
+    median_lengths,
 )
 from anglesim.recording.errors import RecordingError
 from anglesim.recording.events import (
@@ -506,16 +507,14 @@ def prepare_trial(
                                             points.first_index + contact)
     else:
         front_foot_check = {"front_foot": foot, "status": "no plate"}
-    # Plausibility (checks module), before the release rule and anything fitted: over the
-    # frames from the earliest spline frame to the end of the recording.
-    start = max(0, contact - spline_margin_frames)
-    checked = {name: np.asarray(points[name][start:]) for name in names}
-    if has_ball:
-        checked[ball_name] = np.asarray(points[ball_name][start:])
-    check_frozen(checked, list(checked), source, points.first_index + start)
-    check_vertical(checked, layout, up, axis_text, source, recording.plates, points.first_index + start)
-    lengths = check_segment_lengths(checked, layout, source, points.first_index + start)
-    stature = check_stature(lengths, source, points.units_note, layout.root)
+    # Axes and units (checks module), before the release rule: around the contact.
+    start, stop = max(0, contact - spline_margin_frames), min(points.n_frames, contact + spline_margin_frames + 1)
+    around = {name: np.asarray(points[name][start:stop]) for name in names}
+    tolerance = ({} if options.segment_length_tolerance is None
+                 else {"tolerance": float(options.segment_length_tolerance)})
+    check_vertical(around, layout, up, axis_text, source, recording.plates, points.first_index + start)
+    check_segment_lengths(around, layout, source, points.first_index + start, **tolerance)
+    stature = check_stature(median_lengths(around, layout), source, points.units_note, layout.root)
 
     if "ball_release" in given:
         release = _frame_at(recording, given["ball_release"], "ball_release", origin["ball_release"])
@@ -545,6 +544,10 @@ def prepare_trial(
     lo, hi = _spline_window(complete, phase.contact, phase.end, spline_margin_frames)
     window = {name: np.asarray(points[name][lo:hi + 1]) for name in names}
     in_phase = slice(phase.contact - lo, phase.end - lo + 1)
+    # Markers and segments (checks module): over the frames the splines are fitted to.
+    checked = dict(window, **({ball_name: np.asarray(points[ball_name][lo:hi + 1])} if has_ball else {}))
+    check_frozen(checked, list(checked), source, points.first_index + lo)
+    lengths = check_segment_lengths(window, layout, source, points.first_index + lo, **tolerance)
 
     com_3d = model_mass_centre(model, layout, {n: v[in_phase] for n, v in window.items()})
     direction = (None if options.plane_direction is None
@@ -738,8 +741,8 @@ def recording_notes(trial: RecordedTrial) -> list[str]:
     if report.get("body", {}).get("approximate"):
         notes.append(f"{trial.name}: body {report['body']['note']}")
     if report.get("score_components_omitted"):
-        notes.append(f"{trial.name}: {', '.join(report['score_components_omitted'])} cannot be computed from this "
-                     "recording and are left out of its score")
+        notes.append(f"{trial.name}: left out of the score (this recording cannot give them): "
+                     f"{', '.join(report['score_components_omitted'])}")
     if report.get("ground", {}).get("warning"):
         notes.append(f"{trial.name}: {report['ground']['warning']}")
     return notes
