@@ -87,8 +87,8 @@ def test_a_left_arm_mirror_of_a_bundled_trial_gives_the_same_scores(tmp_path):
         shared = paper_parameters(variant)
         scores = []
         for m, t in ((model, trial), (mirror_model, mirror_trial)):
-            result = Simulator.for_trial(m, variant, t).run(shared)
-            scores.append(score_trial(result, t, {w.name: w.group for w in m.wobbling_masses}))
+            sim = Simulator.for_trial(m, variant, t)
+            scores.append(score_trial(sim.run(shared), t, sim.compiled.penalty_limits))
         a, b = scores
         assert a.F < 1000.0  # a completed simulation
         for component in ("F1", "F2", "F3", "F4", "F", "score"):

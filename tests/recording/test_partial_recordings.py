@@ -66,11 +66,11 @@ def test_simulate_and_score_without_plate_or_ball(lab_files):
     given = prepare_trial(trc, options=RecordingOptions(vertical_axis="z", events=str(events),
                                                         ball_release_velocity=tuple(full.ball_release_velocity_m_per_s)))
     model = model_for()
-    groups = {w.name: w.group for w in model.wobbling_masses}
     for trial, omitted in ((plain, ("F1", "F4")), (given, ("F1",))):
-        result = Simulator.for_trial(model, "TM", trial).run(paper_parameters("TM"))
+        sim = Simulator.for_trial(model, "TM", trial)
+        result = sim.run(paper_parameters("TM"))
         assert result.success
-        score = score_trial(result, trial, groups)
+        score = score_trial(result, trial, sim.compiled.penalty_limits)
         assert score.omitted == omitted
         used = [getattr(score, c) for c in ("F1", "F2", "F3", "F4") if c not in omitted]
         assert all(math.isnan(getattr(score, c)) for c in omitted)
