@@ -82,10 +82,8 @@ def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | 
     its table, and choose the exit code: 130 when a search was stopped (it resumes from its
     checkpoint), 1 with the reasons when the fit is not a success (printed with ``--quiet``
     too)."""
-    import json
-
-    from anglesim.files import OutputError, atomic_write_text
-    from anglesim.recording.trial import recording_notes, recording_report
+    from anglesim.files import OutputError
+    from anglesim.recording.trial import recording_notes, write_recording_reports
 
     try:
         paths = fit.write(args.out)
@@ -96,10 +94,9 @@ def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | 
             raise OutputError(exc.path, f"{exc.reason}; the search is saved in {', '.join(map(str, saved))}: make "
                                         "room and run again with --resume") from None
         raise
-    reports = [r for r in (recording_report(t) for t in trials) if r]
-    if reports:
-        paths["recordings"] = Path(args.out) / "recordings.json"
-        atomic_write_text(paths["recordings"], json.dumps(reports, indent=2, default=float) + "\n")
+    recordings = write_recording_reports(trials, args.out)
+    if recordings is not None:
+        paths["recordings"] = recordings
     if not args.quiet:
         for trial in trials:
             for note in recording_notes(trial):

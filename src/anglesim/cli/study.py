@@ -20,6 +20,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the study of ``args``, write its report; return the exit code."""
     from dataclasses import replace
 
+    from anglesim.recording.trial import recording_notes, write_recording_reports
     from anglesim.study.config import load_config
     from anglesim.study.report import write_report
     from anglesim.study.run import StudyInterrupted, run_study
@@ -46,7 +47,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"anglesim study: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED
     paths = write_report(outcome, args.out)
+    write_recording_reports(list(outcome.trials.values()), args.out)
     if not args.quiet:
+        for trial in outcome.trials.values():
+            for note in recording_notes(trial):
+                print(note)
         print(Path(paths["table1_md"]).read_text())
         print(f"report: {paths['report']} (and results.json, tables, figures in {args.out})")
     failed = [f"{v} {fit.stage}: {'; '.join(fit.problems)}" for v, o in outcome.variants.items()

@@ -30,7 +30,7 @@ Times are seconds from the first frame of the file; SI units; angles in radians.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from importlib import resources
 from os import PathLike
@@ -91,6 +91,7 @@ __all__ = [
     "load_recorded_trial",
     "recording_notes",
     "recording_report",
+    "write_recording_reports",
     "prepare_trial",
     "reference_trials",
 ]
@@ -746,6 +747,23 @@ def recording_notes(trial: RecordedTrial) -> list[str]:
     if report.get("ground", {}).get("warning"):
         notes.append(f"{trial.name}: {report['ground']['warning']}")
     return notes
+
+
+def write_recording_reports(trials: Sequence[RecordedTrial], folder: str | PathLike[str]) -> Path | None:
+    """``recordings.json`` in ``folder``: :func:`recording_report` of each recorded trial.
+
+    Returns the file written, or None when no trial came from a recording.
+    """
+    import json
+
+    from anglesim.files import atomic_write_text
+
+    reports = [r for r in (recording_report(t) for t in trials) if r]
+    if not reports:
+        return None
+    path = Path(folder) / "recordings.json"
+    atomic_write_text(path, json.dumps(reports, indent=2, default=float) + "\n")
+    return path
 
 
 def load_recorded_trial(spec: str | PathLike[str], **options: Any) -> RecordedTrial:
