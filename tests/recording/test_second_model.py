@@ -133,6 +133,12 @@ def test_a_second_model_reads_its_recording_from_its_toml_and_mapping(engine_rec
     trunk = np.angle(np.exp(1j * (trial.trunk_orientation_rad - result.trunk_orientation_rad[frames])))
     assert math.degrees(np.max(np.abs(trunk))) < 0.05
     np.testing.assert_allclose(trial.grf_N, result.grf_N[frames], atol=1e-6)
+    # Its stick figure is drawn from the pitcher's own segments.
+    from anglesim.recording.inspect import plot_trial
+
+    png = plot_trial(trial, trc.with_name("pitch.png"))
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert trial.metadata["landmark_layout"]["segments"]["left_foot"] == ["left_ankle", "left_toe"]
     # The ball's release velocity over the ten frames after release: the engine's ball.
     assert np.linalg.norm(trial.ball_release_velocity_m_per_s) == pytest.approx(
         np.linalg.norm(result.ball_release_velocity_m_per_s), rel=0.05)

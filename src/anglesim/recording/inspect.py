@@ -27,7 +27,7 @@ from anglesim.recording.body import Body, body_for
 from anglesim.recording.c3d import read_c3d
 from anglesim.recording.errors import RecordingError
 from anglesim.recording.mapping import load_mapping
-from anglesim.recording.plane import segment_ends
+from anglesim.recording.plane import add_mid_points, bowler_layout, segment_ends
 from anglesim.recording.read import RecordingOptions, read_recording, recording_format
 from anglesim.recording.series import Recording
 from anglesim.recording.trial import (
@@ -103,10 +103,11 @@ def _events(recording: Recording, mapped: bool, options: RecordingOptions, body:
     else:
         frame = int(np.searchsorted(recording.points.time_s, events["front_foot_contact"] - 1e-9))
     arm = options.bowling_arm or "right"
+    wrist = bowler_layout(arm).release_landmark
     if events["ball_release"] is None and mapped and body is not None and "ball" in recording.points:
         try:
             hand = hand_length(body.measurement_file, arm)
-            release = ball_release_frame(recording, hand, frame, f"{arm}_wrist")
+            release = ball_release_frame(recording, hand, frame, wrist)
             events["ball_release"] = float(recording.points.time_s[release])
         except RecordingError as error:
             problems.append(str(error))
@@ -310,9 +311,13 @@ def format_summary(summary: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def _bones(bowling_arm: str) -> list[tuple[str, str]]:
-    bones = [ends for name, ends in segment_ends(bowling_arm).items() if name != "trunk"]
-    return bones + [("left_hip", "right_hip"), ("left_shoulder", "right_shoulder"), ("hip_mid", "head_top")]
+def _bones(trial: RecordedTrial) -> list[tuple[str, str]]:
+    """The lines of the stick figure: the model's segments and massless segments, by their landmarks."""
+    layout = trial.metadata.get("landmark_layout")
+    if layout is None:  # a trial prepared before layouts were recorded: the bowler's
+        segments = segment_ends(str(trial.metadata.get("bowling_arm", "right")))
+        return list(segments.values()) + [("right_hip", "left_hip"), ("right_shoulder", "left_shoulder")]
+    return [tuple(ends) for ends in layout["segments"].values()] + [tuple(e) for e in layout["massless"].values()]
 
 
 def plot_trial(trial: RecordedTrial, path: str | PathLike[str], instants: int = 6) -> Path:
@@ -332,14 +337,13 @@ def plot_trial(trial: RecordedTrial, path: str | PathLike[str], instants: int = 
     import matplotlib.pyplot as plt
 
     path = Path(path)
-    points = dict(trial.projected_points)
-    points["hip_mid"] = 0.5 * (points["left_hip"] + points["right_hip"])
+    points = add_mid_points(trial.projected_points)
     frames = np.unique(np.linspace(0, trial.times_s.size - 1, instants).round().astype(int))
     colours = plt.cm.viridis(np.linspace(0, 0.9, frames.size))
     fig, (ax, fx) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [1.2, 1]})
     for k, colour in zip(frames, colours):
         label = f"{1000 * (trial.times_s[k] - trial.t_start):.0f} ms"
-        for a, b in _bones(str(trial.metadata.get("bowling_arm", "right"))):
+        for a, b in _bones(trial):
             if a in points and b in points:
                 ax.plot([points[a][k, 0], points[b][k, 0]], [points[a][k, 1], points[b][k, 1]], color=colour, lw=1.5,
                         label=label)

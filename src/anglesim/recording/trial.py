@@ -690,6 +690,8 @@ def prepare_trial(
         "front_foot": foot,
         "height_m": recording.height_m,
         "model": model.name,
+        "landmark_layout": {"segments": {k: list(v) for k, v in layout.segments.items()},
+                            "massless": {k: list(v) for k, v in layout.massless.items()}},
         "score_components_omitted": omitted,
         "options": options.as_dict(),
     }
