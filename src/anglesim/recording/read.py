@@ -20,7 +20,7 @@ must hold the points' (within one point period): a file that disagrees is refuse
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -86,6 +86,10 @@ class RecordingOptions:
         The athlete's Yeadon measurement file.
     model : path, optional
         A model description TOML (default: the bundled bowler, handed).
+    segment_length_tolerance : float, optional
+        The largest relative change of a rigid segment's landmark distance (default 0.10,
+        :data:`anglesim.recording.checks.SEGMENT_LENGTH_TOLERANCE`): skin markers used as
+        joint centres (an acromion marker for the shoulder) need more on overhead movements.
     """
 
     format: str | None = None
@@ -103,7 +107,7 @@ class RecordingOptions:
     height_m: float | None = None
     measurements: str | None = None
     model: str | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
+    segment_length_tolerance: float | None = None
 
     def __post_init__(self) -> None:
         if self.format is not None and self.format.lower() not in FORMATS:
@@ -126,11 +130,14 @@ class RecordingOptions:
         object.__setattr__(self, "plane_direction", direction)
         if self.vertical_axis is not None:
             axis_index(self.vertical_axis, series="vertical_axis")
+        tolerance = self.segment_length_tolerance
+        if tolerance is not None and not 0.0 < float(tolerance) < 1.0:
+            raise ValueError(f"segment_length_tolerance is a fraction of the length in (0, 1), not {tolerance}")
 
     @classmethod
     def from_dict(cls, values: dict[str, Any], where: str = "options") -> RecordingOptions:
         """Options from a dict (a study's per-trial entry); unknown keys are refused."""
-        known = {f for f in cls.__dataclass_fields__ if f != "extra"}
+        known = set(cls.__dataclass_fields__)
         names = {k.replace("-", "_"): v for k, v in values.items()}
         unknown = sorted(set(names) - known)
         if unknown:
@@ -142,7 +149,7 @@ class RecordingOptions:
         out = {}
         for name in self.__dataclass_fields__:
             value = getattr(self, name)
-            if name != "extra" and value is not None:
+            if value is not None:
                 out[name] = list(value) if isinstance(value, tuple) else value
         return out
 

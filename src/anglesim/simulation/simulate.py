@@ -25,6 +25,10 @@ from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
 
 DEFAULT_MAX_STEP_S = 1.0e-4
+#: A run that starts with more vertical force than the recording's first sample by more
+#: than this (body weights) says so: a natural length or a start that puts a contact
+#: point deeper into the ground than the recorded force explains (issue 9).
+START_FORCE_TOLERANCE_BW = 0.5
 # RK4 is stable for a real eigenvalue down to h*lambda = -2.79; keep a margin.
 _STABLE_H_LAMBDA = 1.5
 
@@ -59,12 +63,15 @@ class SimulationResult:
     ball_position_m: np.ndarray
     ball_velocity_m_per_s: np.ndarray
     ball_force_N: np.ndarray  # on the ball, from the hand
+    ball_seat_position_m: np.ndarray  # (n, 2) the implement's seat on the hand
+    ball_seat_velocity_m_per_s: np.ndarray  # (n, 2)
     ball_release_time_s: float
     ball_release_velocity_m_per_s: np.ndarray  # (2,)
     athlete_mass_kg: float
     ball_mass_kg: float
     state: np.ndarray = field(repr=False)
     state_rate: np.ndarray = field(repr=False)
+    notes: list[str] = field(default_factory=list)  # what the run says about itself (also in message)
 
     def com_velocity_at(self, t: float) -> np.ndarray:
         """The athlete's mass-centre velocity at time ``t`` (s), m/s: cubic Hermite
@@ -92,6 +99,17 @@ def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
     if model.implement is None:
         cols += [np.zeros_like(sh.A)] * 4
     return np.ascontiguousarray(np.stack(cols, axis=1))
+
+
+def _global_point(y: np.ndarray, point, at) -> tuple[np.ndarray, np.ndarray]:
+    """Global position and velocity (n, 2) of a shape point (relative to G, root frame)
+    along the states ``y`` (layout ``at``)."""
+    rho, drho, _ = point
+    th, w = y[:, at.root_orientation], y[:, at.root_angular_velocity]
+    cos, sin = np.cos(th), np.sin(th)
+    p = np.stack([cos * rho[:, 0] - sin * rho[:, 1], sin * rho[:, 0] + cos * rho[:, 1]], -1)
+    dp = np.stack([cos * drho[:, 0] - sin * drho[:, 1], sin * drho[:, 0] + cos * drho[:, 1]], -1)
+    return y[:, at.root_position] + p, y[:, at.root_velocity] + dp + w[:, None] * perp(p)
 
 
 def _release(values: TrialValues) -> float:
@@ -123,11 +141,15 @@ class Simulator:
         The per-trial values a run takes where it gives none: the trial's recorded ones
         (:meth:`for_trial` passes them). Without them the velocities are those of
         ``initial`` and a run of a model with a ball must say when it is released.
+    recorded_start_force_N : float, optional
+        The recorded vertical ground reaction force at the first sample, N (:meth:`for_trial`
+        passes it): a run whose first-sample force exceeds it by more than
+        ``START_FORCE_TOLERANCE_BW`` says which points start compressed and by how much.
     """
 
     def __init__(self, model: ModelDescription, variant: str, drive: Drive, t_start: float, t_end: float,
                  initial: InitialConditions, output_interval_s: float, max_step_s: float = DEFAULT_MAX_STEP_S,
-                 defaults: TrialValues | None = None):
+                 defaults: TrialValues | None = None, recorded_start_force_N: float | None = None):
         check_variant(variant)
         if not t_end > t_start:
             raise ValueError(f"the phase must end after it starts ({t_start} to {t_end} s)")
@@ -139,6 +161,7 @@ class Simulator:
         self.drive = drive
         self.initial = initial
         self.defaults = defaults if defaults is not None else TrialValues.starting_from(initial, math.nan)
+        self.recorded_start_force_N = None if recorded_start_force_N is None else float(recorded_start_force_N)
         self.t_start = float(t_start)
         self.n_out = int(round((t_end - t_start) / output_interval_s)) + 1
         self.output_interval_s = float(output_interval_s)
@@ -165,7 +188,7 @@ class Simulator:
         values (release time included) as the defaults of a run."""
         return cls(model, variant, trial.drive, trial.t_start, trial.t_end, trial.initial,
                    trial.frame_interval_s if output_interval_s is None else output_interval_s,
-                   max_step_s=max_step_s, defaults=trial.values)
+                   max_step_s=max_step_s, defaults=trial.values, recorded_start_force_N=float(trial.grf_N[0, 1]))
 
     # -- tabulation -------------------------------------------------------------------
 
@@ -290,10 +313,11 @@ class Simulator:
         touch_x = np.empty(nc)
         touch_time = np.empty(nc)
         starts = np.zeros(nc, dtype=np.int64)
-        status, written = engine.integrate(table, h, k * (self.n_out - 1), k, y0, contact, wob, self.wobbling_mass,
-                                           self.rigid_mass, self.ball_mass, self.s7, self.d8,
-                                           release - self.t_start, self.model.gravity_m_per_s2, out_y, out_dy, out_f,
-                                           out_touched, touch_x, touch_time, starts)
+        laws = self.compiled
+        status, written = engine.integrate(table, h, k * (self.n_out - 1), k, y0, contact, wob, laws.wobbling_laws,
+                                           self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
+                                           laws.implement_law, release - self.t_start, self.model.gravity_m_per_s2,
+                                           out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts)
         return self._result(out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts, status, written, k, release,
                             contact[:, L0])
 
@@ -337,9 +361,9 @@ class Simulator:
             "contact_starts": np.zeros((n_sets, nc), dtype=np.int64),
             "status": np.zeros(n_sets, dtype=np.int64),
         }
-        engine.integrate_many(table, h, k * (self.n_out - 1), k, y0s, contact, wob, self.wobbling_mass,
-                              self.rigid_mass, self.ball_mass, self.s7, self.d8, release,
-                              self.model.gravity_m_per_s2, out["state"], out["state_rate"], out["forces"],
+        engine.integrate_many(table, h, k * (self.n_out - 1), k, y0s, contact, wob, self.compiled.wobbling_laws,
+                              self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
+                              self.compiled.implement_law, release, self.model.gravity_m_per_s2, out["state"], out["state_rate"], out["forces"],
                               out["in_contact"], out["touch_x"], out["touch_time"], out["contact_starts"],
                               out["status"])
         out["substeps"] = k
@@ -381,6 +405,10 @@ class Simulator:
             p = sh.points[f"attachment:{wm.name}"][0]
             attach = G + np.stack([cos * p[:, 0] - sin * p[:, 1], sin * p[:, 0] + cos * p[:, 1]], -1)
             wob_disp[wm.name] = z - attach
+        if model.implement is not None:
+            seat, seat_v = _global_point(y, sh.points["implement"], at)
+        else:
+            seat = seat_v = np.full((t.size, 2), np.nan)
         contact_grf = {c.name: forces[:, at.contact_force(i)] for i, c in enumerate(model.contact_points)}
         displacement = {}
         for i, c in enumerate(model.contact_points):
@@ -403,6 +431,9 @@ class Simulator:
             message = "completed; the ball was held throughout (release after the phase)"
         else:
             message = "completed"
+        notes = self._start_notes(grf, displacement, touched, total * model.gravity_m_per_s2)
+        if notes:
+            message = "; ".join([message] + notes)
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
@@ -413,7 +444,21 @@ class Simulator:
             touch_down_time_s={c.name: float(self.t_start + touch_time[i]) for i, c in enumerate(model.contact_points)},
             contact_starts={c.name: int(starts[i]) for i, c in enumerate(model.contact_points)},
             wobbling_displacement_m=wob_disp, ball_position_m=y[:, at.ball_position], ball_velocity_m_per_s=ball_v,
-            ball_force_N=forces[:, at.ball_force], ball_release_time_s=release,
+            ball_force_N=forces[:, at.ball_force], ball_seat_position_m=seat, ball_seat_velocity_m_per_s=seat_v,
+            ball_release_time_s=release,
             ball_release_velocity_m_per_s=release_v, athlete_mass_kg=total, ball_mass_kg=self.ball_mass,
-            state=y, state_rate=dy,
+            state=y, state_rate=dy, notes=notes,
         )
+
+    def _start_notes(self, grf: np.ndarray, displacement: dict, touched: np.ndarray, body_weight_N: float) -> list[str]:
+        """What the first sample says against the recorded force there (class docstring)."""
+        if self.recorded_start_force_N is None or not np.isfinite(grf[0, 1]):
+            return []
+        excess = (grf[0, 1] - self.recorded_start_force_N) / body_weight_N
+        if not excess > START_FORCE_TOLERANCE_BW:
+            return []
+        deep = [f"{c.name} {-1e3 * displacement[c.name][0, 1]:.1f} mm" for i, c in enumerate(self.model.contact_points)
+                if touched[0, i]]
+        return [f"starts compressed ({', '.join(deep)}): {grf[0, 1] / body_weight_N:.2f} BW at the first sample "
+                f"against {self.recorded_start_force_N / body_weight_N:.2f} BW recorded (a natural length above the "
+                "contact point's height at contact)"]
