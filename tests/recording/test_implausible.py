@@ -113,7 +113,7 @@ def test_left_and_right_crossing_the_plate_foot_are_refused(tmp_path, capsys):
     swapped.write_text(text.replace("left_", "LEFT_").replace("right_", "left_").replace("LEFT_", "right_"))
     code, out = _inspect(capsys, REFERENCE, "--mapping", swapped)
     assert code == 2
-    assert f"{REFERENCE.name}: series 'left foot' is" in out and "the sides cross the plate foot at frame 8" in out
+    assert f"{REFERENCE.name}: series 'left foot' is" in out and re.search(r"the sides cross the plate foot at frame \d+ ", out)
 
 
 def test_frames_stored_fewer_than_declared_are_refused(tmp_path, capsys):

@@ -173,3 +173,22 @@ def test_cli_registers_reference_build() -> None:
     assert args.separation_scale is None  # the screened build
     args = build_parser().parse_args(["reference", "build", "--out", "x", "--separation-scale", "0.5"])
     assert args.separation_scale == 0.5
+
+
+def test_technique_search_coordinates_and_objective() -> None:
+    """The search's coordinates map the defaults back to themselves, and its objective is
+    zero inside every target and grows with the square of a violation."""
+    from anglesim.reference.simulate import ContactLaw, ServoSettings
+    from anglesim.reference.technique import TrialParameters
+    from anglesim.reference.tune import TARGETS, decode, encode, violation
+
+    p, law, servo = TrialParameters(), ContactLaw(), ServoSettings()
+    p2, law2, servo2 = decode(encode(p, law, servo))
+    for a, b in ((p, p2), (law, law2), (servo, servo2)):
+        for k, v in vars(a).items():
+            assert getattr(b, k) == pytest.approx(v, rel=1e-12, abs=1e-12), k
+    inside = {k: (lo if lo is not None else hi) for k, (lo, hi, _) in TARGETS.items()}
+    assert violation(inside) == 0.0
+    lo, hi, scale = TARGETS["peak_vertical_bw"]
+    assert violation({**inside, "peak_vertical_bw": hi + scale}) == pytest.approx(1.0)
+    assert violation({**inside, "peak_vertical_bw": hi + 2 * scale}) == pytest.approx(4.0)

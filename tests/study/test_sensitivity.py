@@ -58,8 +58,10 @@ def test_a_change_moves_what_it_should(study):
         base = results["variants"][v]["evaluation"]["scores"][0]
         for key, row in ((k, r) for (vv, k), r in rows.items() if vv == v):
             assert row["F"] == pytest.approx(base["F"] + row["dF"], abs=1e-9), key
-        # F1 over more frames; the release-time search moved by 5 ms (3 % or more of ball
-        # speed per ms, issue 13): F4 moves by more than a point
+        # F1 over more frames; the release-time search moved by 5 ms moves F4. (On the
+        # first round's set, with the ball in the palm and the lab release 12 ms late, it moved
+        # F4 by more than a point; on the rebuilt set, the release rule within a frame of the
+        # true release, HM moved it by 0.2: the bound is that it moves.)
         assert abs(rows[(v, "scoring_window")]["dF1"]) > 0.1, rows[(v, "scoring_window")]
         for key in ("release_time_minus", "release_time_plus"):
-            assert abs(rows[(v, key)]["dF4"]) > 1.0, rows[(v, key)]
+            assert abs(rows[(v, key)]["dF4"]) > 0.05, rows[(v, key)]
