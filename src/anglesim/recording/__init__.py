@@ -16,6 +16,8 @@ from typing import Any
 # ``anglesim.recording.c3d``) does not import every other (yeadon, scipy.interpolate).
 _EXPORTS = {
     "athlete_model": "athlete", "regenerate_bundled_model": "athlete", "write_model": "athlete",
+    "model_for": "athlete", "body_for": "body", "Layout": "plane",
+    "RecordingOptions": "read", "read_recording": "read", "recording_report": "trial",
     "read_c3d": "c3d",
     "RecordingError": "errors",
     "ball_release": "events", "ball_release_velocity": "events", "front_foot_contact": "events",
@@ -43,6 +45,8 @@ def __dir__() -> list[str]:
 
 __all__ = [
     "ForceSeries",
+    "Layout",
+    "RecordingOptions",
     "PointSeries",
     "Recording",
     "RecordingError",
@@ -50,6 +54,7 @@ __all__ = [
     "WOBBLING_MASS_FRACTIONS",
     "athlete_model",
     "ball_release",
+    "body_for",
     "ball_release_velocity",
     "default_mapping",
     "drive_channels",
@@ -58,6 +63,7 @@ __all__ = [
     "front_foot_contact",
     "load_mapping",
     "load_recorded_trial",
+    "model_for",
     "movement_plane",
     "planar_segments",
     "prepare_trial",
@@ -65,7 +71,9 @@ __all__ = [
     "read_c3d",
     "read_joint_centre_csv",
     "read_mot",
+    "read_recording",
     "read_trc",
+    "recording_report",
     "reference_trials",
     "regenerate_bundled_model",
     "total_grf",
