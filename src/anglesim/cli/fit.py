@@ -55,10 +55,13 @@ def run_fit(args: argparse.Namespace) -> int:
     """Parameter determination on the trials of ``args``; return the exit code."""
     from anglesim.search.fit import determine
 
+    from anglesim.recording.landmarks import model_with_landmarks
+
     checkpoint = checkpoint_path(args, "fit")
     prepare_output(args)
     model = model_from_args(args, args.trials)
     trials = trials_from_args(args, args.trials, model)
+    model = model_with_landmarks(model, trials)  # the seat and contact points the recordings measure
     fit = determine(model, args.variant, trials, **_settings(args, checkpoint))
     return _report_fit(fit, args, "fit", checkpoint, trials)
 
@@ -67,11 +70,13 @@ def run_evaluate(args: argparse.Namespace) -> int:
     """Model evaluation on the trial of ``args``; return the exit code."""
     from anglesim.model.parameters import check_shared, load_parameters
     from anglesim.search.fit import evaluate
+    from anglesim.recording.landmarks import model_with_landmarks
 
     checkpoint = checkpoint_path(args, "evaluate")
     prepare_output(args)
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
+    model = model_with_landmarks(model, [trial])  # the seat and contact points the recording measures
     shared = check_shared(model, load_parameters(args.parameters), where=str(args.parameters))
     fit = evaluate(model, args.variant, trial, shared, **_settings(args, checkpoint))
     return _report_fit(fit, args, "evaluate", checkpoint, [trial])

@@ -61,6 +61,7 @@ from anglesim.recording.events import (
     read_events_csv,
 )
 from anglesim.recording.inertia import model_mass_centre
+from anglesim.recording.landmarks import contact_landmark, measured_points
 from anglesim.recording.mapping import Mapping as JointCentreMapping
 from anglesim.recording.mapping import apply_mapping, load_mapping
 from anglesim.recording.plane import (
@@ -384,6 +385,12 @@ def _horizontal_direction(direction: tuple[float, ...], up: np.ndarray) -> np.nd
     return vector
 
 
+def _fit_scaled(times: np.ndarray, values: np.ndarray, name: str, scale: float, angle: bool = False) -> QuinticSeries:
+    """A quintic smoothing spline of its own error estimate times ``scale``."""
+    fit = fit_quintic(times, values, name=name, angle=angle)
+    return fit if scale == 1.0 else fit_quintic(times, values, scale * fit.error, name=name, angle=angle)
+
+
 def prepare_trial(
     path_or_recording: str | PathLike[str] | Recording,
     measurement_file: str | PathLike[str] | None = None,
@@ -397,6 +404,7 @@ def prepare_trial(
     spline_margin_frames: int = 15,
     mass_tolerance: float = MASS_TOLERANCE,
     on_mass_mismatch: str = "warn",
+    spline_error_scale: float = 1.0,
 ) -> RecordedTrial:
     """One recorded trial as model input and score target (module docstring).
 
@@ -430,6 +438,9 @@ def prepare_trial(
         total mass (0.05 = 5 %).
     on_mass_mismatch : {"warn", "raise"}
         Beyond the tolerance: an :class:`AthleteMassWarning`, or a RecordingError.
+    spline_error_scale : float
+        Every quintic spline's error estimate multiplied by this (1: the estimates of
+        Wood & Jennings as they are; for sensitivity studies).
 
     Returns
     -------
@@ -586,14 +597,17 @@ def prepare_trial(
     at_contact = _contact_points_height(model, layout, projected, phase.contact - lo)
     window_times = np.asarray(times[lo:hi + 1])
 
-    fits = fit_many(window_times, drive_channels(projected, layout))
+    channels = drive_channels(projected, layout)
+    fits = fit_many(window_times, channels)
+    if spline_error_scale != 1.0:
+        fits = fit_many(window_times, channels, {k: spline_error_scale * f.error for k, f in fits.items()})
     drive = SplineDrive(fits)
     trunk = trunk_orientation(projected, layout)
     com = model_mass_centre(model, layout, projected)
     extra = {
-        "trunk_orientation": fit_quintic(window_times, trunk, name="trunk_orientation", angle=True),
-        "com_x": fit_quintic(window_times, com[:, 0], name="com_x"),
-        "com_y": fit_quintic(window_times, com[:, 1], name="com_y"),
+        "trunk_orientation": _fit_scaled(window_times, trunk, "trunk_orientation", spline_error_scale, angle=True),
+        "com_x": _fit_scaled(window_times, com[:, 0], "com_x", spline_error_scale),
+        "com_y": _fit_scaled(window_times, com[:, 1], "com_y", spline_error_scale),
     }
 
     phase_times = window_times[in_phase]
@@ -625,6 +639,13 @@ def prepare_trial(
         ball_velocity_plane = np.full(2, np.nan)
         ball_from = "none (no ball marker and no velocity given)"
 
+    # The instant the recorded release velocity stands for (anglesim.score compares there):
+    # a mean over the frames after release is, for a ball in free flight, its velocity at
+    # their middle; a given velocity is the release's own.
+    t_ball_velocity = t_release
+    if options.ball_release_velocity is None and has_ball:
+        t_ball_velocity = 0.5 * (t_release + float(times[phase.release + phase_after_release_frames]))
+
     def com_velocity(t: np.ndarray | float) -> np.ndarray:
         return np.stack([extra["com_x"].velocity(t), extra["com_y"].velocity(t)], axis=-1)
 
@@ -638,6 +659,12 @@ def prepare_trial(
     if has_ball:
         projected_points[ball_name] = _in_plane(
             np.asarray(points[ball_name][phase.contact:phase.end + 1]) - plane.origin, plane)
+    for landmark in (contact_landmark(c.segment, c.point) for c in model.contact_points):
+        if landmark in points and landmark not in projected_points:  # a contact point's landmark (optional)
+            projected_points[landmark] = _in_plane(
+                np.asarray(points[landmark][phase.contact:phase.end + 1]) - plane.origin, plane)
+    landmarks = measured_points(model, layout.segments, add_mid_points(projected_points),
+                                phase.release - phase.contact, ball_name if has_ball else None)
 
     report = _report(fits)
     report.update(_report(extra))
@@ -689,6 +716,7 @@ def prepare_trial(
         "bowling_arm": arm,
         "front_foot": foot,
         "height_m": recording.height_m,
+        "landmarks_m": landmarks,
         "model": model.name,
         "landmark_layout": {"segments": {k: list(v) for k, v in layout.segments.items()},
                             "massless": {k: list(v) for k, v in layout.massless.items()}},
@@ -713,7 +741,7 @@ def prepare_trial(
         com_velocity_at_release_m_per_s=com_velocity(t_release),
         athlete_mass_kg=athlete_mass,
         projected_points=projected_points,
-        events={"front_foot_contact": t_start, "ball_release": t_release},
+        events={"front_foot_contact": t_start, "ball_release": t_release, "ball_release_velocity": t_ball_velocity},
         spline_report=report,
         metadata=metadata,
     )

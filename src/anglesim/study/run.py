@@ -16,6 +16,7 @@ from anglesim.files import prepare_output
 from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.athlete import select_model
+from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.search.fit import FitResult, determine, evaluate
 from anglesim.simulation.output import write_result
 from anglesim.search.settings import Checkpointing, Parallelism, SearchSettings
@@ -46,6 +47,7 @@ class StudyOutcome:
     trials: dict[str, RecordedTrial]
     variants: dict[str, VariantOutcome]
     elapsed_s: float
+    sensitivity: list[dict] | None = None  # anglesim.study.sensitivity rows, when asked for
 
 
 def study_model(config: StudyConfig) -> ModelDescription:
@@ -91,6 +93,7 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
     trials = {t.name: t for t in load_trials(specs, model=model, options=config.recording_options)}
+    model = model_with_landmarks(model, list(trials.values()))
     refuse_partial_scores(trials.values(), config.allow_partial_score)
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
