@@ -1,6 +1,9 @@
 """From a recorded delivery to model input: :func:`prepare_trial` builds a RecordedTrial.
 
-The steps (SPEC §3), each done by a colleague module and put together here:
+The steps (SPEC §3), each done by a colleague module and put together here, each a named
+function of this module in :func:`prepare_trial`'s order (read and inertia,
+``_mapped_landmarks``, ``_contact_event``, ``_plausibility``, ``_release_event``, ``_phase``,
+``_plane``, ``_ground``, ``_splines``, ``_ball_release_velocity``, ``_ground_report``):
 
 1. read the C3D file with a mapping to the anglesim joint-centre names (``c3d``, ``mapping``);
 2. the athlete's planar segments from a Yeadon measurement file (``inertia``), with the
@@ -73,7 +76,7 @@ from anglesim.recording.plane import (
     trunk_orientation,
 )
 from anglesim.recording.read import RecordingOptions, read_recording
-from anglesim.recording.series import Recording
+from anglesim.recording.series import ForceSeries, PointSeries, Recording
 from anglesim.recording.splines import QuinticSeries, SplineDrive, fit_many, fit_quintic
 
 __all__ = [
@@ -454,6 +457,7 @@ def prepare_trial(
     options = replace(options, **changes)
     if on_mass_mismatch not in ("warn", "raise"):
         raise ValueError(f"on_mass_mismatch must be 'warn' or 'raise', not {on_mass_mismatch!r}")
+    # read, and the athlete's body and model (inertia)
     body = body_for(options.measurements, options.mass_kg, options.height_m)
     if model is None:
         model = model_for(options.measurements, model=options.model, bowling_arm=options.bowling_arm,
@@ -463,161 +467,50 @@ def prepare_trial(
     layout = Layout.from_model(model)
     recording = _read(path_or_recording, mapping, options)
     source = recording.source
-    athlete_mass = model.athlete_mass_kg
-    mass_check = _check_mass(recording, athlete_mass, body.measurement_file, mass_tolerance, on_mass_mismatch)
-
+    mass_check = _check_mass(recording, model.athlete_mass_kg, body.measurement_file, mass_tolerance,
+                             on_mass_mismatch)
+    # map: the model's landmarks in the recording
     points = recording.points
-    names = layout.landmark_names()
-    ball_name = layout.implement
-    missing = [name for name in names if name not in points]
-    if missing:
-        held = sorted(points.names)
-        shown = ", ".join(held[:8]) + (f" and {len(held) - 8} more" if len(held) > 8 else "")
-        raise RecordingError(source, missing[0], None, f"is absent (the recording holds {shown})",
-                             context="read the file with a mapping to the landmark names of the model")
-    has_ball = ball_name is not None and ball_name in points
-    has_plates = bool(recording.plates)
+    names, ball_name, has_ball = _mapped_landmarks(points, layout, source)
     times = points.time_s
+    total = recording.total_grf() if recording.plates else None
+    up = np.zeros(3)
+    up[recording.vertical_axis] = 1.0
+    # events, with the plausibility checks before the release rule
     labels = load_mapping(options.mapping).events if options.mapping is not None else (
         mapping.events if isinstance(mapping, JointCentreMapping) else {})
     given, origin = given_events(recording, options, labels)
+    contact, onset = _contact_event(recording, given, origin)
+    checks = _plausibility(recording, layout, names, ball_name if has_ball else None, contact, spline_margin_frames,
+                           up, foot, total)
     measured_body = body.measurement_file if model.metadata.get("body") is not None or options.model is None else None
-    hand = None
-
-    if "front_foot_contact" in given:
-        contact = _frame_at(recording, given["front_foot_contact"], "front_foot_contact", origin["front_foot_contact"])
-        onset = given["front_foot_contact"]
-    elif has_plates:
-        contact, onset = contact_frame(recording)
-        origin["front_foot_contact"] = f"the {CONTACT_THRESHOLD_N:g} N rule on the plates"
-    else:
-        raise RecordingError(source, "front_foot_contact", None,
-                             "is not given and cannot be found: the recording has no force plate",
-                             context="give the event (an events file, or the C3D EVENT group named by the mapping)")
-    up = np.zeros(3)
-    up[recording.vertical_axis] = 1.0
-    axis_text = "xyz"[recording.vertical_axis]
-    total = recording.total_grf() if has_plates else None
-    if total is not None:
-        cop = total.resample([float(times[contact])]).cop_m[0]
-        front_foot_check = check_front_foot(points.points, contact, cop, up, foot, source,
-                                            points.first_index + contact)
-    else:
-        front_foot_check = {"front_foot": foot, "status": "no plate"}
-    # Plausibility (checks module), before the release rule and anything fitted: over the
-    # frames from the earliest spline frame to the end of the recording.
-    start = max(0, contact - spline_margin_frames)
-    checked = {name: np.asarray(points[name][start:]) for name in names}
-    if has_ball:
-        checked[ball_name] = np.asarray(points[ball_name][start:])
-    check_frozen(checked, list(checked), source, points.first_index + start)
-    check_vertical(checked, layout, up, axis_text, source, recording.plates, points.first_index + start)
-    lengths = check_segment_lengths(checked, layout, source, points.first_index + start)
-    stature = check_stature(lengths, source, points.units_note)
-
-    if "ball_release" in given:
-        release = _frame_at(recording, given["ball_release"], "ball_release", origin["ball_release"])
-        if release <= contact:
-            raise RecordingError(source, "ball_release", points.first_index + release,
-                                 f"is not after front-foot contact (frame {points.first_index + contact})",
-                                 rate_hz=points.rate_hz)
-    elif has_ball and layout.release_landmark is not None:
-        hand = _hand_length(measured_body, model, arm)
-        release = ball_release_frame(recording, hand, contact, layout.release_landmark, ball_name)
-        origin["ball_release"] = f"the hand-length rule ({hand:.3f} m from {layout.release_landmark})"
-    else:
-        raise RecordingError(source, "ball_release", None,
-                             f"is not given and cannot be found: the recording has no {ball_name or 'ball'} marker",
-                             context="give the event (an events file, or the C3D EVENT group named by the mapping)")
-    end = release + phase_after_release_frames
-    if end >= points.n_frames:
-        raise RecordingError(
-            source, ball_name if has_ball else "frames", points.first_index + release,
-            f"has {points.n_frames - 1 - release} frames after the release, fewer than the "
-            f"{phase_after_release_frames} needed", rate_hz=points.rate_hz)
-    phase = _Phase(contact, release, end, onset)
-    needed = names + ([ball_name] if has_ball else [])
-    recording.check_phase(float(times[phase.contact]), float(times[phase.end]), needed)
-
+    release, hand = _release_event(recording, given, origin, contact, layout, ball_name if has_ball else None,
+                                   lambda: _hand_length(measured_body, model, arm))
+    phase = _phase(recording, contact, release, onset, phase_after_release_frames,
+                   names + ([ball_name] if has_ball else []), ball_name if has_ball else "frames")
+    # plane, ground and projection
     complete = _complete(points.points, names)
     lo, hi = _spline_window(complete, phase.contact, phase.end, spline_margin_frames)
     window = {name: np.asarray(points[name][lo:hi + 1]) for name in names}
     in_phase = slice(phase.contact - lo, phase.end - lo + 1)
-
-    com_3d = model_mass_centre(model, layout, {n: v[in_phase] for n, v in window.items()})
-    direction = (None if options.plane_direction is None
-                 else _horizontal_direction(options.plane_direction, up))
-    try:
-        plane = movement_plane({n: v[in_phase] for n, v in window.items()}, vertical_axis=up,
-                               direction=direction, path=com_3d)
-    except ValueError as error:  # the mass centre hardly moves: no direction of movement
-        raise RecordingError(source, "whole-body mass centre", (phase.contact, phase.end), str(error),
-                             rate_hz=points.rate_hz) from None
-    mid_hip_plane = movement_plane({n: v[in_phase] for n, v in window.items()}, vertical_axis=up,
-                                   min_displacement_m=0.0) if "left_hip" in window and "right_hip" in window else None
-
-    # The ground: given, the plates' surface, or the lowest model contact point at contact.
-    at_contact = _contact_points_height(model, layout, project(window, plane), phase.contact - lo)
-    lowest = min(at_contact.values()) if at_contact else None
-    if options.ground_height is not None:
-        ground, ground_from = float(options.ground_height), "given"
-    elif total is not None:
-        phase_force = total.window(float(times[phase.contact]), float(times[phase.end]))
-        surface = phase_force.cop_m[:, recording.vertical_axis]
-        loaded = np.isfinite(surface) & (phase_force.vertical_N > CONTACT_THRESHOLD_N)
-        if not loaded.any():
-            raise RecordingError(total.source, f"{total.name} centre of pressure", None,
-                                 "is never defined in the phase, so the plate's surface is unknown",
-                                 context="give the ground height")
-        ground, ground_from = float(np.median(surface[loaded])), "the plates' surface (centre of pressure)"
-    elif lowest is not None:
-        ground = lowest + plane.ground_height_m
-        ground_from = "the front foot's lowest contact point at contact"
-    else:
-        ground, ground_from = 0.0, "the lab's zero (the model has no contact point)"
+    plane, mid_hip_plane = _plane(recording, model, layout, window, in_phase, phase, options, up)
+    ground, ground_from = _ground(recording, model, layout, window, plane, phase, lo, options, total)
     plane = plane.at_ground(ground)
     projected = project(window, plane)
     at_contact = _contact_points_height(model, layout, projected, phase.contact - lo)
+    # angles and splines
     window_times = np.asarray(times[lo:hi + 1])
-
-    fits = fit_many(window_times, drive_channels(projected, layout))
-    drive = SplineDrive(fits)
-    trunk = trunk_orientation(projected, layout)
-    com = model_mass_centre(model, layout, projected)
-    extra = {
-        "trunk_orientation": fit_quintic(window_times, trunk, name="trunk_orientation", angle=True),
-        "com_x": fit_quintic(window_times, com[:, 0], name="com_x"),
-        "com_y": fit_quintic(window_times, com[:, 1], name="com_y"),
-    }
-
+    fits, trunk, com, extra = _splines(window_times, projected, model, layout)
+    # the recorded targets
     phase_times = window_times[in_phase]
     t_start, t_release, t_end = float(times[phase.contact]), float(times[phase.release]), float(times[phase.end])
     if total is not None:
         grf = _in_plane(total.resample(phase_times).force_N, plane)
     else:
         grf = np.full((phase_times.size, 2), np.nan)
-
-    # The ball's release velocity: given, from the ball marker, or a given speed along the hand.
-    if options.ball_release_velocity is not None:
-        ball_velocity_plane = np.asarray(options.ball_release_velocity, dtype=float)
-        ball_from = "given"
-    elif has_ball:
-        lab = ball_release_velocity(points[ball_name], times, t_release, phase_after_release_frames,
-                                    source=source, series=ball_name)
-        ball_velocity_plane = _in_plane(lab, plane)
-        ball_from = f"the {ball_name} marker over {phase_after_release_frames} frames"
-    elif options.ball_speed is not None and model.implement is not None:
-        # The ball leaves along the hand's path: the direction of the hand end's velocity
-        # at the release frame (central difference), the size given.
-        hand_end = layout.segments[model.implement.segment][1]
-        k = phase.release
-        lab = (np.asarray(points[hand_end][k + 1]) - np.asarray(points[hand_end][k - 1])) / (times[k + 1] - times[k - 1])
-        along = _in_plane(lab, plane)
-        ball_velocity_plane = float(options.ball_speed) * along / np.linalg.norm(along)
-        ball_from = f"the given speed along {hand_end}'s velocity at the release frame"
-    else:
-        ball_velocity_plane = np.full(2, np.nan)
-        ball_from = "none (no ball marker and no velocity given)"
+    ball_velocity_plane, ball_from = _ball_release_velocity(recording, model, layout, plane, phase, options,
+                                                            ball_name if has_ball else None,
+                                                            phase_after_release_frames)
 
     def com_velocity(t: np.ndarray | float) -> np.ndarray:
         return np.stack([extra["com_x"].velocity(t), extra["com_y"].velocity(t)], axis=-1)
@@ -635,23 +528,6 @@ def prepare_trial(
 
     report = _report(fits)
     report.update(_report(extra))
-    name = source.stem if source is not None else "recording"
-    lowest_now = min(at_contact.values()) if at_contact else None
-    ground_report: dict[str, Any] = {
-        "height_m": ground, "from": ground_from, "contact_points_height_at_contact_m": at_contact,
-        "first_sample_penetration_m": None if lowest_now is None else max(0.0, -lowest_now)}
-    force_at_start = float(grf[0, 1]) if np.isfinite(grf[0, 1]) else 0.0
-    weight = athlete_mass * model.gravity_m_per_s2
-    if lowest_now is not None and -lowest_now > GROUND_PENETRATION_TOLERANCE_M and force_at_start < weight:
-        lowest_point = min(at_contact, key=at_contact.get)
-        text = (f"the model's {lowest_point} contact point is {-1000 * lowest_now:.0f} mm below the ground "
-                f"({ground_from}, {ground:.3f} m on {axis_text}) at the first sample, where the recorded vertical "
-                f"force is {force_at_start:.0f} N ({force_at_start / weight:.2f} BW): the simulation starts "
-                f"compressed beyond what the force explains")
-        ground_report["warning"] = text
-        where = source.name if source is not None else "<no file>"
-        warnings.warn(f"{where}: series 'ground' at frame {points.first_index + phase.contact}: {text}; "
-                      "give the ground height", GroundWarning, stacklevel=2)
     omitted = [c for c, ok in (("F1", total is not None), ("F4", bool(np.all(np.isfinite(ball_velocity_plane)))))
                if not ok]
     metadata = {
@@ -670,15 +546,13 @@ def prepare_trial(
         "plane": plane.report(),
         "mid_hip_plane_angle_deg": None if mid_hip_plane is None else float(np.degrees(np.arccos(np.clip(
             abs(float(mid_hip_plane.forward @ plane.forward)), -1.0, 1.0)))),
-        "ground": ground_report,
-        "vertical_axis": axis_text,
+        "ground": _ground_report(recording, model, phase, ground, ground_from, at_contact, grf),
+        "vertical_axis": "xyz"[recording.vertical_axis],
         "vertical_axis_source": recording.vertical_axis_source,
         "body": body.report(),
         "measurement_file": str(body.measurement_file),
         "mass_check": mass_check,
-        "front_foot_check": front_foot_check,
-        "segment_lengths_m": lengths,
-        "stature_estimate_m": stature,
+        **checks,
         "file_events": {k: list(v) for k, v in recording.events.items()},
         "bowling_arm": arm,
         "front_foot": foot,
@@ -688,9 +562,9 @@ def prepare_trial(
         "options": options.as_dict(),
     }
     return RecordedTrial(
-        name=name,
+        name=source.stem if source is not None else "recording",
         source=str(source) if source is not None else "",
-        drive=drive,
+        drive=SplineDrive(fits),
         t_start=t_start,
         t_end=t_end,
         frame_interval_s=1.0 / points.rate_hz,
@@ -703,12 +577,212 @@ def prepare_trial(
         ball_release_time_s=t_release,
         ball_release_velocity_m_per_s=ball_velocity_plane,
         com_velocity_at_release_m_per_s=com_velocity(t_release),
-        athlete_mass_kg=athlete_mass,
+        athlete_mass_kg=model.athlete_mass_kg,
         projected_points=projected_points,
         events={"front_foot_contact": t_start, "ball_release": t_release},
         spline_report=report,
         metadata=metadata,
     )
+
+
+# --- the steps of prepare_trial, in its order -------------------------------------------
+
+
+def _mapped_landmarks(points: PointSeries, layout: Layout, source: Path | None) -> tuple[list[str], str | None, bool]:
+    """Map: the model's landmarks (every one needed) and the ball's, if recorded."""
+    names = layout.landmark_names()
+    ball_name = layout.implement
+    missing = [name for name in names if name not in points]
+    if missing:
+        held = sorted(points.names)
+        shown = ", ".join(held[:8]) + (f" and {len(held) - 8} more" if len(held) > 8 else "")
+        raise RecordingError(source, missing[0], None, f"is absent (the recording holds {shown})",
+                             context="read the file with a mapping to the landmark names of the model")
+    return names, ball_name, ball_name is not None and ball_name in points
+
+
+def _contact_event(recording: Recording, given: Mapping[str, float], origin: dict[str, str]) -> tuple[int, float]:
+    """Events: the front-foot contact frame and the force onset, given or by the 25 N rule."""
+    if "front_foot_contact" in given:
+        contact = _frame_at(recording, given["front_foot_contact"], "front_foot_contact", origin["front_foot_contact"])
+        return contact, given["front_foot_contact"]
+    if recording.plates:
+        origin["front_foot_contact"] = f"the {CONTACT_THRESHOLD_N:g} N rule on the plates"
+        return contact_frame(recording)
+    raise RecordingError(recording.source, "front_foot_contact", None,
+                         "is not given and cannot be found: the recording has no force plate",
+                         context="give the event (an events file, or the C3D EVENT group named by the mapping)")
+
+
+def _plausibility(recording: Recording, layout: Layout, names: list[str], ball_name: str | None, contact: int,
+                  margin: int, up: np.ndarray, foot: str, total: ForceSeries | None) -> dict[str, Any]:
+    """The checks of :mod:`anglesim.recording.checks`, before the release rule and anything
+    fitted: over the frames from the earliest spline frame to the end of the recording."""
+    points, source = recording.points, recording.source
+    if total is not None:
+        cop = total.resample([float(points.time_s[contact])]).cop_m[0]
+        front_foot_check = check_front_foot(points.points, contact, cop, up, foot, source,
+                                            points.first_index + contact)
+    else:
+        front_foot_check = {"front_foot": foot, "status": "no plate"}
+    start = max(0, contact - margin)
+    checked = {name: np.asarray(points[name][start:]) for name in names}
+    if ball_name is not None:
+        checked[ball_name] = np.asarray(points[ball_name][start:])
+    check_frozen(checked, list(checked), source, points.first_index + start)
+    check_vertical(checked, layout, up, "xyz"[recording.vertical_axis], source, recording.plates,
+                   points.first_index + start)
+    lengths = check_segment_lengths(checked, layout, source, points.first_index + start)
+    return {"front_foot_check": front_foot_check, "segment_lengths_m": lengths,
+            "stature_estimate_m": check_stature(lengths, source, points.units_note)}
+
+
+def _release_event(recording: Recording, given: Mapping[str, float], origin: dict[str, str], contact: int,
+                   layout: Layout, ball_name: str | None, hand_length_m) -> tuple[int, float | None]:  # noqa: ANN001
+    """Events: the ball release frame, given or by the hand-length rule (``hand_length_m()``
+    gives the length), and the hand length used (None when given)."""
+    points, source = recording.points, recording.source
+    if "ball_release" in given:
+        release = _frame_at(recording, given["ball_release"], "ball_release", origin["ball_release"])
+        if release <= contact:
+            raise RecordingError(source, "ball_release", points.first_index + release,
+                                 f"is not after front-foot contact (frame {points.first_index + contact})",
+                                 rate_hz=points.rate_hz)
+        return release, None
+    if ball_name is not None and layout.release_landmark is not None:
+        hand = hand_length_m()
+        release = ball_release_frame(recording, hand, contact, layout.release_landmark, ball_name)
+        origin["ball_release"] = f"the hand-length rule ({hand:.3f} m from {layout.release_landmark})"
+        return release, hand
+    raise RecordingError(source, "ball_release", None,
+                         f"is not given and cannot be found: the recording has no {layout.implement or 'ball'} marker",
+                         context="give the event (an events file, or the C3D EVENT group named by the mapping)")
+
+
+def _phase(recording: Recording, contact: int, release: int, onset: float, after_release: int,
+           needed: list[str], release_series: str) -> _Phase:
+    """The simulated phase: contact to release + ``after_release`` frames (too few after
+    release is an error on ``release_series``), every needed landmark complete inside it."""
+    points = recording.points
+    end = release + after_release
+    if end >= points.n_frames:
+        raise RecordingError(
+            recording.source, release_series, points.first_index + release,
+            f"has {points.n_frames - 1 - release} frames after the release, fewer than the "
+            f"{after_release} needed", rate_hz=points.rate_hz)
+    recording.check_phase(float(points.time_s[contact]), float(points.time_s[end]), needed)
+    return _Phase(contact, release, end, onset)
+
+
+def _plane(recording: Recording, model: ModelDescription, layout: Layout, window: Mapping[str, np.ndarray],
+           in_phase: slice, phase: _Phase, options: RecordingOptions,
+           up: np.ndarray) -> tuple[MovementPlane, MovementPlane | None]:
+    """Plane: the vertical plane of the mass centre's path over the phase (or of a given
+    direction), and the mid-hip's, for comparison."""
+    in_window = {n: v[in_phase] for n, v in window.items()}
+    com_3d = model_mass_centre(model, layout, in_window)
+    direction = None if options.plane_direction is None else _horizontal_direction(options.plane_direction, up)
+    try:
+        plane = movement_plane(in_window, vertical_axis=up, direction=direction, path=com_3d)
+    except ValueError as error:  # the mass centre hardly moves: no direction of movement
+        raise RecordingError(recording.source, "whole-body mass centre", (phase.contact, phase.end), str(error),
+                             rate_hz=recording.points.rate_hz) from None
+    mid_hip = (movement_plane(in_window, vertical_axis=up, min_displacement_m=0.0)
+               if "left_hip" in window and "right_hip" in window else None)
+    return plane, mid_hip
+
+
+def _ground(recording: Recording, model: ModelDescription, layout: Layout, window: Mapping[str, np.ndarray],
+            plane: MovementPlane, phase: _Phase, lo: int, options: RecordingOptions,
+            total: ForceSeries | None) -> tuple[float, str]:
+    """The ground's height on the lab's vertical axis, m, and where it came from: given, the
+    plates' surface, or the lowest model contact point at contact."""
+    at_contact = _contact_points_height(model, layout, project(window, plane), phase.contact - lo)
+    lowest = min(at_contact.values()) if at_contact else None
+    if options.ground_height is not None:
+        return float(options.ground_height), "given"
+    if total is not None:
+        times = recording.points.time_s
+        phase_force = total.window(float(times[phase.contact]), float(times[phase.end]))
+        surface = phase_force.cop_m[:, recording.vertical_axis]
+        loaded = np.isfinite(surface) & (phase_force.vertical_N > CONTACT_THRESHOLD_N)
+        if not loaded.any():
+            raise RecordingError(total.source, f"{total.name} centre of pressure", None,
+                                 "is never defined in the phase, so the plate's surface is unknown",
+                                 context="give the ground height")
+        return float(np.median(surface[loaded])), "the plates' surface (centre of pressure)"
+    if lowest is not None:
+        return lowest + plane.ground_height_m, "the front foot's lowest contact point at contact"
+    return 0.0, "the lab's zero (the model has no contact point)"
+
+
+def _splines(window_times: np.ndarray, projected: Mapping[str, np.ndarray], model: ModelDescription,
+             layout: Layout) -> tuple[dict[str, QuinticSeries], np.ndarray, np.ndarray, dict[str, QuinticSeries]]:
+    """Angles and splines: the drive channels, the trunk orientation and the model's mass
+    centre from the projected landmarks, each fitted by a quintic smoothing spline.
+
+    Returns the drive's fits, the trunk orientation (rad) and mass centre (m) per frame,
+    and the fits of those (``trunk_orientation``, ``com_x``, ``com_y``).
+    """
+    fits = fit_many(window_times, drive_channels(projected, layout))
+    trunk = trunk_orientation(projected, layout)
+    com = model_mass_centre(model, layout, projected)
+    extra = {
+        "trunk_orientation": fit_quintic(window_times, trunk, name="trunk_orientation", angle=True),
+        "com_x": fit_quintic(window_times, com[:, 0], name="com_x"),
+        "com_y": fit_quintic(window_times, com[:, 1], name="com_y"),
+    }
+    return fits, trunk, com, extra
+
+
+def _ball_release_velocity(recording: Recording, model: ModelDescription, layout: Layout, plane: MovementPlane,
+                           phase: _Phase, options: RecordingOptions, ball_name: str | None,
+                           frames: int) -> tuple[np.ndarray, str]:
+    """The ball's release velocity in the plane, m/s, and where it came from: given, from
+    the ball marker over ``frames`` frames, or a given speed along the hand's path."""
+    points, times = recording.points, recording.points.time_s
+    t_release = float(times[phase.release])
+    if options.ball_release_velocity is not None:
+        return np.asarray(options.ball_release_velocity, dtype=float), "given"
+    if ball_name is not None:
+        lab = ball_release_velocity(points[ball_name], times, t_release, frames, source=recording.source,
+                                    series=ball_name)
+        return _in_plane(lab, plane), f"the {ball_name} marker over {frames} frames"
+    if options.ball_speed is not None and model.implement is not None:
+        # The ball leaves along the hand's path: the direction of the hand end's velocity
+        # at the release frame (central difference), the size given.
+        hand_end = layout.segments[model.implement.segment][1]
+        k = phase.release
+        lab = (np.asarray(points[hand_end][k + 1]) - np.asarray(points[hand_end][k - 1])) / (times[k + 1] - times[k - 1])
+        along = _in_plane(lab, plane)
+        return (float(options.ball_speed) * along / np.linalg.norm(along),
+                f"the given speed along {hand_end}'s velocity at the release frame")
+    return np.full(2, np.nan), "none (no ball marker and no velocity given)"
+
+
+def _ground_report(recording: Recording, model: ModelDescription, phase: _Phase, ground: float, ground_from: str,
+                   at_contact: Mapping[str, float], grf: np.ndarray) -> dict[str, Any]:
+    """The ground as found, and a :class:`GroundWarning` when the model starts compressed
+    beyond what the recorded force explains."""
+    lowest_now = min(at_contact.values()) if at_contact else None
+    report: dict[str, Any] = {
+        "height_m": ground, "from": ground_from, "contact_points_height_at_contact_m": dict(at_contact),
+        "first_sample_penetration_m": None if lowest_now is None else max(0.0, -lowest_now)}
+    force_at_start = float(grf[0, 1]) if np.isfinite(grf[0, 1]) else 0.0
+    weight = model.athlete_mass_kg * model.gravity_m_per_s2
+    if lowest_now is not None and -lowest_now > GROUND_PENETRATION_TOLERANCE_M and force_at_start < weight:
+        lowest_point = min(at_contact, key=at_contact.get)
+        axis_text = "xyz"[recording.vertical_axis]
+        text = (f"the model's {lowest_point} contact point is {-1000 * lowest_now:.0f} mm below the ground "
+                f"({ground_from}, {ground:.3f} m on {axis_text}) at the first sample, where the recorded vertical "
+                f"force is {force_at_start:.0f} N ({force_at_start / weight:.2f} BW): the simulation starts "
+                f"compressed beyond what the force explains")
+        report["warning"] = text
+        source = recording.source
+        where = source.name if source is not None else "<no file>"
+        warnings.warn(f"{where}: series 'ground' at frame {recording.points.first_index + phase.contact}: {text}; "
+                      "give the ground height", GroundWarning, stacklevel=3)
+    return report
 
 
 def recording_report(trial: RecordedTrial) -> dict[str, Any]:
