@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -43,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
             summary["problems"].append(f"no plot: the trial could not be prepared, so {args.plot} was not drawn")
         else:
             summary["plot"] = str(plot_trial(trial, args.plot))
+    if trial is None:  # on stderr, with --quiet too
+        problems = "; ".join(str(p) for p in summary.get("problems", [])) or "the trial could not be prepared"
+        print(f"anglesim inspect: {problems}", file=sys.stderr)
     if args.quiet:
         pass
     elif args.json:
@@ -66,6 +70,6 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="OUT.png", default=None,
                    help="draw the projected stick figure over the phase beside the force")
     add_recording_options(p)
-    add_quiet_option(p, "print nothing (the exit code says whether the trial could be prepared)")
+    add_quiet_option(p, "print nothing but the problems of a trial that cannot be prepared")
     p.set_defaults(func=run)
     return p

@@ -2,8 +2,9 @@
 
 The steps (SPEC §3), each done by a colleague module and put together here, each a named
 function of this module in :func:`prepare_trial`'s order (read and inertia,
-``_mapped_landmarks``, ``_contact_event``, ``_plausibility``, ``_release_event``, ``_phase``,
-``_plane``, ``_ground``, ``_splines``, ``_ball_release_velocity``, ``_ground_report``):
+``_mapped_landmarks``, ``_contact_event``, ``_check_axes_and_units``, ``_release_event``,
+``_phase``, ``_check_markers``, ``_plane``, ``_ground``, ``_splines``,
+``_ball_release_velocity``, ``_ground_report``):
 
 1. read the C3D file with a mapping to the anglesim joint-centre names (``c3d``, ``mapping``);
 2. the athlete's planar segments from a Yeadon measurement file (``inertia``), with the
@@ -52,6 +53,7 @@ from anglesim.recording.checks import (
     check_segment_lengths,
     check_stature,
     check_vertical,
+    median_lengths,
 )
 from anglesim.recording.errors import RecordingError
 from anglesim.recording.events import (
@@ -477,12 +479,16 @@ def prepare_trial(
     up = np.zeros(3)
     up[recording.vertical_axis] = 1.0
     # events, with the plausibility checks before the release rule
-    labels = load_mapping(options.mapping).events if options.mapping is not None else (
-        mapping.events if isinstance(mapping, JointCentreMapping) else {})
+    if options.mapping is not None or isinstance(mapping, (str, PathLike)):
+        labels = load_mapping(options.mapping if options.mapping is not None else mapping).events
+    else:
+        labels = mapping.events if isinstance(mapping, JointCentreMapping) else {}
     given, origin = given_events(recording, options, labels)
     contact, onset = _contact_event(recording, given, origin)
-    checks = _plausibility(recording, layout, names, ball_name if has_ball else None, contact, spline_margin_frames,
-                           up, foot, total)
+    tolerance = ({} if options.segment_length_tolerance is None
+                 else {"tolerance": float(options.segment_length_tolerance)})
+    front_foot_check, stature = _check_axes_and_units(recording, layout, names, contact, spline_margin_frames, up,
+                                                      foot, total, tolerance)
     measured_body = body.measurement_file if model.metadata.get("body") is not None or options.model is None else None
     release, hand = _release_event(recording, given, origin, contact, layout, ball_name if has_ball else None,
                                    lambda: _hand_length(measured_body, model, arm))
@@ -493,6 +499,7 @@ def prepare_trial(
     lo, hi = _spline_window(complete, phase.contact, phase.end, spline_margin_frames)
     window = {name: np.asarray(points[name][lo:hi + 1]) for name in names}
     in_phase = slice(phase.contact - lo, phase.end - lo + 1)
+    lengths = _check_markers(recording, layout, window, ball_name if has_ball else None, lo, hi, tolerance)
     plane, mid_hip_plane = _plane(recording, model, layout, window, in_phase, phase, options, up)
     ground, ground_from = _ground(recording, model, layout, window, plane, phase, lo, options, total)
     plane = plane.at_ground(ground)
@@ -552,7 +559,9 @@ def prepare_trial(
         "body": body.report(),
         "measurement_file": str(body.measurement_file),
         "mass_check": mass_check,
-        **checks,
+        "front_foot_check": front_foot_check,
+        "segment_lengths_m": lengths,
+        "stature_estimate_m": stature,
         "file_events": {k: list(v) for k, v in recording.events.items()},
         "bowling_arm": arm,
         "front_foot": foot,
@@ -614,27 +623,35 @@ def _contact_event(recording: Recording, given: Mapping[str, float], origin: dic
                          context="give the event (an events file, or the C3D EVENT group named by the mapping)")
 
 
-def _plausibility(recording: Recording, layout: Layout, names: list[str], ball_name: str | None, contact: int,
-                  margin: int, up: np.ndarray, foot: str, total: ForceSeries | None) -> dict[str, Any]:
-    """The checks of :mod:`anglesim.recording.checks`, before the release rule and anything
-    fitted: over the frames from the earliest spline frame to the end of the recording."""
+def _check_axes_and_units(recording: Recording, layout: Layout, names: list[str], contact: int, margin: int,
+                          up: np.ndarray, foot: str, total: ForceSeries | None,
+                          tolerance: Mapping[str, float]) -> tuple[dict[str, Any], float | None]:
+    """Checks of axes and units (:mod:`anglesim.recording.checks`), before the release rule:
+    the front foot on the plate, the vertical axis, segment lengths and stature around the
+    contact. Returns the front-foot check and the stature estimate, m."""
     points, source = recording.points, recording.source
     if total is not None:
         cop = total.resample([float(points.time_s[contact])]).cop_m[0]
-        front_foot_check = check_front_foot(points.points, contact, cop, up, foot, source,
+        front_foot_check = check_front_foot(points.points, contact, cop, up, layout, foot, source,
                                             points.first_index + contact)
     else:
         front_foot_check = {"front_foot": foot, "status": "no plate"}
-    start = max(0, contact - margin)
-    checked = {name: np.asarray(points[name][start:]) for name in names}
-    if ball_name is not None:
-        checked[ball_name] = np.asarray(points[ball_name][start:])
-    check_frozen(checked, list(checked), source, points.first_index + start)
-    check_vertical(checked, layout, up, "xyz"[recording.vertical_axis], source, recording.plates,
+    start, stop = max(0, contact - margin), min(points.n_frames, contact + margin + 1)
+    around = {name: np.asarray(points[name][start:stop]) for name in names}
+    check_vertical(around, layout, up, "xyz"[recording.vertical_axis], source, recording.plates,
                    points.first_index + start)
-    lengths = check_segment_lengths(checked, layout, source, points.first_index + start)
-    return {"front_foot_check": front_foot_check, "segment_lengths_m": lengths,
-            "stature_estimate_m": check_stature(lengths, source, points.units_note)}
+    check_segment_lengths(around, layout, source, points.first_index + start, **tolerance)
+    return front_foot_check, check_stature(median_lengths(around, layout), source, points.units_note, layout.root)
+
+
+def _check_markers(recording: Recording, layout: Layout, window: Mapping[str, np.ndarray], ball_name: str | None,
+                   lo: int, hi: int, tolerance: Mapping[str, float]) -> dict[str, float]:
+    """Checks of markers and segments over the frames the splines are fitted to: no frozen
+    marker, segment lengths steady. Returns the segment lengths, m."""
+    points, source = recording.points, recording.source
+    checked = dict(window, **({ball_name: np.asarray(points[ball_name][lo:hi + 1])} if ball_name else {}))
+    check_frozen(checked, list(checked), source, points.first_index + lo)
+    return check_segment_lengths(window, layout, source, points.first_index + lo, **tolerance)
 
 
 def _release_event(recording: Recording, given: Mapping[str, float], origin: dict[str, str], contact: int,
@@ -810,8 +827,8 @@ def recording_notes(trial: RecordedTrial) -> list[str]:
     if report.get("body", {}).get("approximate"):
         notes.append(f"{trial.name}: body {report['body']['note']}")
     if report.get("score_components_omitted"):
-        notes.append(f"{trial.name}: {', '.join(report['score_components_omitted'])} cannot be computed from this "
-                     "recording and are left out of its score")
+        notes.append(f"{trial.name}: left out of the score (this recording cannot give them): "
+                     f"{', '.join(report['score_components_omitted'])}")
     if report.get("ground", {}).get("warning"):
         notes.append(f"{trial.name}: {report['ground']['warning']}")
     return notes
