@@ -55,10 +55,13 @@ def run_fit(args: argparse.Namespace) -> int:
     """Parameter determination on the trials of ``args``; return the exit code."""
     from anglesim.search.fit import determine
 
+    from anglesim.recording.landmarks import model_with_landmarks
+
     checkpoint = checkpoint_path(args, "fit")
     prepare_output(args)
     model = model_from_args(args, args.trials)
     trials = trials_from_args(args, args.trials, model)
+    model = model_with_landmarks(model, trials)  # the seat and contact points the recordings measure
     fit = determine(model, args.variant, trials, **_settings(args, checkpoint))
     return _report_fit(fit, args, "fit", checkpoint, trials)
 
@@ -67,11 +70,13 @@ def run_evaluate(args: argparse.Namespace) -> int:
     """Model evaluation on the trial of ``args``; return the exit code."""
     from anglesim.model.parameters import check_shared, load_parameters
     from anglesim.search.fit import evaluate
+    from anglesim.recording.landmarks import model_with_landmarks
 
     checkpoint = checkpoint_path(args, "evaluate")
     prepare_output(args)
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
+    model = model_with_landmarks(model, [trial])  # the seat and contact points the recording measures
     shared = check_shared(model, load_parameters(args.parameters), where=str(args.parameters))
     fit = evaluate(model, args.variant, trial, shared, **_settings(args, checkpoint))
     return _report_fit(fit, args, "evaluate", checkpoint, [trial])
@@ -82,10 +87,8 @@ def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | 
     its table, and choose the exit code: 130 when a search was stopped (it resumes from its
     checkpoint), 1 with the reasons when the fit is not a success (printed with ``--quiet``
     too)."""
-    import json
-
-    from anglesim.files import OutputError, atomic_write_text
-    from anglesim.recording.trial import recording_notes, recording_report
+    from anglesim.files import OutputError
+    from anglesim.recording.trial import recording_notes, write_recording_reports
 
     try:
         paths = fit.write(args.out)
@@ -96,10 +99,9 @@ def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | 
             raise OutputError(exc.path, f"{exc.reason}; the search is saved in {', '.join(map(str, saved))}: make "
                                         "room and run again with --resume") from None
         raise
-    reports = [r for r in (recording_report(t) for t in trials) if r]
-    if reports:
-        paths["recordings"] = Path(args.out) / "recordings.json"
-        atomic_write_text(paths["recordings"], json.dumps(reports, indent=2, default=float) + "\n")
+    recordings = write_recording_reports(trials, args.out)
+    if recordings is not None:
+        paths["recordings"] = recordings
     if not args.quiet:
         for trial in trials:
             for note in recording_notes(trial):

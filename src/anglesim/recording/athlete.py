@@ -43,6 +43,8 @@ import tomli_w
 import yeadon
 
 from anglesim.model.description import ModelDescription, ModelError, description_to_dict, load_model, model_from_dict
+from anglesim.model.trial import RecordedTrial
+from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.inertia import (
     WOBBLING_MASS_FRACTIONS,
     WOBBLING_MASS_SOURCES,
@@ -65,6 +67,13 @@ __all__ = [
 #: The heel contact point lies behind the ankle joint centre by this fraction of the
 #: ankle-MTP (rearfoot) length (module docstring: a declared choice).
 HEEL_BEHIND_FRACTION = 1.0 / 3.0
+
+#: The implement's seat on the bowling hand (a named point of the hand segment).
+BALL_SEAT = "ball_seat"
+
+#: Foot landmarks that default to their segment's distal joint centre (the MTP over the
+#: rearfoot's, the toe over the forefoot's) until a recording places them.
+_DISTAL_LANDMARKS = ("mtp_landmark", "toe_landmark")
 
 # Yeadon's heel-depth measurement of each leg (J: left, K: right).
 _HEEL_DEPTH_KEY = {"left": "Lj6d", "right": "Lk6d"}
@@ -110,6 +119,12 @@ def _segment_entry(template: Any, planar: PlanarSegment, heel_depth_m: float | N
             continue
         if name == "heel" and heel_depth_m is not None:
             points["heel"] = list(heel_point(planar.length_m, heel_depth_m))
+        elif name == BALL_SEAT:
+            # the paper's seat, at the hand's distal end; a recording's ball marker may move it
+            points[BALL_SEAT] = [planar.length_m, 0.0]
+        elif name in _DISTAL_LANDMARKS:
+            # without a recorded landmark: the segment's distal joint centre (toe, MTP)
+            points[name] = [planar.length_m, 0.0]
         else:
             raise ModelError(
                 f"{where}: segment {template.name!r}: point {name!r} has no counterpart in the Yeadon "
@@ -285,13 +300,16 @@ def write_model(description: ModelDescription, path: str | PathLike[str], header
         for key, label in (("wobbling_mass_fractions_source", "Wobbling-mass fractions"), ("heel_rule", "Heel point")):
             if key in meta:
                 lines.append(f"{label}: {meta[key]}.")
+        for line in meta.get("measured_points", []):
+            lines.append(f"Measured on recordings: {line}.")
         header = "\n".join(lines)
     comment = "".join(f"# {line}".rstrip() + "\n" for line in header.splitlines())
     path.write_text(comment + "\n" + _toml(raw), encoding="utf-8")
     return path
 
 
-def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | PathLike[str] | None = None) -> Path:
+def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | PathLike[str] | None = None,
+                             trials: Sequence[RecordedTrial] = ()) -> Path:
     """Write the bundled ``fast_bowler`` structure with the bundled athlete's parameters.
 
     Parameters
@@ -301,10 +319,17 @@ def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | 
         bundled description (its hand-written comments are replaced by the header).
     measurement_file : path, optional
         Default: the bundled ``bowler_measurements.txt``.
+    trials : RecordedTrial sequence, optional
+        The athlete's recordings, prepared: their ball marker and foot landmarks place
+        the ball seat and the contact points (:mod:`anglesim.recording.landmarks`). The
+        bundled description is written with the bundled reference recordings
+        (``anglesim athlete OUT.toml --recordings reference``).
     """
     measurements = Path(measurement_file) if measurement_file is not None else bundled_measurements_path()
     template = load_model()
     model = athlete_model(measurements, template, bowling_arm=str(template.metadata.get("bowling_arm", "right")))
+    if trials:
+        model = model_with_landmarks(model, trials)
     return write_model(model, path)
 
 

@@ -34,7 +34,7 @@ Times are seconds from the first frame of the file; SI units; angles in radians.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from importlib import resources
 from os import PathLike
@@ -65,6 +65,7 @@ from anglesim.recording.events import (
     read_events_csv,
 )
 from anglesim.recording.inertia import model_mass_centre
+from anglesim.recording.landmarks import contact_landmark, measured_points
 from anglesim.recording.mapping import Mapping as JointCentreMapping
 from anglesim.recording.mapping import apply_mapping, load_mapping
 from anglesim.recording.plane import (
@@ -95,6 +96,7 @@ __all__ = [
     "load_recorded_trial",
     "recording_notes",
     "recording_report",
+    "write_recording_reports",
     "prepare_trial",
     "reference_trials",
 ]
@@ -387,6 +389,12 @@ def _horizontal_direction(direction: tuple[float, ...], up: np.ndarray) -> np.nd
     return vector
 
 
+def _fit_scaled(times: np.ndarray, values: np.ndarray, name: str, scale: float, angle: bool = False) -> QuinticSeries:
+    """A quintic smoothing spline of its own error estimate times ``scale``."""
+    fit = fit_quintic(times, values, name=name, angle=angle)
+    return fit if scale == 1.0 else fit_quintic(times, values, scale * fit.error, name=name, angle=angle)
+
+
 def prepare_trial(
     path_or_recording: str | PathLike[str] | Recording,
     measurement_file: str | PathLike[str] | None = None,
@@ -400,6 +408,7 @@ def prepare_trial(
     spline_margin_frames: int = 15,
     mass_tolerance: float = MASS_TOLERANCE,
     on_mass_mismatch: str = "warn",
+    spline_error_scale: float = 1.0,
 ) -> RecordedTrial:
     """One recorded trial as model input and score target (module docstring).
 
@@ -433,6 +442,9 @@ def prepare_trial(
         total mass (0.05 = 5 %).
     on_mass_mismatch : {"warn", "raise"}
         Beyond the tolerance: an :class:`AthleteMassWarning`, or a RecordingError.
+    spline_error_scale : float
+        Every quintic spline's error estimate multiplied by this (1: the estimates of
+        Wood & Jennings as they are; for sensitivity studies).
 
     Returns
     -------
@@ -507,7 +519,7 @@ def prepare_trial(
     at_contact = _contact_points_height(model, layout, projected, phase.contact - lo)
     # angles and splines
     window_times = np.asarray(times[lo:hi + 1])
-    fits, trunk, com, extra = _splines(window_times, projected, model, layout)
+    fits, trunk, com, extra = _splines(window_times, projected, model, layout, spline_error_scale)
     # the recorded targets
     phase_times = window_times[in_phase]
     t_start, t_release, t_end = float(times[phase.contact]), float(times[phase.release]), float(times[phase.end])
@@ -518,6 +530,13 @@ def prepare_trial(
     ball_velocity_plane, ball_from = _ball_release_velocity(recording, model, layout, plane, phase, options,
                                                             ball_name if has_ball else None,
                                                             phase_after_release_frames)
+
+    # The instant the recorded release velocity stands for (anglesim.score compares there):
+    # a mean over the frames after release is, for a ball in free flight, its velocity at
+    # their middle; a given velocity is the release's own.
+    t_ball_velocity = t_release
+    if options.ball_release_velocity is None and has_ball:
+        t_ball_velocity = 0.5 * (t_release + float(times[phase.release + phase_after_release_frames]))
 
     def com_velocity(t: np.ndarray | float) -> np.ndarray:
         return np.stack([extra["com_x"].velocity(t), extra["com_y"].velocity(t)], axis=-1)
@@ -532,6 +551,12 @@ def prepare_trial(
     if has_ball:
         projected_points[ball_name] = _in_plane(
             np.asarray(points[ball_name][phase.contact:phase.end + 1]) - plane.origin, plane)
+    for landmark in (contact_landmark(c.segment, c.point) for c in model.contact_points):
+        if landmark in points and landmark not in projected_points:  # a contact point's landmark (optional)
+            projected_points[landmark] = _in_plane(
+                np.asarray(points[landmark][phase.contact:phase.end + 1]) - plane.origin, plane)
+    landmarks = measured_points(model, layout.segments, add_mid_points(projected_points),
+                                phase.release - phase.contact, ball_name if has_ball else None)
 
     report = _report(fits)
     report.update(_report(extra))
@@ -566,7 +591,10 @@ def prepare_trial(
         "bowling_arm": arm,
         "front_foot": foot,
         "height_m": recording.height_m,
+        "landmarks_m": landmarks,
         "model": model.name,
+        "landmark_layout": {"segments": {k: list(v) for k, v in layout.segments.items()},
+                            "massless": {k: list(v) for k, v in layout.massless.items()}},
         "score_components_omitted": omitted,
         "options": options.as_dict(),
     }
@@ -588,7 +616,7 @@ def prepare_trial(
         com_velocity_at_release_m_per_s=com_velocity(t_release),
         athlete_mass_kg=model.athlete_mass_kg,
         projected_points=projected_points,
-        events={"front_foot_contact": t_start, "ball_release": t_release},
+        events={"front_foot_contact": t_start, "ball_release": t_release, "ball_release_velocity": t_ball_velocity},
         spline_report=report,
         metadata=metadata,
     )
@@ -734,20 +762,25 @@ def _ground(recording: Recording, model: ModelDescription, layout: Layout, windo
 
 
 def _splines(window_times: np.ndarray, projected: Mapping[str, np.ndarray], model: ModelDescription,
-             layout: Layout) -> tuple[dict[str, QuinticSeries], np.ndarray, np.ndarray, dict[str, QuinticSeries]]:
+             layout: Layout, error_scale: float = 1.0
+             ) -> tuple[dict[str, QuinticSeries], np.ndarray, np.ndarray, dict[str, QuinticSeries]]:
     """Angles and splines: the drive channels, the trunk orientation and the model's mass
-    centre from the projected landmarks, each fitted by a quintic smoothing spline.
+    centre from the projected landmarks, each fitted by a quintic smoothing spline (of its
+    own error estimate times ``error_scale``).
 
     Returns the drive's fits, the trunk orientation (rad) and mass centre (m) per frame,
     and the fits of those (``trunk_orientation``, ``com_x``, ``com_y``).
     """
-    fits = fit_many(window_times, drive_channels(projected, layout))
+    channels = drive_channels(projected, layout)
+    fits = fit_many(window_times, channels)
+    if error_scale != 1.0:
+        fits = fit_many(window_times, channels, {k: error_scale * f.error for k, f in fits.items()})
     trunk = trunk_orientation(projected, layout)
     com = model_mass_centre(model, layout, projected)
     extra = {
-        "trunk_orientation": fit_quintic(window_times, trunk, name="trunk_orientation", angle=True),
-        "com_x": fit_quintic(window_times, com[:, 0], name="com_x"),
-        "com_y": fit_quintic(window_times, com[:, 1], name="com_y"),
+        "trunk_orientation": _fit_scaled(window_times, trunk, "trunk_orientation", error_scale, angle=True),
+        "com_x": _fit_scaled(window_times, com[:, 0], "com_x", error_scale),
+        "com_y": _fit_scaled(window_times, com[:, 1], "com_y", error_scale),
     }
     return fits, trunk, com, extra
 
@@ -832,6 +865,23 @@ def recording_notes(trial: RecordedTrial) -> list[str]:
     if report.get("ground", {}).get("warning"):
         notes.append(f"{trial.name}: {report['ground']['warning']}")
     return notes
+
+
+def write_recording_reports(trials: Sequence[RecordedTrial], folder: str | PathLike[str]) -> Path | None:
+    """``recordings.json`` in ``folder``: :func:`recording_report` of each recorded trial.
+
+    Returns the file written, or None when no trial came from a recording.
+    """
+    import json
+
+    from anglesim.files import atomic_write_text
+
+    reports = [r for r in (recording_report(t) for t in trials) if r]
+    if not reports:
+        return None
+    path = Path(folder) / "recordings.json"
+    atomic_write_text(path, json.dumps(reports, indent=2, default=float) + "\n")
+    return path
 
 
 def load_recorded_trial(spec: str | PathLike[str], **options: Any) -> RecordedTrial:
