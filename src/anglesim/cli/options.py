@@ -31,26 +31,26 @@ def positive_int(text: str) -> int:
     return value
 
 
-def positive_float(text: str) -> float:
-    """An argparse type: a finite number greater than 0."""
+def _float(text: str, positive: bool) -> float:
+    """A finite number from an option's text (greater than 0 where ``positive``)."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{value} is not allowed: a finite number greater than 0")
+    if not math.isfinite(value) or (positive and value <= 0):
+        raise argparse.ArgumentTypeError(
+            f"{value} is not allowed: a finite number{' greater than 0' if positive else ''}")
     return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number greater than 0."""
+    return _float(text, positive=True)
 
 
 def finite_float(text: str) -> float:
     """An argparse type: a finite number."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{value} is not allowed: a finite number")
-    return value
+    return _float(text, positive=False)
 
 
 def add_output_option(parser: argparse.ArgumentParser, default: str) -> None:

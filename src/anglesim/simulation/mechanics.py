@@ -88,7 +88,7 @@ def _external_forces(sim: Simulator, result: SimulationResult) -> dict[str, list
         out[c.segment].append((key, at, result.contact_grf_N[c.name]))
     forces_on_wobbling = _wobbling_forces(sim, result)
     for j, w in enumerate(model.wobbling_masses):
-        out[w.segment].append((f"attachment:{w.name}", result.state[:, 6 + 4 * j: 8 + 4 * j],
+        out[w.segment].append((f"attachment:{w.name}", result.state[:, sim.compiled.state.wobbling_position(j)],
                                -forces_on_wobbling[w.name]))
     if model.implement is not None:
         out[model.implement.segment].append(("implement", result.ball_position_m, -result.ball_force_N))
