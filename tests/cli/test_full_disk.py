@@ -110,3 +110,18 @@ def test_a_fit_whose_result_cannot_be_written_keeps_its_checkpoint_and_resumes(t
     b = json.loads((tmp_path / "whole" / "fit.json").read_text())
     assert a["evaluations"] == b["evaluations"] == 200
     assert a["objective"] == b["objective"] and a["shared"] == b["shared"]
+
+
+@pytest.mark.skipif(not _namespaces_work(), reason="no user namespace for a read-only mount (unshare -rm)")
+def test_an_output_folder_that_cannot_be_written_is_refused_before_any_work(tmp_path):
+    """A read-only file system (root ignores permission bits, so a mount it is): exit 2
+    naming the folder and ``--out``, before the first simulation."""
+    mount = tmp_path / "readonly"
+    mount.mkdir()
+    command = [sys.executable, "-m", "anglesim", "fit", "synthetic:1", "--budget", "100000", "--quiet",
+               "--out", str(mount / "fit")]
+    script = f"mount -t tmpfs -o ro,size=64k tmpfs {mount} || exit 97; exec {' '.join(command)}"
+    run = subprocess.run(["unshare", "-rm", "sh", "-c", script], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2, run.stderr
+    assert f"{mount / 'fit'} (--out): cannot be made (Read-only file system)" in run.stderr
+    assert "Traceback" not in run.stderr

@@ -100,3 +100,24 @@ def test_outputs_are_made_with_the_users_umask(tmp_path):
     for path in (tmp_path / "a.txt", tmp_path / "fit" / "fit.json", tmp_path / "fit" / "parameters.toml",
                  tmp_path / "fit" / "fit.ckpt"):
         assert stat.S_IMODE(path.stat().st_mode) == 0o640, path
+
+
+def test_an_internal_error_is_one_line_and_a_log_with_the_traceback(capsys):
+    """Whatever a command raises that is not bad input (here a bug: a division by zero)
+    ends as exit 3, one line asking for a report, and the traceback in a log file."""
+    import argparse
+
+    from anglesim.cli import EXIT_INTERNAL, run_command
+
+    def broken(args: argparse.Namespace) -> int:
+        return 1 // 0
+
+    code = run_command(argparse.Namespace(command="fit", func=broken))
+    err = capsys.readouterr().err
+    assert code == EXIT_INTERNAL == 3
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "internal error (ZeroDivisionError" in err and "please report it" in err
+    log = Path(err.rsplit("the traceback is in ", 1)[1].strip())
+    text = log.read_text()
+    assert "Traceback (most recent call last)" in text and "return 1 // 0" in text
+    log.unlink()

@@ -103,3 +103,49 @@ def test_a_signal_stops_every_search_which_then_resumes_exactly(how, tmp_path, u
     code, whole = uninterrupted
     assert resumed.returncode == code, resumed.stderr
     assert _without_wall_time(json.loads((out / "fit.json").read_text())) == _without_wall_time(whole)
+
+
+def test_sigterm_stops_every_search_on_a_dask_cluster_which_then_resume_exactly(bowler, synthetic_recording, fixed,
+                                                                                   tmp_path):
+    """The same on a real Dask cluster (scheduler and two worker processes on loopback),
+    in this process: SIGTERM, sent once the fit's handler is in place and the searches
+    are under way, stops both searches through a cluster event; resumed, they end where
+    uninterrupted ones do (to 1e-9, as in test_parallel: other processes may round a
+    reduction differently in the last bit)."""
+    import threading
+
+    distributed = pytest.importorskip("distributed", reason="Dask distributed is not installed")
+    from anglesim.search.annealing import AnnealingSettings
+    from anglesim.search.fit import Checkpointing, Parallelism, ProblemSettings, SearchSettings, determine
+
+    recorded, _ = synthetic_recording
+    budget = 3000
+    search = SearchSettings(budget=budget, seed=5, annealing=AnnealingSettings(
+        initial_temperature=0.3, temperature_reduction=0.7, sweeps_per_adjustment=10, adjustments_per_temperature=3))
+    checkpoint = tmp_path / "fit.ckpt"
+
+    def terminate_once_under_way() -> None:
+        deadline = time.monotonic() + 120
+        while signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, None):  # never kill pytest itself
+            time.sleep(3.0)
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None, silence_logs=40) as cluster:
+        sender = threading.Thread(target=terminate_once_under_way, daemon=True)
+        sender.start()
+        kwargs = dict(search=search, problem=ProblemSettings(fixed=fixed),
+                      parallel=Parallelism(restarts=2, scheduler=cluster.scheduler_address))
+        part = determine(bowler, "TM", [recorded], checkpoint=Checkpointing(checkpoint), **kwargs)
+        sender.join()
+        assert part.status == "interrupted" and not part.success
+        counts = [r.nfev for r in part.restarts]
+        assert all(0 < n < budget for n in counts), counts
+        resumed = determine(bowler, "TM", [recorded], checkpoint=Checkpointing(checkpoint, resume=True), **kwargs)
+        whole = determine(bowler, "TM", [recorded], **kwargs)
+    assert resumed.nfev == whole.nfev == 2 * budget
+    assert [n for n, _ in resumed.search.history] == [n for n, _ in whole.search.history]
+    assert resumed.objective == pytest.approx(whole.objective, rel=1e-9)
+    assert resumed.shared == pytest.approx(whole.shared, rel=1e-9)

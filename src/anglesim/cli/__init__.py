@@ -14,7 +14,10 @@ are written once, in :mod:`anglesim.cli.options`.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 from typing import Sequence
 
 from anglesim import __version__
@@ -66,7 +69,8 @@ def run_command(args: argparse.Namespace) -> int:
         print(f"anglesim {command}: {message}", file=sys.stderr, flush=True)
 
     try:
-        return args.func(args)
+        with _terminate_as_interrupt():
+            return args.func(args)
     except (ValueError, FileNotFoundError, IsADirectoryError, NotADirectoryError, PermissionError) as exc:
         say(exc)  # bad input: every reader names the file (ModelError, RecordingError... are ValueErrors)
         return EXIT_BAD_INPUT
@@ -89,6 +93,24 @@ def run_command(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     except Exception:  # noqa: BLE001 - the last line of defence: no traceback for the user
         return internal_error(say)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM, like Ctrl-C, interrupts a command wherever it is (exit 130, files whole):
+    a search catches both itself, stops between two proposals and checkpoints."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):  # noqa: ANN001, ARG001 - the signal module's signature
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def internal_error(say) -> int:  # noqa: ANN001

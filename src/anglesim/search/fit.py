@@ -18,6 +18,7 @@ import math
 import multiprocessing
 import os
 import signal
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -237,14 +238,7 @@ def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts
     if resume and checkpoint is not None and not any(Path(kw["checkpoint"]).exists() for kw in kwargs):
         raise CheckpointError(f"{checkpoint}.0 ... .{restarts - 1}: no checkpoint to resume from")
     if scheduler:
-        from distributed import Client
-
-        client = Client(scheduler)
-        try:
-            futures = [client.submit(run_search, problem, optimiser, pure=False, **kw) for kw in kwargs]
-            return client.gather(futures)
-        finally:
-            client.close()
+        return _cluster_searches(problem, optimiser, kwargs, scheduler)
     return _pool_searches(problem, optimiser, kwargs, min(restarts, workers or restarts), progress)
 
 
@@ -286,6 +280,64 @@ def _pool_searches(problem: Problem, optimiser: str, kwargs: list[dict], workers
         saved = [str(kw["checkpoint"]) for kw in kwargs if kw["checkpoint"] and Path(kw["checkpoint"]).exists()]
         raise SearchFailed("; ".join(failures) + (f"; the checkpoints {', '.join(saved)} let it resume"
                                                   if saved else ""))
+    return results
+
+
+def _cluster_stop(name: str) -> Callable[[], bool]:
+    """Whether the parent set the cluster event ``name``: asked between two proposals,
+    the scheduler is asked at most once a second (a round trip per proposal would cost
+    more than the proposal)."""
+    from distributed import Event
+
+    event = Event(name)
+    seen = {"at": -math.inf, "set": False}
+
+    def should_stop() -> bool:
+        now = time.monotonic()
+        if now - seen["at"] >= 1.0:
+            seen["at"], seen["set"] = now, event.is_set()
+        return seen["set"]
+
+    return should_stop
+
+
+def _cluster_search(problem: Problem, optimiser: str, stop_name: str, **kwargs) -> SearchResult:
+    """One search as a task on a Dask worker, stopped by the parent's cluster event."""
+    return run_search(problem, optimiser, should_stop=_cluster_stop(stop_name), **kwargs)
+
+
+def _cluster_searches(problem: Problem, optimiser: str, kwargs: list[dict], scheduler: str) -> list[SearchResult]:
+    """Several searches on a Dask cluster, stopped together as on a local pool: SIGINT or
+    SIGTERM here sets a cluster event that every search checks (within a second) between
+    two proposals, and each writes its checkpoint; a search that fails stops the others."""
+    import threading
+    import uuid
+
+    from distributed import Client, Event
+
+    client = Client(scheduler)
+    stop = Event(f"anglesim-stop-{uuid.uuid4().hex}", client=client)
+    signalled = threading.Event()
+    try:
+        with interruption(on_signal=signalled.set):  # the handler only flags: the client is not re-entrant
+            futures = [client.submit(_cluster_search, problem, optimiser, stop.name, pure=False, **kw)
+                       for kw in kwargs]
+            stopping = False
+            while not all(f.done() for f in futures):
+                if not stopping and (signalled.is_set() or any(f.status == "error" for f in futures)):
+                    stop.set()
+                    stopping = True
+                time.sleep(0.2)
+            results, failures = [], []
+            for kw, f in zip(kwargs, futures):
+                try:
+                    results.append(f.result())
+                except Exception as exc:  # noqa: BLE001 - reported with which search it was
+                    failures.append(f"the search of seed {kw['seed']} failed ({type(exc).__name__}: {exc})")
+    finally:
+        client.close()
+    if failures:
+        raise SearchFailed("; ".join(failures))
     return results
 
 
