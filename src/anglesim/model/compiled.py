@@ -25,7 +25,7 @@ from typing import Mapping
 
 import numpy as np
 
-from anglesim.model.description import ModelDescription, ModelError, check_variant
+from anglesim.model.description import LAW_READINGS, ModelDescription, ModelError, check_variant
 from anglesim.model.parameters import WOBBLING_KINDS, ParameterSchema, parameter_schema
 
 #: Entries of the rigid part's state (mass centre, orientation, their rates) and of each
@@ -154,6 +154,9 @@ class CompiledModel:
     wobbling_groups : tuple of WobblingGroup
     wobbling_group_of : tuple of int
         Each wobbling mass's row in the wobbling array.
+    wobbling_laws : (n_wobbling,) int array
+        Each wobbling mass's reading of Eq. 5 and ``implement_law`` the implement's of
+        Eq. 6, as the engine's codes (positions in ``LAW_READINGS``, docs/model.md).
     """
 
     description: ModelDescription
@@ -163,6 +166,8 @@ class CompiledModel:
     contacts: ContactGroup
     wobbling_groups: tuple[WobblingGroup, ...]
     wobbling_group_of: tuple[int, ...]
+    wobbling_laws: np.ndarray
+    implement_law: int
 
     def group_of(self, wobbling_mass: str) -> WobblingGroup:
         """The group of a wobbling mass, by the mass's name."""
@@ -229,4 +234,6 @@ def compile_model(description: ModelDescription, variant: str) -> CompiledModel:
         state=StateLayout(len(description.wobbling_masses), len(description.contact_points)),
         parameters=parameter_schema(description), contacts=contacts, wobbling_groups=groups,
         wobbling_group_of=tuple(names.index(w.group) for w in description.wobbling_masses),
+        wobbling_laws=np.array([LAW_READINGS.index(w.law) for w in description.wobbling_masses], dtype=np.int64),
+        implement_law=LAW_READINGS.index(description.implement.law) if description.implement is not None else 0,
     )

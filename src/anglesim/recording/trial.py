@@ -30,7 +30,7 @@ Times are seconds from the first frame of the file; SI units; angles in radians.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from importlib import resources
 from os import PathLike
@@ -49,6 +49,7 @@ from anglesim.recording.checks import (
     check_segment_lengths,
     check_stature,
     check_vertical,
+    median_lengths,
 )
 from anglesim.recording.errors import RecordingError
 from anglesim.recording.events import (
@@ -60,6 +61,7 @@ from anglesim.recording.events import (
     read_events_csv,
 )
 from anglesim.recording.inertia import model_mass_centre
+from anglesim.recording.landmarks import contact_landmark, measured_points
 from anglesim.recording.mapping import Mapping as JointCentreMapping
 from anglesim.recording.mapping import apply_mapping, load_mapping
 from anglesim.recording.plane import (
@@ -90,6 +92,7 @@ __all__ = [
     "load_recorded_trial",
     "recording_notes",
     "recording_report",
+    "write_recording_reports",
     "prepare_trial",
     "reference_trials",
 ]
@@ -382,6 +385,12 @@ def _horizontal_direction(direction: tuple[float, ...], up: np.ndarray) -> np.nd
     return vector
 
 
+def _fit_scaled(times: np.ndarray, values: np.ndarray, name: str, scale: float, angle: bool = False) -> QuinticSeries:
+    """A quintic smoothing spline of its own error estimate times ``scale``."""
+    fit = fit_quintic(times, values, name=name, angle=angle)
+    return fit if scale == 1.0 else fit_quintic(times, values, scale * fit.error, name=name, angle=angle)
+
+
 def prepare_trial(
     path_or_recording: str | PathLike[str] | Recording,
     measurement_file: str | PathLike[str] | None = None,
@@ -395,6 +404,7 @@ def prepare_trial(
     spline_margin_frames: int = 15,
     mass_tolerance: float = MASS_TOLERANCE,
     on_mass_mismatch: str = "warn",
+    spline_error_scale: float = 1.0,
 ) -> RecordedTrial:
     """One recorded trial as model input and score target (module docstring).
 
@@ -428,6 +438,9 @@ def prepare_trial(
         total mass (0.05 = 5 %).
     on_mass_mismatch : {"warn", "raise"}
         Beyond the tolerance: an :class:`AthleteMassWarning`, or a RecordingError.
+    spline_error_scale : float
+        Every quintic spline's error estimate multiplied by this (1: the estimates of
+        Wood & Jennings as they are; for sensitivity studies).
 
     Returns
     -------
@@ -478,8 +491,10 @@ def prepare_trial(
     has_ball = ball_name is not None and ball_name in points
     has_plates = bool(recording.plates)
     times = points.time_s
-    labels = load_mapping(options.mapping).events if options.mapping is not None else (
-        mapping.events if isinstance(mapping, JointCentreMapping) else {})
+    if options.mapping is not None or isinstance(mapping, (str, PathLike)):
+        labels = load_mapping(options.mapping if options.mapping is not None else mapping).events
+    else:
+        labels = mapping.events if isinstance(mapping, JointCentreMapping) else {}
     given, origin = given_events(recording, options, labels)
     measured_body = body.measurement_file if model.metadata.get("body") is not None or options.model is None else None
     hand = None
@@ -500,20 +515,18 @@ def prepare_trial(
     total = recording.total_grf() if has_plates else None
     if total is not None:
         cop = total.resample([float(times[contact])]).cop_m[0]
-        front_foot_check = check_front_foot(points.points, contact, cop, up, foot, source,
+        front_foot_check = check_front_foot(points.points, contact, cop, up, layout, foot, source,
                                             points.first_index + contact)
     else:
         front_foot_check = {"front_foot": foot, "status": "no plate"}
-    # Plausibility (checks module), before the release rule and anything fitted: over the
-    # frames from the earliest spline frame to the end of the recording.
-    start = max(0, contact - spline_margin_frames)
-    checked = {name: np.asarray(points[name][start:]) for name in names}
-    if has_ball:
-        checked[ball_name] = np.asarray(points[ball_name][start:])
-    check_frozen(checked, list(checked), source, points.first_index + start)
-    check_vertical(checked, layout, up, axis_text, source, recording.plates, points.first_index + start)
-    lengths = check_segment_lengths(checked, layout, source, points.first_index + start)
-    stature = check_stature(lengths, source, points.units_note)
+    # Axes and units (checks module), before the release rule: around the contact.
+    start, stop = max(0, contact - spline_margin_frames), min(points.n_frames, contact + spline_margin_frames + 1)
+    around = {name: np.asarray(points[name][start:stop]) for name in names}
+    tolerance = ({} if options.segment_length_tolerance is None
+                 else {"tolerance": float(options.segment_length_tolerance)})
+    check_vertical(around, layout, up, axis_text, source, recording.plates, points.first_index + start)
+    check_segment_lengths(around, layout, source, points.first_index + start, **tolerance)
+    stature = check_stature(median_lengths(around, layout), source, points.units_note, layout.root)
 
     if "ball_release" in given:
         release = _frame_at(recording, given["ball_release"], "ball_release", origin["ball_release"])
@@ -543,6 +556,10 @@ def prepare_trial(
     lo, hi = _spline_window(complete, phase.contact, phase.end, spline_margin_frames)
     window = {name: np.asarray(points[name][lo:hi + 1]) for name in names}
     in_phase = slice(phase.contact - lo, phase.end - lo + 1)
+    # Markers and segments (checks module): over the frames the splines are fitted to.
+    checked = dict(window, **({ball_name: np.asarray(points[ball_name][lo:hi + 1])} if has_ball else {}))
+    check_frozen(checked, list(checked), source, points.first_index + lo)
+    lengths = check_segment_lengths(window, layout, source, points.first_index + lo, **tolerance)
 
     com_3d = model_mass_centre(model, layout, {n: v[in_phase] for n, v in window.items()})
     direction = (None if options.plane_direction is None
@@ -580,14 +597,17 @@ def prepare_trial(
     at_contact = _contact_points_height(model, layout, projected, phase.contact - lo)
     window_times = np.asarray(times[lo:hi + 1])
 
-    fits = fit_many(window_times, drive_channels(projected, layout))
+    channels = drive_channels(projected, layout)
+    fits = fit_many(window_times, channels)
+    if spline_error_scale != 1.0:
+        fits = fit_many(window_times, channels, {k: spline_error_scale * f.error for k, f in fits.items()})
     drive = SplineDrive(fits)
     trunk = trunk_orientation(projected, layout)
     com = model_mass_centre(model, layout, projected)
     extra = {
-        "trunk_orientation": fit_quintic(window_times, trunk, name="trunk_orientation", angle=True),
-        "com_x": fit_quintic(window_times, com[:, 0], name="com_x"),
-        "com_y": fit_quintic(window_times, com[:, 1], name="com_y"),
+        "trunk_orientation": _fit_scaled(window_times, trunk, "trunk_orientation", spline_error_scale, angle=True),
+        "com_x": _fit_scaled(window_times, com[:, 0], "com_x", spline_error_scale),
+        "com_y": _fit_scaled(window_times, com[:, 1], "com_y", spline_error_scale),
     }
 
     phase_times = window_times[in_phase]
@@ -619,6 +639,13 @@ def prepare_trial(
         ball_velocity_plane = np.full(2, np.nan)
         ball_from = "none (no ball marker and no velocity given)"
 
+    # The instant the recorded release velocity stands for (anglesim.score compares there):
+    # a mean over the frames after release is, for a ball in free flight, its velocity at
+    # their middle; a given velocity is the release's own.
+    t_ball_velocity = t_release
+    if options.ball_release_velocity is None and has_ball:
+        t_ball_velocity = 0.5 * (t_release + float(times[phase.release + phase_after_release_frames]))
+
     def com_velocity(t: np.ndarray | float) -> np.ndarray:
         return np.stack([extra["com_x"].velocity(t), extra["com_y"].velocity(t)], axis=-1)
 
@@ -632,6 +659,12 @@ def prepare_trial(
     if has_ball:
         projected_points[ball_name] = _in_plane(
             np.asarray(points[ball_name][phase.contact:phase.end + 1]) - plane.origin, plane)
+    for landmark in (contact_landmark(c.segment, c.point) for c in model.contact_points):
+        if landmark in points and landmark not in projected_points:  # a contact point's landmark (optional)
+            projected_points[landmark] = _in_plane(
+                np.asarray(points[landmark][phase.contact:phase.end + 1]) - plane.origin, plane)
+    landmarks = measured_points(model, layout.segments, add_mid_points(projected_points),
+                                phase.release - phase.contact, ball_name if has_ball else None)
 
     report = _report(fits)
     report.update(_report(extra))
@@ -683,7 +716,10 @@ def prepare_trial(
         "bowling_arm": arm,
         "front_foot": foot,
         "height_m": recording.height_m,
+        "landmarks_m": landmarks,
         "model": model.name,
+        "landmark_layout": {"segments": {k: list(v) for k, v in layout.segments.items()},
+                            "massless": {k: list(v) for k, v in layout.massless.items()}},
         "score_components_omitted": omitted,
         "options": options.as_dict(),
     }
@@ -705,7 +741,7 @@ def prepare_trial(
         com_velocity_at_release_m_per_s=com_velocity(t_release),
         athlete_mass_kg=athlete_mass,
         projected_points=projected_points,
-        events={"front_foot_contact": t_start, "ball_release": t_release},
+        events={"front_foot_contact": t_start, "ball_release": t_release, "ball_release_velocity": t_ball_velocity},
         spline_report=report,
         metadata=metadata,
     )
@@ -736,11 +772,28 @@ def recording_notes(trial: RecordedTrial) -> list[str]:
     if report.get("body", {}).get("approximate"):
         notes.append(f"{trial.name}: body {report['body']['note']}")
     if report.get("score_components_omitted"):
-        notes.append(f"{trial.name}: {', '.join(report['score_components_omitted'])} cannot be computed from this "
-                     "recording and are left out of its score")
+        notes.append(f"{trial.name}: left out of the score (this recording cannot give them): "
+                     f"{', '.join(report['score_components_omitted'])}")
     if report.get("ground", {}).get("warning"):
         notes.append(f"{trial.name}: {report['ground']['warning']}")
     return notes
+
+
+def write_recording_reports(trials: Sequence[RecordedTrial], folder: str | PathLike[str]) -> Path | None:
+    """``recordings.json`` in ``folder``: :func:`recording_report` of each recorded trial.
+
+    Returns the file written, or None when no trial came from a recording.
+    """
+    import json
+
+    from anglesim.files import atomic_write_text
+
+    reports = [r for r in (recording_report(t) for t in trials) if r]
+    if not reports:
+        return None
+    path = Path(folder) / "recordings.json"
+    atomic_write_text(path, json.dumps(reports, indent=2, default=float) + "\n")
+    return path
 
 
 def load_recorded_trial(spec: str | PathLike[str], **options: Any) -> RecordedTrial:

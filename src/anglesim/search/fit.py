@@ -54,6 +54,10 @@ class FitResult:
         The mean penalised score (what was minimised).
     search : SearchResult
         The best search (its nfev, history, message); ``restarts`` holds all of them.
+    at_limits : dict name -> dict
+        Every fitted value within 2 % of its range of a bound
+        (:meth:`anglesim.search.space.ParameterSpace.at_limits`): per-trial ones are
+        named ``<trial>:<parameter>``.
     """
 
     variant: str
@@ -65,6 +69,7 @@ class FitResult:
     objective: float
     search: SearchResult
     restarts: list[SearchResult] = field(default_factory=list)
+    at_limits: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @property
     def searches(self) -> list[SearchResult]:
@@ -120,6 +125,7 @@ class FitResult:
             "shared": self.shared, "per_trial": {k: dict(v) for k, v in self.per_trial.items()},
             "scores": [s.as_dict() for s in self.scores],
             "penalties": self.penalties,
+            "at_limits": self.at_limits,
             "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": r.status,
                           "message": r.message} for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],
@@ -389,7 +395,7 @@ def _fit_result(problem: Problem, stage: str, searches: list[SearchResult]) -> F
     scores = list(best.detail) if best.detail is not None else []
     return FitResult(problem.variant, stage, [t.name for t in problem.trials], shared,
                      {t.name: v for t, v in zip(problem.trials, per_trial)}, scores, float(best.fun), best,
-                     searches if len(searches) > 1 else [])
+                     searches if len(searches) > 1 else [], problem.space.at_limits(best.x))
 
 
 def _search(search: SearchSettings | None, fields: Mapping[str, Any], budget: int) -> SearchSettings:
@@ -404,7 +410,7 @@ def _problem(model: ModelDescription, variant: str, trials: Sequence[RecordedTri
     bounds = settings.bounds if isinstance(settings.bounds, Mapping) else load_bounds(settings.bounds)
     space = build_space(model, trials, bounds, shared_fixed=shared_fixed, evaluation=evaluation)
     step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
-    return Problem(model, variant, tuple(trials), space, **step)
+    return Problem(model, variant, tuple(trials), space, scoring_window=settings.scoring_window, **step)
 
 
 def determine(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], *,

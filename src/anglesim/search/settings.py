@@ -36,11 +36,15 @@ class ProblemSettings:
         Shared parameters held at given values (a determination searches the rest).
     max_step_s : float, optional
         The largest integration step, s (default: the simulator's).
+    scoring_window : {"release", "phase"}
+        The frames of F1 and F3 (:func:`anglesim.score.score.score_trial`): contact to
+        the recorded release (the paper), or the whole simulated phase.
     """
 
     bounds: Mapping[str, Any] | str | Path | None = None
     fixed: Mapping[str, float] | None = None
     max_step_s: float | None = None
+    scoring_window: str = "release"
 
 
 @dataclass(frozen=True)
