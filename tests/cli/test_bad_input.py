@@ -192,6 +192,8 @@ CASES = [
     ("evaluate synthetic:3 --parameters {d}/negative.toml --out {d}/afile/below", 2, "afile/below"),
     ("study --out {d}/afile", 2, "afile"),
     ("athlete {d}/afile/below.toml", 2, "afile/below.toml"),
+    ("reference build --out {d}/afile", 2, "afile"),
+    ("reference build --out {d}/o/ref --trials 0", 2, "--trials"),
     # checkpoints that cannot be resumed
     ("fit synthetic:1 --budget 5 --resume --checkpoint {d}/garbage.ckpt --out {d}/o/c", 2, "garbage.ckpt"),
     ("fit synthetic:1 --budget 5 --resume --checkpoint {d}/empty.ckpt --out {d}/o/c", 2, "empty.ckpt"),
@@ -217,7 +219,7 @@ IN_A_PROCESS = {i for i, (line, _, _) in enumerate(CASES) if "damaged" in line}
 
 def test_there_are_enough_cases_across_every_command():
     commands = {line.split()[0] for line, _, _ in CASES}
-    assert len(CASES) >= 40 and commands == {"inspect", "simulate", "fit", "evaluate", "study", "athlete"}
+    assert len(CASES) >= 40 and commands == {"inspect", "simulate", "fit", "evaluate", "study", "athlete", "reference"}
 
 
 @pytest.mark.parametrize("index", range(len(CASES)), ids=[c[0].replace("{d}/", "") for c in CASES])
@@ -236,4 +238,4 @@ def test_bad_input_is_named_with_the_right_exit_code(bad, index, capsys):
     assert code == expected, err
     assert "Traceback" not in out + err
     assert named in err, err  # on stderr: with --quiet too
-    assert f"anglesim {argv[0]}" in err  # says which command refused it
+    assert f"anglesim {' '.join(argv[:2]) if argv[0] == 'reference' else argv[0]}" in err  # which command refused it

@@ -8,12 +8,15 @@ from __future__ import annotations
 
 import argparse
 
-from anglesim.cli.options import EXIT_OK, add_quiet_option
+from anglesim.cli.options import EXIT_OK, add_quiet_option, positive_int
 from anglesim.reference.defaults import DEFAULT_SEED, DEFAULT_TRIALS
 
 
 def run_build(args: argparse.Namespace) -> int:
     """Build the reference trials into ``args.out``; print one line a trial."""
+    from anglesim.files import prepare_output
+
+    prepare_output(args.out, "--out")  # before minutes of simulation (and before mujoco is needed)
     from anglesim.reference import build_family_member, build_reference
 
     if args.separation_scale is None:
@@ -35,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b = steps.add_parser("build", help="simulate and write the reference C3D recordings")
     b.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"variation/noise seed ({DEFAULT_SEED})")
     b.add_argument("--out", required=True, help="output directory")
-    b.add_argument("--trials", type=int, default=DEFAULT_TRIALS, help=f"number of trials ({DEFAULT_TRIALS})")
+    b.add_argument("--trials", type=positive_int, default=DEFAULT_TRIALS, help=f"number of trials ({DEFAULT_TRIALS})")
     b.add_argument("--separation-scale", type=float, default=None, metavar="K",
                    help="rebuild the bundled deliveries with the hip and shoulder widths, and so the "
                         "projected hip and shoulder separations, scaled by K (e.g. 0, 0.5, 1, 1.5)")
