@@ -3,7 +3,8 @@ right exit code: never a traceback, never a crash.
 
 The damaged files are made from the bundled reference recording ``reference:1`` (real
 ezc3d output): cut short at several offsets, overwritten in its header, its parameter
-section and its data (the offsets found from the file's own layout), edited through ezc3d (NaN and inf markers, unknown units), or with
+section and its data (the offsets found from the file's own layout), edited through
+ezc3d (NaN and inf markers, unknown units), or with
 a rate patched to values ezc3d will not write. A damaged parameter section used to crash
 or hang ezc3d itself (the process died with SIGSEGV), so the cases run as real commands
 in their own processes where a crash would show; the quick ones run in this process.
