@@ -105,12 +105,15 @@ def test_c3d_structure(trials: dict[str, Trial], name: str) -> None:
 
 @pytest.mark.parametrize("name", TRIALS)
 def test_front_foot_compression_and_slide(trials: dict[str, Trial], name: str) -> None:
+    """Over contact to the true release (after release the foot may slide on)."""
     truth = trials[name].truth
     fn = truth["point_forces"][:, :, 2]
     pos = truth["point_pos"]
+    ta = truth["t_analog"]
+    phase = (ta >= float(truth["ffc_time"])) & (ta <= float(truth["release_time"]))
     comp, slide = 0.0, 0.0
     for i in range(fn.shape[1]):
-        on = fn[:, i] > 0
+        on = (fn[:, i] > 0) & phase
         comp = max(comp, float(-pos[on, i, 2].min()))
         xy = pos[on, i, :2]
         slide = max(slide, float(np.linalg.norm(xy - xy[0], axis=1).max()))
@@ -170,3 +173,22 @@ def test_cli_registers_reference_build() -> None:
     assert args.separation_scale is None  # the screened build
     args = build_parser().parse_args(["reference", "build", "--out", "x", "--separation-scale", "0.5"])
     assert args.separation_scale == 0.5
+
+
+def test_technique_search_coordinates_and_objective() -> None:
+    """The search's coordinates map the defaults back to themselves, and its objective is
+    zero inside every target and grows with the square of a violation."""
+    from anglesim.reference.simulate import ContactLaw, ServoSettings
+    from anglesim.reference.technique import TrialParameters
+    from anglesim.reference.tune import TARGETS, decode, encode, violation
+
+    p, law, servo = TrialParameters(), ContactLaw(), ServoSettings()
+    p2, law2, servo2 = decode(encode(p, law, servo))
+    for a, b in ((p, p2), (law, law2), (servo, servo2)):
+        for k, v in vars(a).items():
+            assert getattr(b, k) == pytest.approx(v, rel=1e-12, abs=1e-12), k
+    inside = {k: (lo if lo is not None else hi) for k, (lo, hi, _) in TARGETS.items()}
+    assert violation(inside) == 0.0
+    lo, hi, scale = TARGETS["peak_vertical_bw"]
+    assert violation({**inside, "peak_vertical_bw": hi + scale}) == pytest.approx(1.0)
+    assert violation({**inside, "peak_vertical_bw": hi + 2 * scale}) == pytest.approx(4.0)
