@@ -16,6 +16,7 @@ import numpy as np
 from anglesim import plots
 from anglesim.model.parameters import parameter_unit, shared_parameter_names
 from anglesim.files import atomic_write_text
+from anglesim.study.mechanism import mechanism_csv, mechanism_markdown, mechanism_rows
 from anglesim.study.sensitivity import sensitivity_csv, sensitivity_markdown
 from anglesim.study.run import StudyOutcome
 
@@ -231,7 +232,7 @@ def at_limits_html(outcome: StudyOutcome) -> str:
 
 
 def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: str,
-                sensitivity: str | None = None) -> str:
+                sensitivity: str | None = None, mechanism: str | None = None) -> str:
     cfg = outcome.config
     rows = [r for r in table1_rows(outcome) if r["stage"] == "combined"]
     by_f = " < ".join(r["variant"] for r in sorted(rows, key=lambda r: r["F"]))
@@ -261,6 +262,8 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         at_limits_html(outcome),
         *(["<h2 id='sensitivity'>Sensitivity of the evaluation</h2>", _md_table_html(sensitivity)]
           if sensitivity else []),
+        *(["<h2 id='mechanism'>The mechanism, from the truth (no dynamics)</h2>", _md_table_html(mechanism)]
+          if mechanism else []),
         "</body></html>",
     ]
     return "\n".join(parts)
@@ -314,6 +317,13 @@ def write_report(outcome: StudyOutcome, out: str | Path) -> dict[str, Path]:
         paths["sensitivity_md"], paths["sensitivity_csv"] = out / "sensitivity.md", out / "sensitivity.csv"
         atomic_write_text(paths["sensitivity_md"], sensitivity)
         atomic_write_text(paths["sensitivity_csv"], sensitivity_csv(outcome.sensitivity))
+    mechanism = None
+    rows = mechanism_rows(outcome.model, list(outcome.variants), list(outcome.trials.values()))
+    if rows:  # trials with a 3D truth file (the reference bowler's)
+        mechanism = mechanism_markdown(rows)
+        paths["mechanism_md"], paths["mechanism_csv"] = out / "mechanism.md", out / "mechanism.csv"
+        atomic_write_text(paths["mechanism_md"], mechanism)
+        atomic_write_text(paths["mechanism_csv"], mechanism_csv(rows))
     paths["report"] = out / "report.html"
-    atomic_write_text(paths["report"], html_report(outcome, figures, t1, t2, sensitivity))
+    atomic_write_text(paths["report"], html_report(outcome, figures, t1, t2, sensitivity, mechanism))
     return paths
