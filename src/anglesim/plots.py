@@ -216,3 +216,31 @@ def plot_figure4(per_variant: Mapping[str, tuple[SimulationResult, object]], pat
     for ax in axes[-1]:
         ax.set_xlabel("time (ms)")
     return _save(fig, path)
+
+
+def plot_dose_response(rows: Sequence[Mapping], path: str | Path) -> Path:
+    """Combined F and F1-F4 per variant against the separation scale K (the known-answer
+    family), and the determination's objective with its range over the independent
+    searches (a vertical bar from the worst search's best to the best's).
+
+    ``rows`` are :func:`anglesim.study.dose.dose_rows`: ``K``, ``variant``, ``F``..``F4``,
+    ``determination_F``, ``searches_F_min``, ``searches_F_max``.
+    """
+    components = (("determination_F", "determination F (%), searches' range"), ("F", "combined F (%)"),
+                  ("F1", "F1 (%)"), ("F2", "F2 (%)"), ("F3", "F3 (°)"), ("F4", "F4 (%)"))
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6.4))
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    for ax, (c, label) in zip(axes.flat, components):
+        for i, v in enumerate(variants):
+            own = sorted((r for r in rows if r["variant"] == v), key=lambda r: r["K"])
+            k = np.array([r["K"] for r in own])
+            ax.plot(k, [r[c] for r in own], "o-", color=VARIANT_COLOURS.get(v), label=v)
+            if c == "determination_F":
+                dx = 0.015 * (i - 1) * max(1.0, float(np.ptp(k)) if k.size else 1.0)
+                ax.vlines(k + dx, [r["searches_F_min"] for r in own], [r["searches_F_max"] for r in own],
+                          color=VARIANT_COLOURS.get(v), alpha=0.5, linewidth=3)
+        ax.set_xlabel("separation scale K")
+        ax.set_title(label, fontsize=10)
+    axes.flat[0].legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -40,6 +40,8 @@ def run(args: argparse.Namespace) -> int:
         changes.update(determination=tuple(specs[:-1]), evaluation=specs[-1], name=f"trials {', '.join(specs)}")
     config = replace(config, **changes)
     say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
+    if args.dose_response:
+        return _dose_response(config, args, say)
     try:
         outcome = run_study(config, args.out, resume=args.resume, progress=not args.quiet, say=say,
                             workers=args.workers, scheduler=args.scheduler)
@@ -66,6 +68,32 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _dose_response(config, args: argparse.Namespace, say) -> int:  # noqa: ANN001
+    """``--dose-response``: the study on each family member, then its table and figure."""
+    from anglesim.reference import build_family_member
+    from anglesim.study.dose import parse_scales, run_dose_response, write_dose_response
+    from anglesim.study.run import StudyInterrupted
+
+    scales = parse_scales(args.scales)
+    try:
+        outcomes = run_dose_response(config, args.out, scales, build_family_member, resume=args.resume,
+                                     progress=not args.quiet, say=say, workers=args.workers,
+                                     scheduler=args.scheduler)
+    except StudyInterrupted as exc:
+        print(f"anglesim study: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    paths = write_dose_response(outcomes, args.out)
+    if not args.quiet:
+        print(Path(paths["dose_md"]).read_text())
+        print(f"dose response: {paths['dose_md']}, {paths['dose_png']} (each member's study in {args.out}/K<k>)")
+    failed = [f"K = {k:g} {v} {fit.stage}: {'; '.join(fit.problems)}" for k, o in outcomes.items()
+              for v, vo in o.variants.items() for fit in (vo.determination, vo.evaluation) if not fit.success]
+    if failed:
+        print(f"anglesim study: not a success: {' | '.join(failed)}", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add ``study`` to the command line."""
     st = sub.add_parser("study", help="run the reference study (PM, HM, TM) and write its report",
@@ -83,6 +111,12 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                     help="then rerun each variant's evaluation with one thing changed at a time (release time "
                          "±5 ms, ball seat ±2 cm, ball law, wobbling fraction ±0.1, scoring window, spline error "
                          "x0.5/x2, plane ±5°) and tabulate the change of F1-F4 (sensitivity.md, .csv, report)")
+    st.add_argument("--dose-response", action="store_true",
+                    help="run the study on each member of the reference bowler's known-answer family (built, or "
+                         "reused, in OUT/family/K<k>; needs anglesim[reference]) and write dose_response.md, "
+                         ".csv and .png: combined F and F1-F4 per variant against the separation scale K")
+    st.add_argument("--scales", default="0,0.5,1,1.5",
+                    help="the family's separation scales K for --dose-response (default 0,0.5,1,1.5)")
     st.add_argument("--workers", type=positive_int, default=None, help="local processes (default: one per restart)")
     st.add_argument("--scheduler", default=None, help="Dask scheduler address: run the searches there")
     st.add_argument("--resume", action="store_true", help="continue from the checkpoints in the output folder")
