@@ -30,7 +30,7 @@ _POSITION_LIMIT_M = 1.0e3
 _ANGULAR_VELOCITY_LIMIT = 1.0e3
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
+@njit(cache=True, fastmath=FASTMATH, inline="always", error_model="numpy")
 def _moving_point(row, col, c, s, w):
     """A force point's position and velocity relative to G, global, from its table
     columns (root frame) and the root's orientation (cos, sin) and angular velocity."""
@@ -40,7 +40,7 @@ def _moving_point(row, col, c, s, w):
     return px, py, c * rdx - s * rdy - w * py, s * rdx + c * rdy + w * px
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
+@njit(cache=True, fastmath=FASTMATH, inline="always", error_model="numpy")
 def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
          s7, d8, g, dy, forces):
     """Derivatives of the state; ``forces`` gets each contact's (Rx, Ry), each wobbling
@@ -112,7 +112,7 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
     dy[5] = (tau - row[1] * w - row[2]) / row[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _interpolate_row(table, s, out):
     """The shape at fractional row ``s``: degree-5 Lagrange interpolation on 6 rows.
 
@@ -136,7 +136,7 @@ def _interpolate_row(table, s, out):
             out[c] += wi * table[base + i, c]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _rk4_step(r0, r_mid, r1, h, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
               rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready):
     """One RK4 step; ``k1_ready``: ``k1`` already holds the derivative at ``(r0, y)``."""
@@ -160,18 +160,17 @@ def _rk4_step(r0, r_mid, r1, h, y, held, contact_params, touched, x_touch, x0, y
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True)
-def _contact_coordinates(row, y, contact_params, i):
-    """Global X of contact point ``i`` and its compression coordinate."""
-    c = math.cos(y[2])
-    s = math.sin(y[2])
+@njit(cache=True, error_model="numpy", inline="always")
+def _contact_coordinates(row, y, contact_params, i, c, s):
+    """Global X of contact point ``i`` and its compression coordinate, given the root's
+    orientation (cos, sin)."""
     col = 3 + 4 * i
     px = c * row[col] - s * row[col + 1]
     py = s * row[col] + c * row[col + 1]
     return y[0] + px, y[1] + py - contact_params[i, L0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8,
               release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts):
     """Integrate from row 0 for ``n_steps`` steps of ``h`` seconds.
@@ -202,7 +201,7 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
         touch_x[i] = np.nan
         touch_time[i] = np.nan
         contact_starts[i] = 0
-        X, yc = _contact_coordinates(table[0], y, contact_params, i)
+        X, yc = _contact_coordinates(table[0], y, contact_params, i, math.cos(y[2]), math.sin(y[2]))
         x0[i], yc0[i] = X, yc
         if yc < 0.0:  # already compressed at the start: it touched here
             touched[i] = True
@@ -258,8 +257,10 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
         if not ok:
             status = DIVERGED
             break
+        c = math.cos(y[2])
+        s = math.sin(y[2])
         for i in range(nc):
-            X, yc = _contact_coordinates(table[2 * step + 2], y, contact_params, i)
+            X, yc = _contact_coordinates(table[2 * step + 2], y, contact_params, i, c, s)
             if yc < 0.0 and not touched[i]:
                 f = yc0[i] / (yc0[i] - yc)
                 touched[i] = True
@@ -280,7 +281,7 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
     return status, written
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def integrate_many(table, h, n_steps, out_every, y0s, contact_params, wob_params, wob_mass, rigid_mass, ball_mass, s7,
                    d8, release_offsets, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time,
                    contact_starts, status):
