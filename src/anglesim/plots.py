@@ -194,3 +194,117 @@ def plot_figure4(per_variant: Mapping[str, tuple[SimulationResult, object]], pat
     for ax in axes[-1]:
         ax.set_xlabel("time (ms)")
     return _save(fig, path)
+
+
+def plot_convergence(histories: Mapping[str, Mapping[str, Sequence[tuple[str, Sequence, int]]]],
+                     path: str | Path) -> Path:
+    """Each search's best score against the simulations it had run, one panel per stage.
+
+    ``histories`` maps a variant to ``{stage: [(label, history, trials), ...]}`` where
+    ``history`` is the search's ``(evaluations, best score)`` improvements and ``trials``
+    the simulations per evaluation.
+    """
+    stages = list(dict.fromkeys(stage for per in histories.values() for stage in per))
+    fig, axes = plt.subplots(1, max(1, len(stages)), figsize=(6 * max(1, len(stages)), 4.2), squeeze=False)
+    for ax, stage in zip(axes[0], stages):
+        for variant, per in histories.items():
+            colour = VARIANT_COLOURS.get(variant)
+            for k, (label, history, trials) in enumerate(per.get(stage, [])):
+                if not history:
+                    continue
+                n = np.array([h[0] for h in history], dtype=float) * trials
+                best = np.array([h[1] for h in history], dtype=float)
+                ax.step(n, best, where="post", color=colour, alpha=0.85, lw=1.2,
+                        label=variant if k == 0 else None)
+        ax.set_xscale("log")
+        ax.set_xlabel("simulations")
+        ax.set_ylabel("best score so far (F + penalties)")
+        ax.set_title(stage, loc="left", fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(frameon=False, fontsize=8)
+    return _save(fig, path)
+
+
+def plot_trial_forces(recorded, results: Mapping[str, SimulationResult], path: str | Path,
+                      marks: Mapping[str, float] | None = None) -> Path:
+    """One trial's horizontal and vertical ground reaction force (BW): recorded dashed,
+    each variant's simulation solid, each variant's release (its fitted value) dotted and
+    foot-off (all contact points off the ground) dash-dotted in its colour; ``marks``
+    (e.g. contact, the lab's release, the true release) as grey vertical lines.
+
+    ``recorded`` has ``times_s``, ``grf_N`` and ``name``.
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharex=True)
+    bw = next(iter(results.values())).athlete_mass_kg * 9.81 if results else recorded.athlete_mass_kg * 9.81
+    for k, (ax, name) in enumerate(zip(axes, ("horizontal", "vertical"))):
+        ax.plot(recorded.times_s * 1000, recorded.grf_N[:, k] / bw, "k--", label="recorded")
+        for variant, r in results.items():
+            colour = VARIANT_COLOURS.get(variant)
+            ax.plot(r.time_s * 1000, r.grf_N[:, k] / bw, color=colour, label=f"{variant} simulated")
+            if np.isfinite(r.ball_release_time_s):
+                ax.axvline(r.ball_release_time_s * 1000, color=colour, ls=":", lw=1)
+            off = foot_off_time(r)
+            if off is not None:
+                ax.axvline(off * 1000, color=colour, ls="-.", lw=1)
+        for j, (label, t) in enumerate((marks or {}).items()):
+            if t is not None and np.isfinite(t):
+                ax.axvline(t * 1000, color=str(0.25 + 0.2 * j), lw=1)
+                if k == 1:
+                    ax.text(t * 1000, ax.get_ylim()[1] * (0.95 - 0.08 * j), f" {label}", fontsize=7,
+                            color=str(0.25 + 0.2 * j))
+        ax.set_xlabel("time (ms)")
+        ax.set_ylabel(f"{name} force (BW)")
+        ax.axhline(0, color="0.8", lw=0.8)
+        ax.grid(alpha=0.3)
+    axes[1].legend(frameon=False, fontsize=7)
+    fig.suptitle(f"{recorded.name}: ground reaction force (dotted: simulated release; dash-dotted: simulated "
+                 "foot-off)", fontsize=9)
+    return _save(fig, path)
+
+
+def foot_off_time(result: SimulationResult) -> float | None:
+    """The first sample after touch-down at which no contact point is in contact, s
+    (None if the foot stays down, or never touched, within the phase)."""
+    if not result.in_contact:
+        return None
+    down = np.any(np.stack(list(result.in_contact.values())), axis=0)
+    if not down.any():
+        return None
+    first = int(np.argmax(down))
+    off = np.nonzero(~down[first:])[0]
+    return float(result.time_s[first + off[0]]) if off.size else None
+
+
+def plot_release_velocities(per_trial: Mapping[str, tuple[np.ndarray, Mapping[str, np.ndarray]]],
+                            path: str | Path) -> Path:
+    """Ball release velocity vectors (m/s, horizontal and vertical in the plane), one panel
+    per trial around the arrow heads: recorded black, each variant's simulation in its
+    colour.
+
+    ``per_trial`` maps a trial to ``(recorded (2,), {variant: simulated (2,)})``.
+    """
+    n = max(1, len(per_trial))
+    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.6), squeeze=False)
+    for ax, (trial, (rec, sims)) in zip(axes[0], per_trial.items()):
+        vectors = [("recorded", np.asarray(rec, dtype=float), "k")]
+        vectors += [(v, np.asarray(s, dtype=float), VARIANT_COLOURS.get(v)) for v, s in sims.items()]
+        for label, vec, colour in vectors:
+            if np.all(np.isfinite(vec)):
+                ax.annotate("", xy=(vec[0], vec[1]), xytext=(0, 0),
+                            arrowprops=dict(arrowstyle="->", color=colour, lw=1.5))
+                ax.plot([vec[0]], [vec[1]], "o", ms=3, color=colour,
+                        label=f"{label} ({np.hypot(*vec):.1f} m/s)")
+        # around the arrow heads, where the vectors differ (the arrows come from the origin)
+        finite = [v for _, v, _ in vectors if np.all(np.isfinite(v))]
+        centre = finite[0] if finite else np.zeros(2)
+        half = max([1.5] + [1.3 * float(np.hypot(*(v - centre))) for v in finite])
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+        ax.set_aspect("equal")
+        ax.axhline(0, color="0.8", lw=0.8)
+        ax.set_xlabel("forward (m/s)")
+        ax.set_ylabel("up (m/s)")
+        ax.set_title(trial, loc="left", fontsize=9)
+        ax.legend(frameon=False, fontsize=7, loc="lower left")
+        ax.grid(alpha=0.3)
+    return _save(fig, path)

@@ -77,17 +77,28 @@ def test_the_step_follows_the_stiffest_damper(bowler, drive):
     assert sim.run(stiff, {"ball_release_time": RELEASE_S}).success
 
 
-def test_many_parameter_sets_at_once_equal_one_at_a_time(bowler, drive):
+def test_many_parameter_sets_at_once_equal_one_at_a_time_bit_for_bit(bowler, drive):
+    """The threads share out whole simulations, each the serial code: no tolerance."""
+    import numba
+
     sim = _sim(bowler, drive)
     base = paper_parameters("TM")
-    sets = [dict(base, **{"toe.vertical_stiffness": base["toe.vertical_stiffness"] * f}) for f in (0.8, 1.0, 1.3)]
-    trials = [{"ball_release_time": RELEASE_S + dt, "initial_com_velocity_x": 4.5 + dt * 10} for dt in (0, .002, .004)]
-    batch = sim.run_many(sets, trials)
-    for i, (s, t) in enumerate(zip(sets, trials)):
-        one = sim.run(s, t)
-        many = sim.result_from_arrays(batch, i)
-        np.testing.assert_allclose(many.grf_N, one.grf_N, rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(many.ball_release_velocity_m_per_s, one.ball_release_velocity_m_per_s, rtol=1e-12)
+    sets = [dict(base, **{"toe.vertical_stiffness": base["toe.vertical_stiffness"] * f,
+                          "shank.wobbling_damping": base["shank.wobbling_damping"] * f}) for f in (0.8, 1.0, 1.3, 3.0)]
+    trials = [{"ball_release_time": RELEASE_S + dt, "initial_com_velocity_x": 4.5 + dt * 10}
+              for dt in (0, .002, .004, .006)]
+    assert len({sim.substeps_for(s) for s in sets}) > 1  # tasks at different steps share a call
+    threads = numba.get_num_threads()
+    try:
+        for n in sorted({1, numba.config.NUMBA_NUM_THREADS}):
+            numba.set_num_threads(n)
+            for s, t, many in zip(sets, trials, sim.run_many(sets, trials)):
+                one = sim.run(s, t)
+                for name in ("state", "state_rate", "grf_N", "com_velocity_m_per_s", "ball_release_velocity_m_per_s"):
+                    assert np.array_equal(getattr(many, name), getattr(one, name), equal_nan=True), name
+                assert many.wobbling_displacement_m.keys() == one.wobbling_displacement_m.keys()
+    finally:
+        numba.set_num_threads(threads)
 
 
 def test_initial_conditions_are_the_athletes(bowler, drive):

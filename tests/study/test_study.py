@@ -19,7 +19,7 @@ TRIALS = "synthetic:1,synthetic:2,synthetic:3,synthetic:4"
 @pytest.fixture(scope="module")
 def study(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("study")
-    code = main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--out", str(out), "--quiet"])
+    code = main(["study", "--trials", TRIALS, "--budget", "tiny", "--out", str(out), "--quiet"])
     assert code == 0
     return out
 
@@ -38,11 +38,15 @@ def test_every_output_is_written_and_parses(study):
         assert len(list(csv.DictReader(f))) == 9
     with (study / "table2.csv").open() as f:
         table2 = list(csv.DictReader(f))
-    assert len(table2) == 21 and set(table2[0]) == {"parameter", "unit", "PM", "HM", "TM"}
+    assert len(table2) == 21 and {"parameter", "unit", "PM", "HM", "TM", "TM_paper", "TM_lower", "TM_upper",
+                                  "TM_sd"} <= set(table2[0])
+    with (study / "scores.csv").open() as f:
+        assert len(list(csv.DictReader(f))) == 3 * 4  # every trial of every variant
     md = (study / "table1.md").read_text()
     assert md.startswith("| score component |") and "F3 (°)" in md
     assert (study / "table2.md").read_text().count("\n|") > 21
-    for png in ("figure4_ground_reaction_force.png", "kinematics_PM.png", "kinematics_TM.png"):
+    for png in ("figure4_ground_reaction_force.png", "kinematics_PM.png", "kinematics_TM.png", "convergence.png",
+                "release_velocity.png", "forces_synthetic1.png", "forces_synthetic4.png"):
         assert (study / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     gif = next(study.glob("stick_figure_*.gif"))
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
@@ -53,11 +57,35 @@ def test_every_output_is_written_and_parses(study):
     assert "Table 1" in html and "Table 2" in html
 
 
+def test_every_independent_search_is_reported_with_its_spread(study):
+    """The tiny budget runs 2 independent searches per variant, each with its own
+    evaluation; results.json gives every search's final F per variant and stage."""
+    results = json.loads((study / "results.json").read_text())
+    assert results["searches"] == 2
+    for v, fits in results["variants"].items():
+        det = fits["determination"]
+        assert len(det["searches"]) == 2 and len(det["restarts"]) == 2
+        # each search's F is the mean over the trials of F at that search's best point
+        assert min(det["searches"]) <= det["objective"] + 1e-9 or det["penalties"]
+        assert len(fits["evaluation"]["searches"]) == 2 and len(fits["evaluations"]) == 2
+        assert len(fits["combined"]["searches"]) == 2
+        assert [e["seed"] for e in fits["evaluations"]] == [0, 1]
+        for stage in ("determination", "evaluation", "combined"):
+            row = next(r for r in results["table1"] if r["variant"] == v and r["stage"] == stage)
+            searches = fits[stage]["searches"]
+            assert row["F_searches"] == searches
+            assert abs(row["F_search_mean"] - sum(searches) / 2) < 1e-12
+            assert abs(row["F_search_sd"] - abs(searches[0] - searches[1]) / 2 ** 0.5) < 1e-9
+    md = (study / "table1.md").read_text()
+    assert "| F over searches (%) |" in md and "independent searches" in md
+    assert ("differ by less than their spread" in md) or ("Every difference is larger than the spread" in md)
+
+
 def test_a_resumed_study_ends_where_the_first_did(study, tmp_path):
     # the checkpoints of the finished study make a resumed run reuse every fit
     copy = tmp_path / "again"
     shutil.copytree(study, copy)
-    assert main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--out", str(copy), "--quiet",
+    assert main(["study", "--trials", TRIALS, "--budget", "tiny", "--out", str(copy), "--quiet",
                  "--resume"]) == 0
     a = json.loads((study / "results.json").read_text())["table1"]
     b = json.loads((copy / "results.json").read_text())["table1"]
@@ -84,7 +112,7 @@ def test_report_renders_its_figures_and_tables_in_headless_chromium(study, tmp_p
            "--disable-background-networking", "--disable-component-update", "--disable-sync",
            f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=5000", "--dump-dom", probe.as_uri()]
     dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120).stdout
-    assert 'data-tables="3"' in dom
+    assert 'data-tables="4"' in dom
     images = dom.split('data-images="', 1)[1].split('"', 1)[0]
     total, decoded = map(int, images.split(":"))
     assert total >= 5 and decoded == total

@@ -54,7 +54,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     st.add_argument("--trials", default=None,
                     help="comma-separated trials, the last for evaluation (default: the config's)")
     st.add_argument("--optimiser", default=None, choices=["annealing", "cma-es"])
-    st.add_argument("--restarts", type=int, default=None, help="independent searches per determination")
+    st.add_argument("--restarts", type=int, default=None,
+                    help="independent searches per variant, each with its own evaluation (default: the budget's, "
+                         "3 at demo, 5 at paper)")
     st.add_argument("--seed", type=int, default=None)
     st.add_argument("--workers", type=int, default=None, help="local processes (default: one per restart)")
     st.add_argument("--scheduler", default=None, help="Dask scheduler address: run the searches there")

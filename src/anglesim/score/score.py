@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
+from numba import njit
 
 from anglesim.model.trial import RecordedTrial
 from anglesim.simulation.simulate import SimulationResult
@@ -84,45 +85,72 @@ def velocity_difference_percent(simulated: np.ndarray, recorded: np.ndarray) -> 
     return float((abs(simulated[0] - recorded[0]) + abs(simulated[1] - recorded[1])) / math.hypot(*recorded) * 100.0)
 
 
+@njit(cache=True, error_model="numpy")
+def _displacement_measures(d: np.ndarray, on: np.ndarray, time_s: np.ndarray, w: np.ndarray,
+                           grip_speed: float) -> tuple[float, float, bool, np.ndarray]:
+    """What the displacement penalties look at, in one pass over the samples.
+
+    ``d`` (point, sample, x/y): each contact point's displacement from where it first
+    touched (x) and its compression coordinate (y), m; ``on`` (point, sample) whether
+    it is in contact; ``w`` (mass, sample, x/y) each wobbling mass from its attachment.
+    Returns the largest compression in contact, the largest slide in contact (m, zero if
+    none), whether the foot slid throughout (three or more samples in contact, none of
+    the intervals a point spent wholly in contact slower than ``grip_speed``) and each
+    wobbling mass's largest distance from its attachment (m).
+    """
+    compression = 0.0
+    slide = 0.0
+    n = time_s.shape[0]
+    in_contact = np.zeros(n, dtype=np.bool_)
+    gripping = False
+    for c in range(d.shape[0]):
+        count = 0
+        for k in range(n):
+            if on[c, k]:
+                count += 1
+                compression = max(compression, -d[c, k, 1])
+                slide = max(slide, abs(d[c, k, 0]))
+        if count >= 3:
+            for k in range(n):
+                in_contact[k] = in_contact[k] or on[c, k]
+                if k > 0 and on[c, k] and on[c, k - 1]:
+                    if abs(d[c, k, 0] - d[c, k - 1, 0]) / (time_s[k] - time_s[k - 1]) < grip_speed:
+                        gripping = True
+    worst = np.zeros(w.shape[0])
+    for j in range(w.shape[0]):
+        largest = 0.0
+        for k in range(n):
+            largest = max(largest, w[j, k, 0] ** 2 + w[j, k, 1] ** 2)
+        worst[j] = math.sqrt(largest)
+    return compression, slide, in_contact.sum() >= 3 and not gripping, worst
+
+
 def _penalties(result: SimulationResult, wobbling_groups: Mapping[str, str]) -> dict[str, float]:
+    """The penalties that fire, each with the points it adds (compiled measures: this
+    runs at every evaluation of a search)."""
     out: dict[str, float] = {}
     limits = PENALTY_LIMITS
-    compression = max((float(np.max(np.where(result.in_contact[c], -d[:, 1], 0.0)))
-                       for c, d in result.contact_displacement_m.items()), default=0.0)
+    n = result.time_s.size
+    names = list(result.contact_displacement_m)
+    d = np.stack([result.contact_displacement_m[c] for c in names]) if names else np.zeros((0, n, 2))
+    on = np.stack([result.in_contact[c] for c in names]) if names else np.zeros((0, n), dtype=bool)
+    masses = list(result.wobbling_displacement_m)
+    w = np.stack([result.wobbling_displacement_m[m] for m in masses]) if masses else np.zeros((0, n, 2))
+    compression, slide, sliding, worst = _displacement_measures(d, on, result.time_s, w, GRIP_SPEED_M_PER_S)
     if compression > limits["foot_vertical_m"]:
         out["foot_vertical_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (compression - limits["foot_vertical_m"]) * 1e3
-    slide = 0.0
-    for c, d in result.contact_displacement_m.items():
-        on = result.in_contact[c]  # after lift-off the foot is free to move
-        if on.any():
-            slide = max(slide, float(np.max(np.abs(d[on, 0]))))
-    if slide > limits["foot_horizontal_m"]:
+    if slide > limits["foot_horizontal_m"]:  # after lift-off the foot is free to move
         out["foot_horizontal_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (slide - limits["foot_horizontal_m"]) * 1e3
-    if any(n > 1 for n in result.contact_starts.values()):
+    if any(k > 1 for k in result.contact_starts.values()):
         out["bounce"] = PENALTY_BASE
-    in_contact = np.zeros(result.time_s.size, dtype=bool)
-    gripping = np.zeros(result.time_s.size, dtype=bool)
-    dt = np.diff(result.time_s)
-    for c, d in result.contact_displacement_m.items():
-        on = result.in_contact[c]
-        if on.sum() >= 3:
-            # the slide speed over each interval the point spends wholly in contact
-            both = on[1:] & on[:-1]
-            speed = np.abs(np.diff(d[:, 0])) / dt
-            grip = both & (speed < GRIP_SPEED_M_PER_S)
-            in_contact |= on
-            gripping[1:] |= grip
-    if in_contact.sum() >= 3 and not gripping.any():
+    if sliding:
         out["continuous_slide"] = PENALTY_BASE
-    for name, disp in result.wobbling_displacement_m.items():
+    for name, distance in zip(masses, worst.tolist()):
         group = wobbling_groups.get(name)
         limit = limits["wobbling_m"].get(group)
-        if limit is None:
-            continue
-        worst = float(np.max(np.linalg.norm(disp, axis=1)))
-        if worst > limit:
+        if limit is not None and distance > limit:
             key = f"wobbling_{group}"
-            out[key] = max(out.get(key, 0.0), PENALTY_BASE + PENALTY_PER_MM * (worst - limit) * 1e3)
+            out[key] = max(out.get(key, 0.0), PENALTY_BASE + PENALTY_PER_MM * (distance - limit) * 1e3)
     return out
 
 

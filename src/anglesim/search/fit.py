@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
+
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.parameters import dump_parameters
 from anglesim.model.trial import RecordedTrial
@@ -51,6 +53,10 @@ class FitResult:
         The mean penalised score (what was minimised).
     search : SearchResult
         The best search (its nfev, history, message); ``restarts`` holds all of them.
+    searches_shared : list of dict
+        Each independent search's shared parameters (the order of :attr:`searches`).
+    bounds : dict name -> (lower, upper)
+        The bounds searched within, SI (fixed values have equal bounds).
     """
 
     variant: str
@@ -62,6 +68,19 @@ class FitResult:
     objective: float
     search: SearchResult
     restarts: list[SearchResult] = field(default_factory=list)
+    searches_shared: list[dict[str, float]] = field(default_factory=list)
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    @property
+    def searches(self) -> list[SearchResult]:
+        """Every independent search, the best among them."""
+        return self.restarts or [self.search]
+
+    @property
+    def searches_F(self) -> list[float]:
+        """Each search's final F: the mean over the trials of F (Eq. 7, without
+        penalties) at the best point that search found."""
+        return [float(np.mean([s.F for s in r.detail])) if r.detail else math.nan for r in self.searches]
 
     @property
     def success(self) -> bool:
@@ -81,7 +100,7 @@ class FitResult:
             "success": self.success, "message": self.search.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
             "shared": self.shared, "per_trial": self.per_trial, "scores": [s.as_dict() for s in self.scores],
-            "penalties": self.penalties,
+            "penalties": self.penalties, "searches": self.searches_F,
             "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "message": r.message}
                          for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],
@@ -163,7 +182,7 @@ def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts
             return client.gather(futures)
         finally:
             client.close()
-    with ProcessPoolExecutor(max_workers=min(restarts, workers or restarts)) as pool:
+    with ProcessPoolExecutor(max_workers=min(restarts, workers or restarts), initializer=one_thread_per_process) as pool:
         if not progress:
             futures = [pool.submit(run_search, problem, optimiser, **kw) for kw in kwargs]
             return [f.result() for f in futures]
@@ -198,13 +217,22 @@ def _follow(futures, queue, total: int, label: str) -> None:
         bar.close()
 
 
+def one_thread_per_process() -> None:
+    """A pool worker's compiled kernels run on one thread: the processes share the cores."""
+    import numba
+
+    numba.set_num_threads(1)
+
+
 def _fit_result(problem: Problem, stage: str, searches: list[SearchResult]) -> FitResult:
     best = min(searches, key=lambda r: (r.fun if math.isfinite(r.fun) else math.inf, r.seed))
     shared, per_trial = problem.space.split(best.x)
     scores = list(best.detail) if best.detail is not None else []
     return FitResult(problem.variant, stage, [t.name for t in problem.trials], shared,
                      {t.name: v for t, v in zip(problem.trials, per_trial)}, scores, float(best.fun), best,
-                     searches if len(searches) > 1 else [])
+                     searches if len(searches) > 1 else [], [problem.space.split(r.x)[0] for r in searches],
+                     {n: (float(lo), float(hi)) for n, lo, hi in zip(problem.space.names, problem.space.lower,
+                                                                     problem.space.upper)})
 
 
 def determine(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], *,
@@ -254,4 +282,4 @@ def evaluate(model: ModelDescription, variant: str, trial: RecordedTrial, shared
     return _fit_result(problem, "evaluation", [result])
 
 
-__all__ = ["FitResult", "OPTIMISERS", "determine", "evaluate", "run_search"]
+__all__ = ["FitResult", "OPTIMISERS", "determine", "evaluate", "one_thread_per_process", "run_search"]

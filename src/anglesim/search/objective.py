@@ -23,7 +23,7 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.score.score import DIVERGED_SCORE, TrialScore, combine, score_trial
 from anglesim.search.space import ParameterSpace
-from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator
+from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator, SimulatorGroup
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,8 @@ class ObjectiveValue:
 
 
 class TrialScorer:
-    """The simulators of one problem in this process; scores one trial at a time."""
+    """The simulators of one problem in this process; scores one trial, or every trial
+    of many points in one compiled call spread over numba's threads."""
 
     def __init__(self, problem: Problem):
         self.problem = problem
@@ -63,6 +64,7 @@ class TrialScorer:
                       max_step_s=problem.max_step_s)
             for t in problem.trials
         ]
+        self.group = SimulatorGroup(self.simulators)
         self.groups = {w.name: w.group for w in problem.model.wobbling_masses}
 
     def score(self, index: int, free: np.ndarray) -> TrialScore:
@@ -74,6 +76,22 @@ class TrialScorer:
             return TrialScore(trial.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
                               {f"refused: {exc}": 0.0})
         return score_trial(result, trial, self.groups)
+
+    def score_points(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
+        """Every trial's score at each point: one task per (point, trial), all in one call.
+
+        The same scores as :meth:`score` one by one, bit for bit; a point the engine
+        refuses is scored alone, so that it does not stop the others."""
+        trials = self.problem.trials
+        splits = [self.problem.space.split(np.asarray(p, dtype=float)) for p in points]
+        tasks = [(i, shared, per_trial[i]) for shared, per_trial in splits for i in range(len(trials))]
+        try:
+            results = self.group.run(tasks)
+        except (ValueError, FloatingPointError):
+            return [[self.score(i, p) for i in range(len(trials))] for p in points]
+        scores = [score_trial(r, trials[i], self.groups) for (i, _, _), r in zip(tasks, results)]
+        n = len(trials)
+        return [scores[k * n:(k + 1) * n] for k in range(len(points))]
 
 
 _WORKER_SCORERS: dict[str, TrialScorer] = {}
@@ -106,17 +124,17 @@ def score_task(problem: Problem, index: int, free: np.ndarray) -> TrialScore:
 
 
 class LocalEvaluator:
-    """Every trial in this process, one after another."""
+    """Every trial in this process, spread over numba's threads."""
 
     def __init__(self, problem: Problem):
         self.problem = problem
         self.scorer = TrialScorer(problem)
 
     def scores(self, free: np.ndarray) -> list[TrialScore]:
-        return [self.scorer.score(i, free) for i in range(len(self.problem.trials))]
+        return self.scorer.score_points([free])[0]
 
     def scores_many(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
-        return [self.scores(p) for p in points]
+        return self.scorer.score_points(points)
 
     def close(self) -> None:
         pass

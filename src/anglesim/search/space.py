@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -107,12 +108,19 @@ class ParameterSpace:
         """Named values from a vector of the free ones."""
         return dict(zip(self.names, map(float, self.full(free))))
 
-    def split(self, free: np.ndarray) -> tuple[dict[str, float], list[dict[str, float]]]:
-        """Shared values and one per-trial mapping per trial."""
-        named = self.values(free)
-        shared = {k: v for k, v in named.items() if ":" not in k}
-        per_trial = [{k.split(":", 1)[1]: v for k, v in named.items() if k.startswith(f"{t}:")} for t in self.trials]
+    @cached_property
+    def _split_plan(self) -> tuple[list[tuple[str, int]], list[list[tuple[str, int]]]]:
+        shared = [(k, i) for i, k in enumerate(self.names) if ":" not in k]
+        per_trial = [[(k.split(":", 1)[1], i) for i, k in enumerate(self.names) if k.startswith(f"{t}:")]
+                     for t in self.trials]
         return shared, per_trial
+
+    def split(self, free: np.ndarray) -> tuple[dict[str, float], list[dict[str, float]]]:
+        """Shared values and one per-trial mapping per trial (a search asks at every
+        evaluation: the names' places are worked out once)."""
+        x = self.full(free).tolist()
+        shared_plan, trial_plans = self._split_plan
+        return {k: x[i] for k, i in shared_plan}, [{k: x[i] for k, i in plan} for plan in trial_plans]
 
     def check_start(self) -> None:
         """Refuse bounds that exclude the start point or are empty, naming the parameter."""

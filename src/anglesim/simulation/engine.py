@@ -84,8 +84,9 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
         forces[2 * nc + 2 * j + 1] = Ry
         dy[k] = y[k + 2]
         dy[k + 1] = y[k + 3]
-        dy[k + 2] = Rx / wob_mass[j]
-        dy[k + 3] = Ry / wob_mass[j] - g
+        inv = 1.0 / wob_mass[j]
+        dy[k + 2] = Rx * inv
+        dy[k + 3] = Ry * inv - g
         fx -= Rx
         fy -= Ry
         tau -= px * Ry - py * Rx
@@ -248,12 +249,10 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
             _rk4_step(table[2 * step], table[2 * step + 1], table[2 * step + 2], h, y,
                       t < release_offset, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
                       rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready)
-        ok = True
+        ok = abs(y[5]) <= _ANGULAR_VELOCITY_LIMIT
         for i in range(n):
-            if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M:
-                ok = False
-        if abs(y[5]) > _ANGULAR_VELOCITY_LIMIT:
-            ok = False
+            # false for NaN and infinity too
+            ok &= abs(y[i]) <= _POSITION_LIMIT_M
         if not ok:
             status = DIVERGED
             break
@@ -281,17 +280,84 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
     return status, written
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def integrate_many(table, h, n_steps, out_every, y0s, contact_params, wob_params, wob_mass, rigid_mass, ball_mass, s7,
-                   d8, release_offsets, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time,
-                   contact_starts, status):
-    """:func:`integrate` for many parameter sets at once, in parallel over the sets.
+@njit(cache=True, error_model="numpy")
+def derive(table, out_every, y, dy, nc, natural_length, touch_x, wob_mass, rigid_mass, com, wob_disp, contact_disp):
+    """What the output samples say beside the state, from the state and its rate.
 
-    The leading axis of ``y0s``, ``contact_params``, ``wob_params``,
-    ``release_offsets`` and of every output array is the parameter set.
+    Row ``r`` of the outputs is at row ``2 * out_every * r`` of ``table``. Writes
+    ``com`` (the athlete's mass centre: position, velocity, acceleration, each x, y; m,
+    m/s, m/s²), ``wob_disp`` (each wobbling mass centre from its attachment, m) and
+    ``contact_disp`` (each contact point: x from where it first touched, and its
+    compression coordinate, m). Rows the run did not reach stay NaN.
+    """
+    nw = wob_mass.shape[0]
+    total = rigid_mass
+    for j in range(nw):
+        total += wob_mass[j]
+    for r in range(y.shape[0]):
+        row = table[2 * out_every * r]
+        gx, gy = y[r, 0], y[r, 1]
+        c = math.cos(y[r, 2])
+        s = math.sin(y[r, 2])
+        acc = np.empty(6)
+        for q in range(2):
+            acc[q] = rigid_mass * y[r, q]
+            acc[2 + q] = rigid_mass * y[r, 3 + q]
+            acc[4 + q] = rigid_mass * dy[r, 3 + q]
+        for j in range(nw):
+            k = 6 + 4 * j
+            m = wob_mass[j]
+            for q in range(2):
+                acc[q] += m * y[r, k + q]
+                acc[2 + q] += m * y[r, k + 2 + q]
+                acc[4 + q] += m * dy[r, k + 2 + q]
+            col = 3 + 4 * (nc + j)
+            wob_disp[r, j, 0] = y[r, k] - (gx + c * row[col] - s * row[col + 1])
+            wob_disp[r, j, 1] = y[r, k + 1] - (gy + s * row[col] + c * row[col + 1])
+        for q in range(6):
+            com[r, q] = acc[q] / total
+        for i in range(nc):
+            col = 3 + 4 * i
+            contact_disp[r, i, 0] = gx + c * row[col] - s * row[col + 1] - touch_x[i]
+            contact_disp[r, i, 1] = gy + s * row[col] + c * row[col + 1] - natural_length[i]
+
+
+@njit(cache=True, error_model="numpy")
+def simulate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8,
+             release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts, com,
+             wob_disp, contact_disp):
+    """:func:`integrate`, then :func:`derive` on its outputs; returns ``(status, rows_written)``."""
+    status, written = integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_mass, rigid_mass,
+                                ball_mass, s7, d8, release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x,
+                                touch_time, contact_starts)
+    derive(table, out_every, out_y, out_dy, contact_params.shape[0], contact_params[:, L0], touch_x, wob_mass,
+           rigid_mass, com, wob_disp, contact_disp)
+    return status, written
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def simulate_tasks(tables, table_row, h, n_steps, out_every, y0s, contact_params, wob_params, wob_mass, rigid_mass,
+                   ball_mass, s7, d8, release_offsets, g, out_row, out_y, out_dy, out_forces, out_touched, touch_x,
+                   touch_time, contact_starts, com, wob_disp, contact_disp, status, written):
+    """:func:`simulate` for many tasks at once, spread over numba's threads.
+
+    A task is one trial with one parameter set; its shape table is the
+    ``2 * n_steps[k] + 1`` rows of ``tables`` from row ``table_row[k]`` (tasks may share
+    a table). The leading axis of
+    ``y0s``, ``contact_params``, ``wob_params``, ``release_offsets``, ``touch_x``,
+    ``touch_time``, ``contact_starts``, ``status`` and ``written`` is the task; the rows
+    of task ``k``'s time histories are ``out_row[k]`` to ``out_row[k + 1]`` of
+    ``out_y``, ``out_dy``, ``out_forces``, ``out_touched``, ``com``, ``wob_disp`` and
+    ``contact_disp``. Each task runs exactly the code of a serial :func:`simulate`, so
+    the results do not depend on the number of threads.
     """
     for k in prange(y0s.shape[0]):
-        st, _ = integrate(table, h, n_steps, out_every, y0s[k], contact_params[k], wob_params[k], wob_mass,
-                          rigid_mass, ball_mass, s7, d8, release_offsets[k], g, out_y[k], out_dy[k], out_forces[k],
-                          out_touched[k], touch_x[k], touch_time[k], contact_starts[k])
+        t0 = table_row[k]
+        t1 = t0 + 2 * n_steps[k] + 1
+        r0, r1 = out_row[k], out_row[k + 1]
+        st, wr = simulate(tables[t0:t1], h[k], n_steps[k], out_every[k], y0s[k], contact_params[k], wob_params[k],
+                          wob_mass, rigid_mass, ball_mass, s7, d8, release_offsets[k], g, out_y[r0:r1],
+                          out_dy[r0:r1], out_forces[r0:r1], out_touched[r0:r1], touch_x[k], touch_time[k],
+                          contact_starts[k], com[r0:r1], wob_disp[r0:r1], contact_disp[r0:r1])
         status[k] = st
+        written[k] = wr

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -24,6 +25,8 @@ from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
 
 DEFAULT_MAX_STEP_S = 1.0e-4
+PER_TRIAL_KEYS = ("initial_com_velocity_x", "initial_com_velocity_y", "initial_trunk_angular_velocity",
+                  "ball_release_time")
 # RK4 is stable for a real eigenvalue down to h*lambda = -2.79; keep a margin.
 _STABLE_H_LAMBDA = 1.5
 
@@ -93,6 +96,12 @@ def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
     return np.ascontiguousarray(np.stack(cols, axis=1))
 
 
+def shape_table_columns(model: ModelDescription) -> int:
+    """Columns of the engine's shape table (engine module docstring)."""
+    points = len(model.contact_points) + len(model.wobbling_masses) + 1  # the implement, or its dummy
+    return 3 + 4 * points
+
+
 def parameter_arrays(model: ModelDescription, shared: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
     """The engine's contact (s1, d2, s3, d4, l0 per point) and wobbling (s5, d6 per mass)
     parameter arrays from named shared parameters."""
@@ -146,6 +155,7 @@ class Simulator:
         self.output_times = self.t_start + self.output_interval_s * np.arange(self.n_out)
         self._tables: dict[int, tuple[np.ndarray, Shape]] = {}
         self._start_cache = None
+        self._group: SimulatorGroup | None = None
         self.base_substeps = max(1, math.ceil(self.output_interval_s / self.max_step_s - 1e-9))
         imp = model.implement
         self.ball_mass = imp.mass_kg if imp is not None else 1.0
@@ -192,12 +202,18 @@ class Simulator:
         th = ic.trunk_orientation_rad
         rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
         p, dp, d, dd = self._start_points
+        perp_p, perp_d = self._start_perp
         G = np.asarray(ic.com_position_m, dtype=float) - rot @ d
-        Gv = vc - rot @ (dd + w * perp(d))
+        Gv = vc - rot @ (dd + w * perp_d)
         # every moving point (wobbling attachments, then the implement's) at once
         pos = G + p @ rot.T
-        vel = Gv + (dp + w * perp(p)) @ rot.T
+        vel = Gv + (dp + w * perp_p) @ rot.T
         return np.concatenate([[G[0], G[1], th, Gv[0], Gv[1], w], np.hstack([pos, vel]).ravel()])
+
+    @cached_property
+    def _start_perp(self) -> tuple[np.ndarray, np.ndarray]:
+        p, _, d, _ = self._start_points
+        return perp(p), perp(d)
 
     @property
     def _start_points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -224,6 +240,35 @@ class Simulator:
 
     # -- running ----------------------------------------------------------------------
 
+    def prepare(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
+                substeps: int | None = None, checked: tuple | None = None) -> tuple:
+        """The engine's inputs for one run: ``(substeps, y0, release_s, contact, wobbling)``.
+
+        ``checked`` is ``(check_shared(shared), parameter_arrays(...))`` when the caller
+        already has them (the trials of one objective evaluation share one set).
+        """
+        if checked is None:
+            shared = check_shared(self.model, shared)
+            contact, wob = parameter_arrays(self.model, shared)
+        else:
+            shared, (contact, wob) = checked
+        trial = trial or {}
+        for key in trial:
+            if key not in PER_TRIAL_KEYS:
+                raise ParameterError(f"unknown per-trial parameter {key!r}")
+        k = substeps or self.substeps_for(shared)
+        vc = self.initial.com_velocity_m_per_s
+        vc = (trial.get("initial_com_velocity_x", vc[0]), trial.get("initial_com_velocity_y", vc[1]))
+        y0 = self.initial_state(vc, trial.get("initial_trunk_angular_velocity"))
+        release = float(trial.get("ball_release_time", math.inf))
+        return k, y0, release, contact, wob
+
+    def _outputs(self, rows: int, ny: int) -> dict[str, np.ndarray]:
+        nc, nw = len(self.model.contact_points), len(self.model.wobbling_masses)
+        return {"y": np.empty((rows, ny)), "dy": np.empty((rows, ny)), "forces": np.empty((rows, 2 * nc + 2 * nw + 2)),
+                "touched": np.zeros((rows, nc), dtype=np.bool_), "com": np.empty((rows, 6)),
+                "wob_disp": np.empty((rows, nw, 2)), "contact_disp": np.empty((rows, nc, 2))}
+
     def run(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
             substeps: int | None = None) -> SimulationResult:
         """Simulate one parameter set.
@@ -241,146 +286,136 @@ class Simulator:
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
         """
-        shared = check_shared(self.model, shared)
-        trial = dict(trial or {})
-        for key in trial:
-            if key not in ("initial_com_velocity_x", "initial_com_velocity_y", "initial_trunk_angular_velocity",
-                           "ball_release_time"):
-                raise ParameterError(f"unknown per-trial parameter {key!r}")
-        k = substeps or self.substeps_for(shared)
+        k, y0, release, contact, wob = self.prepare(shared, trial, substeps)
         table, _ = self._table(k)
-        h = self.output_interval_s / k
-        vc = self.initial.com_velocity_m_per_s
-        vc = (trial.get("initial_com_velocity_x", vc[0]), trial.get("initial_com_velocity_y", vc[1]))
-        y0 = self.initial_state(vc, trial.get("initial_trunk_angular_velocity"))
-        release = float(trial.get("ball_release_time", math.inf))
-        contact, wob = parameter_arrays(self.model, shared)
-        nc, nw = contact.shape[0], wob.shape[0]
-        out_y = np.empty((self.n_out, y0.size))
-        out_dy = np.empty_like(out_y)
-        out_f = np.empty((self.n_out, 2 * nc + 2 * nw + 2))
-        out_touched = np.zeros((self.n_out, nc), dtype=np.bool_)
-        touch_x = np.empty(nc)
-        touch_time = np.empty(nc)
-        starts = np.zeros(nc, dtype=np.int64)
-        status, written = engine.integrate(table, h, k * (self.n_out - 1), k, y0, contact, wob, self.wobbling_mass,
-                                           self.rigid_mass, self.ball_mass, self.s7, self.d8,
-                                           release - self.t_start, self.model.gravity_m_per_s2, out_y, out_dy, out_f,
-                                           out_touched, touch_x, touch_time, starts)
-        return self._result(out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts, status, written, k, release,
-                            contact[:, engine.L0])
+        nc = contact.shape[0]
+        o = self._outputs(self.n_out, y0.size)
+        touch_x, touch_time, starts = np.empty(nc), np.empty(nc), np.zeros(nc, dtype=np.int64)
+        status, written = engine.simulate(table, self.output_interval_s / k, k * (self.n_out - 1), k, y0, contact, wob,
+                                          self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
+                                          release - self.t_start, self.model.gravity_m_per_s2, o["y"], o["dy"],
+                                          o["forces"], o["touched"], touch_x, touch_time, starts, o["com"],
+                                          o["wob_disp"], o["contact_disp"])
+        return self._result(o, touch_x, touch_time, starts, status, written, k, release)
 
-    def run_many(self, shared_sets: Sequence[Mapping[str, float]], trials: Sequence[Mapping[str, float]]) -> dict:
-        """Simulate many parameter sets in parallel (numba threads), for throughput.
-
-        All sets run at the step the stiffest of them needs. Returns the raw arrays
-        (``state``, ``state_rate``, ``forces``, ``status``) with the parameter set as the
-        leading axis; :meth:`result_from_arrays` turns one of them into a result.
-        """
+    def run_many(self, shared_sets: Sequence[Mapping[str, float]],
+                 trials: Sequence[Mapping[str, float]]) -> list[SimulationResult]:
+        """Simulate many parameter sets at once, spread over numba's threads; each result
+        is bit for bit the one :meth:`run` gives."""
         if len(shared_sets) != len(trials):
             raise ValueError("one per-trial mapping is needed for each parameter set")
-        checked = [check_shared(self.model, s) for s in shared_sets]
-        k = max(self.substeps_for(s) for s in checked)
-        table, _ = self._table(k)
-        h = self.output_interval_s / k
-        arrays = [parameter_arrays(self.model, s) for s in checked]
-        contact = np.ascontiguousarray(np.stack([a[0] for a in arrays]))
-        wob = np.ascontiguousarray(np.stack([a[1] for a in arrays]))
-        vc0 = self.initial.com_velocity_m_per_s
-        y0s = np.stack([self.initial_state((t.get("initial_com_velocity_x", vc0[0]),
-                                            t.get("initial_com_velocity_y", vc0[1])),
-                                           t.get("initial_trunk_angular_velocity")) for t in trials])
-        release = np.array([float(t.get("ball_release_time", math.inf)) - self.t_start for t in trials])
-        n_sets, ny = y0s.shape
-        nc, nw = contact.shape[1], wob.shape[1]
-        out = {
-            "state": np.empty((n_sets, self.n_out, ny)),
-            "state_rate": np.empty((n_sets, self.n_out, ny)),
-            "forces": np.empty((n_sets, self.n_out, 2 * nc + 2 * nw + 2)),
-            "in_contact": np.zeros((n_sets, self.n_out, nc), dtype=np.bool_),
-            "touch_x": np.empty((n_sets, nc)),
-            "touch_time": np.empty((n_sets, nc)),
-            "contact_starts": np.zeros((n_sets, nc), dtype=np.int64),
-            "status": np.zeros(n_sets, dtype=np.int64),
-        }
-        engine.integrate_many(table, h, k * (self.n_out - 1), k, y0s, contact, wob, self.wobbling_mass,
-                              self.rigid_mass, self.ball_mass, self.s7, self.d8, release,
-                              self.model.gravity_m_per_s2, out["state"], out["state_rate"], out["forces"],
-                              out["in_contact"], out["touch_x"], out["touch_time"], out["contact_starts"],
-                              out["status"])
-        out["substeps"] = k
-        out["natural_length"] = contact[:, :, engine.L0]
-        out["release_time"] = release + self.t_start
-        return out
-
-    def result_from_arrays(self, arrays: dict, index: int) -> SimulationResult:
-        """The :class:`SimulationResult` of parameter set ``index`` of :meth:`run_many`."""
-        st = int(arrays["status"][index])
-        written = self.n_out if st == engine.COMPLETED else int(np.isfinite(arrays["state"][index][:, 0]).sum())
-        return self._result(arrays["state"][index], arrays["state_rate"][index], arrays["forces"][index],
-                            arrays["in_contact"][index], arrays["touch_x"][index], arrays["touch_time"][index],
-                            arrays["contact_starts"][index], st, written, arrays["substeps"],
-                            float(arrays["release_time"][index]), arrays["natural_length"][index])
+        if self._group is None:
+            self._group = SimulatorGroup([self])
+        return self._group.run([(0, s, t) for s, t in zip(shared_sets, trials)])
 
     # -- output -----------------------------------------------------------------------
 
-    def _result(self, y, dy, forces, touched, touch_x, touch_time, starts, status, written, k, release,
-                natural_length):
+    def _result(self, o: dict[str, np.ndarray], touch_x, touch_time, starts, status, written, k,
+                release) -> SimulationResult:
         model = self.model
         t = self.output_times
         nc = len(model.contact_points)
         nw = len(model.wobbling_masses)
-        total = self.rigid_mass + self.wobbling_mass.sum()
-        G, Gv = y[:, 0:2], y[:, 3:5]
-        com = self.rigid_mass * G
-        com_v = self.rigid_mass * Gv
-        com_a = self.rigid_mass * dy[:, 3:5]
-        wob_disp = {}
-        th = y[:, 2]
-        cos, sin = np.cos(th), np.sin(th)
-        sh = self.output_shape
-        for j, (wm, m) in enumerate(zip(model.wobbling_masses, self.wobbling_mass)):
-            z = y[:, 6 + 4 * j: 8 + 4 * j]
-            com = com + m * z
-            com_v = com_v + m * y[:, 8 + 4 * j: 10 + 4 * j]
-            com_a = com_a + m * dy[:, 8 + 4 * j: 10 + 4 * j]
-            p = sh.points[f"attachment:{wm.name}"][0]
-            attach = G + np.stack([cos * p[:, 0] - sin * p[:, 1], sin * p[:, 0] + cos * p[:, 1]], -1)
-            wob_disp[wm.name] = z - attach
+        y, dy, forces, com = o["y"], o["dy"], o["forces"], o["com"]
         kb = 6 + 4 * nw
         contact_grf = {c.name: forces[:, 2 * i: 2 * i + 2] for i, c in enumerate(model.contact_points)}
-        displacement = {}
-        for i, c in enumerate(model.contact_points):
-            p = sh.points[f"contact:{c.name}"][0]
-            X = G[:, 0] + cos * p[:, 0] - sin * p[:, 1]
-            Y = G[:, 1] + sin * p[:, 0] + cos * p[:, 1]
-            # from where it first touched: there its compression coordinate was zero
-            displacement[c.name] = np.stack([X - touch_x[i], Y - natural_length[i]], -1)
-        grf = sum(contact_grf.values()) if nc else np.zeros((t.size, 2))
+        grf = forces[:, 0:2 * nc:2].sum(axis=1) if nc else np.zeros(t.size)
+        grf = np.stack([grf, forces[:, 1:2 * nc:2].sum(axis=1) if nc else np.zeros(t.size)], -1)
         ball_v = y[:, kb + 2: kb + 4]
         release_v = np.full(2, np.nan)
-        after = np.nonzero((t >= release) & np.isfinite(ball_v[:, 0]))[0]
-        if after.size and model.implement is not None:
-            i = after[0]
-            # free flight from release: exact, whatever the output spacing
-            release_v = ball_v[i] + np.array([0.0, model.gravity_m_per_s2 * (t[i] - release)])
+        if model.implement is not None and release <= t[-1]:
+            i = int(np.searchsorted(t, release))
+            if math.isfinite(ball_v[i, 0]):
+                # free flight from release: exact, whatever the output spacing
+                release_v = ball_v[i] + np.array([0.0, model.gravity_m_per_s2 * (t[i] - release)])
         if status == engine.DIVERGED:
             message = f"diverged at t = {t[max(written - 1, 0)]:.4f} s (state not finite or out of bounds)"
         elif not math.isfinite(release) or release > self.t_end:
             message = "completed; the ball was held throughout (release after the phase)"
         else:
             message = "completed"
+        touched = o["touched"]
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
-            trunk_orientation_rad=th, trunk_angular_velocity_rad_per_s=y[:, 5], com_position_m=com / total,
-            com_velocity_m_per_s=com_v / total, com_acceleration_m_per_s2=com_a / total, grf_N=grf, contact_grf_N=contact_grf,
-            contact_displacement_m=displacement,
-            in_contact={c.name: touched[:, i].copy() for i, c in enumerate(model.contact_points)},
+            trunk_orientation_rad=y[:, 2], trunk_angular_velocity_rad_per_s=y[:, 5], com_position_m=com[:, 0:2],
+            com_velocity_m_per_s=com[:, 2:4], com_acceleration_m_per_s2=com[:, 4:6], grf_N=grf,
+            contact_grf_N=contact_grf,
+            contact_displacement_m={c.name: o["contact_disp"][:, i] for i, c in enumerate(model.contact_points)},
+            in_contact={c.name: touched[:, i] for i, c in enumerate(model.contact_points)},
             touch_down_time_s={c.name: float(self.t_start + touch_time[i]) for i, c in enumerate(model.contact_points)},
             contact_starts={c.name: int(starts[i]) for i, c in enumerate(model.contact_points)},
-            wobbling_displacement_m=wob_disp, ball_position_m=y[:, kb: kb + 2], ball_velocity_m_per_s=ball_v,
+            wobbling_displacement_m={w.name: o["wob_disp"][:, j] for j, w in enumerate(model.wobbling_masses)},
+            ball_position_m=y[:, kb: kb + 2], ball_velocity_m_per_s=ball_v,
             ball_force_N=forces[:, 2 * nc + 2 * nw: 2 * nc + 2 * nw + 2], ball_release_time_s=release,
-            ball_release_velocity_m_per_s=release_v, athlete_mass_kg=total, ball_mass_kg=self.ball_mass,
-            state=y, state_rate=dy,
+            ball_release_velocity_m_per_s=release_v, athlete_mass_kg=self.rigid_mass + float(self.wobbling_mass.sum()),
+            ball_mass_kg=self.ball_mass, state=y, state_rate=dy,
         )
+
+
+class SimulatorGroup:
+    """Simulators of one model variant (a fit's trials) run together: one compiled call
+    runs any number of (trial, parameter set) tasks, spread over numba's threads.
+
+    The shape tables of every trial (at every step size a task has needed) are kept in
+    one array, so that a call copies no table.
+    """
+
+    def __init__(self, simulators: Sequence[Simulator]):
+        self.simulators = list(simulators)
+        if not self.simulators:
+            raise ValueError("a simulator group needs at least one simulator")
+        first = self.simulators[0]
+        for sim in self.simulators[1:]:
+            if sim.model is not first.model and sim.model != first.model or sim.variant != first.variant:
+                raise ValueError("the simulators of a group must share one model and variant")
+        self._first_row: dict[tuple[int, int], int] = {}
+        self._tables = np.empty((0, shape_table_columns(first.model)))
+
+    def _table_row(self, index: int, substeps: int) -> int:
+        key = (index, substeps)
+        if key not in self._first_row:
+            table, _ = self.simulators[index]._table(substeps)
+            self._first_row[key] = self._tables.shape[0]
+            self._tables = np.ascontiguousarray(np.concatenate([self._tables, table]))
+        return self._first_row[key]
+
+    def run(self, tasks: Sequence[tuple[int, Mapping[str, float], Mapping[str, float] | None]]) -> list[SimulationResult]:
+        """Simulate ``tasks``, each ``(simulator index, shared, per-trial)``; one result each,
+        bit for bit what that simulator's :meth:`Simulator.run` gives."""
+        checked: dict[int, tuple] = {}
+        prepared = []
+        for index, shared, trial in tasks:
+            sim = self.simulators[index]
+            if id(shared) not in checked:
+                s = check_shared(sim.model, shared)
+                checked[id(shared)] = (s, parameter_arrays(sim.model, s))
+            prepared.append((index, sim.prepare(shared, trial, checked=checked[id(shared)])))
+        n = len(prepared)
+        first = self.simulators[0]
+        table_row = np.array([self._table_row(i, p[0]) for i, p in prepared], dtype=np.int64)
+        n_out = np.array([self.simulators[i].n_out for i, _ in prepared], dtype=np.int64)
+        out_row = np.concatenate([[0], np.cumsum(n_out)]).astype(np.int64)
+        substeps = np.array([p[0] for _, p in prepared], dtype=np.int64)
+        h = np.array([self.simulators[i].output_interval_s / p[0] for i, p in prepared])
+        y0s = np.stack([p[1] for _, p in prepared])
+        release = np.array([p[2] for _, p in prepared])
+        offsets = release - np.array([self.simulators[i].t_start for i, _ in prepared])
+        contact = np.stack([p[3] for _, p in prepared])
+        wob = np.stack([p[4] for _, p in prepared])
+        nc = contact.shape[1]
+        o = first._outputs(int(out_row[-1]), y0s.shape[1])
+        touch_x, touch_time = np.empty((n, nc)), np.empty((n, nc))
+        starts = np.zeros((n, nc), dtype=np.int64)
+        status, written = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        engine.simulate_tasks(self._tables, table_row, h, substeps * (n_out - 1), substeps, y0s, contact, wob,
+                              first.wobbling_mass, first.rigid_mass, first.ball_mass, first.s7, first.d8, offsets,
+                              first.model.gravity_m_per_s2, out_row, o["y"], o["dy"], o["forces"], o["touched"],
+                              touch_x, touch_time, starts, o["com"], o["wob_disp"], o["contact_disp"], status, written)
+        results = []
+        for k, (index, _) in enumerate(prepared):
+            rows = slice(out_row[k], out_row[k + 1])
+            results.append(self.simulators[index]._result({key: a[rows] for key, a in o.items()}, touch_x[k],
+                                                          touch_time[k], starts[k], int(status[k]), int(written[k]),
+                                                          int(substeps[k]), float(release[k])))
+        return results

@@ -9,13 +9,15 @@ A TOML file::
     variants = ["PM", "HM", "TM"]
     budget = "demo"          # "demo", "paper", "tiny", or a number of evaluations
     optimiser = "annealing"  # or "cma-es"
-    restarts = 2             # independent searches per determination, in parallel
+    restarts = 3             # independent searches per variant (default: the budget's)
     seed = 0
     measurements = ""        # Yeadon file; empty: the bundled athlete's
 
 Budgets: ``demo`` finishes the whole study within 15 minutes on a 2-core machine;
 ``paper`` is a search of the size this field runs (Corana et al.'s recommended
-schedule, hours per variant); ``tiny`` is for tests.
+schedule, hours per variant); ``tiny`` is for tests. Each variant is determined by
+independent searches (3 at ``demo``, 5 at ``paper``), each followed by its own
+evaluation, so that every answer comes with its spread over searches.
 """
 
 from __future__ import annotations
@@ -37,11 +39,12 @@ class Budget:
     determination_evaluations: int
     evaluation_evaluations: int
     annealing: AnnealingSettings
+    searches: int = 3  # independent searches per variant
 
 
 BUDGETS = {
     "tiny": Budget("tiny", 40, 20, AnnealingSettings(initial_temperature=2.0, sweeps_per_adjustment=1,
-                                                     adjustments_per_temperature=1)),
+                                                     adjustments_per_temperature=1), searches=2),
     # ~24 temperatures of 990 evaluations for 33 parameters, cooling from 2 to ~0.04 points
     "demo": Budget("demo", 24000, 3000, AnnealingSettings(initial_temperature=2.0, temperature_reduction=0.85,
                                                           sweeps_per_adjustment=10, adjustments_per_temperature=3)),
@@ -49,7 +52,8 @@ BUDGETS = {
     # temperatures agree to 1e-3 (or two million evaluations, some hours a search)
     "paper": Budget("paper", 2_000_000, 100_000, AnnealingSettings(initial_temperature=5.0, temperature_reduction=0.85,
                                                                    sweeps_per_adjustment=20,
-                                                                   adjustments_per_temperature=100)),
+                                                                   adjustments_per_temperature=100),
+                    searches=5),
 }
 
 
@@ -63,11 +67,16 @@ class StudyConfig:
     variants: tuple[str, ...] = VARIANTS
     budget: Budget = field(default_factory=lambda: BUDGETS["demo"])
     optimiser: str = "annealing"
-    restarts: int = 2
+    restarts: int | None = None  # independent searches per variant; None: the budget's
     seed: int = 0
     measurements: str | None = None
     model: str | None = None
     source: str = "defaults"
+
+    @property
+    def searches(self) -> int:
+        """Independent searches per variant (each a determination and its evaluation)."""
+        return self.restarts if self.restarts is not None else self.budget.searches
 
     def with_budget(self, name_or_number: str | int) -> "StudyConfig":
         return replace(self, budget=parse_budget(name_or_number))

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from anglesim import plots
-from anglesim.model.parameters import parameter_unit, shared_parameter_names
+from anglesim.model.parameters import paper_parameters, parameter_unit, shared_parameter_names
 from anglesim.files import atomic_write_text
 from anglesim.study.run import StudyOutcome, write_json
 
@@ -43,8 +43,43 @@ def table1_rows(outcome: StudyOutcome) -> list[dict]:
                 row[c] = float(np.mean(values))
                 row[f"{c}_sd"] = float(np.std(values, ddof=1)) if values.size > 1 else None
             row["penalties"] = sorted({p for s in scores for p in s.penalties})
+            searches = outcome.variants[variant].searches_F(stage)
+            row["n_searches"] = len(searches)
+            row["F_searches"] = searches
+            row["F_search_mean"] = float(np.mean(searches))
+            row["F_search_sd"] = float(np.std(searches, ddof=1)) if len(searches) > 1 else None
             rows.append(row)
     return rows
+
+
+def ranking(outcome: StudyOutcome) -> tuple[str, list[tuple[str, str]]]:
+    """The variants ordered by combined F (mean over independent searches), and the pairs
+    that differ by less than their spread: the sum of their SDs over searches.
+
+    Returns the ordering sentence and the pairs the study cannot order.
+    """
+    rows = sorted((r for r in table1_rows(outcome) if r["stage"] == "combined"), key=lambda r: r["F_search_mean"])
+
+    def spread(r: dict) -> float:
+        return r["F_search_sd"] or 0.0
+
+    def show(r: dict) -> str:
+        sd = r["F_search_sd"]
+        return f"{r['variant']} {r['F_search_mean']:.2f}" + (f" ± {sd:.2f}" if sd is not None else "")
+
+    sentence = " < ".join(show(r) for r in rows)
+    close = [(a["variant"], b["variant"]) for i, a in enumerate(rows) for b in rows[i + 1:]
+             if abs(b["F_search_mean"] - a["F_search_mean"]) < spread(a) + spread(b)]
+    n = rows[0]["n_searches"] if rows else 0
+    text = f"Ordered by combined F, mean ± SD over {n} independent searches: {sentence}."
+    if n < 2:
+        text += " One search per variant: the spread over searches is unknown, so no difference is shown to be real."
+    elif close:
+        text += " " + "; ".join(f"{a} and {b} differ by less than their spread (the sum of their SDs)"
+                                for a, b in close) + ": the study does not order them."
+    else:
+        text += " Every difference is larger than the spread over searches."
+    return text, close
 
 
 def _cell(row: dict, c: str) -> str:
@@ -64,11 +99,54 @@ def table1_markdown(outcome: StudyOutcome) -> str:
     for c in COMPONENTS:
         cells = [f"{c} ({UNITS[c]})"] + [_cell(rows[(v, stage)], c) for stage in STAGES for v in variants]
         lines.append("| " + " | ".join(cells) + " |")
+    cells = ["F over searches (%)"] + [_search_cell(rows[(v, stage)]) for stage in STAGES for v in variants]
+    lines.append("| " + " | ".join(cells) + " |")
     det, ev = outcome.config.determination, outcome.config.evaluation
-    lines += ["", f"Determination: mean ± SD of {len(det)} trials ({', '.join(det)}); evaluation: {ev}; "
-              f"combined: mean ± SD of all {len(det) + 1}. F1: mean of horizontal and vertical force RMS "
+    n = outcome.config.searches
+    lines += ["", f"Determination: mean ± SD of {len(det)} trials ({', '.join(det)}) at the best of {n} independent "
+              f"searches; evaluation: {ev}; combined: mean ± SD of all {len(det) + 1}. F over searches: the final F "
+              f"of each of the {n} independent searches (each with its own evaluation), mean ± SD (n). "
+              "F1: mean of horizontal and vertical force RMS "
               "differences, % of peak vertical force; F2: mass-centre velocity difference at release, %; "
-              "F3: trunk orientation RMS difference, degrees; F4: ball release velocity difference, %."]
+              "F3: trunk orientation RMS difference, degrees; F4: ball release velocity difference, %.",
+              "", ranking(outcome)[0]]
+    return "\n".join(lines) + "\n"
+
+
+def _search_cell(row: dict) -> str:
+    sd = row["F_search_sd"]
+    return f"{row['F_search_mean']:.2f}" + (f" ± {sd:.2f}" if sd is not None else "") + f" ({row['n_searches']})"
+
+
+def per_trial_rows(outcome: StudyOutcome) -> list[dict]:
+    """Every trial's score at the best search: one row per variant and trial."""
+    rows = []
+    for v, o in outcome.variants.items():
+        for stage, fit in (("determination", o.determination), ("evaluation", o.evaluation)):
+            for sc in fit.scores:
+                rows.append({"variant": v, "stage": stage, **sc.as_dict()})
+    return rows
+
+
+def scores_csv(outcome: StudyOutcome) -> str:
+    """Every trial's score components at the best search (one row per variant and trial)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["variant", "stage", "trial", "F1_percent", "F2_percent", "F3_deg", "F4_percent", "F_percent",
+                "score", "penalties"])
+    for r in per_trial_rows(outcome):
+        w.writerow([r["variant"], r["stage"], r["trial"]] + [f"{r[c]:.6g}" for c in COMPONENTS]
+                   + [f"{r['score']:.6g}", ";".join(f"{k}={p:.6g}" for k, p in r["penalties"].items())])
+    return buf.getvalue()
+
+
+def per_trial_markdown(outcome: StudyOutcome) -> str:
+    lines = ["| variant | stage | trial | F1 (%) | F2 (%) | F3 (°) | F4 (%) | F (%) | penalties |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in per_trial_rows(outcome):
+        values = " | ".join("—" if not math.isfinite(r[c]) else f"{r[c]:.2f}" for c in COMPONENTS)
+        pen = ", ".join(f"{k} +{p:.1f}" for k, p in r["penalties"].items()) or "none"
+        lines.append(f"| {r['variant']} | {r['stage']} | {r['trial']} | {values} | {pen} |")
     return "\n".join(lines) + "\n"
 
 
@@ -76,34 +154,63 @@ def table1_csv(outcome: StudyOutcome) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["variant", "stage", "n_trials"] + [f"{c}{'_deg' if c == 'F3' else '_percent'}" for c in COMPONENTS]
-               + [f"{c}_sd" for c in COMPONENTS] + ["penalties"])
+               + [f"{c}_sd" for c in COMPONENTS] + ["penalties", "n_searches", "F_search_mean_percent",
+                                                    "F_search_sd_percent", "F_searches_percent"])
     for r in table1_rows(outcome):
         w.writerow([r["variant"], r["stage"], r["n_trials"]] + [f"{r[c]:.6g}" for c in COMPONENTS]
                    + ["" if r[f"{c}_sd"] is None else f"{r[f'{c}_sd']:.6g}" for c in COMPONENTS]
-                   + [";".join(r["penalties"])])
+                   + [";".join(r["penalties"]), r["n_searches"], f"{r['F_search_mean']:.6g}",
+                      "" if r["F_search_sd"] is None else f"{r['F_search_sd']:.6g}",
+                      ";".join(f"{f:.6g}" for f in r["F_searches"])])
     return buf.getvalue()
 
 
 def table2_rows(outcome: StudyOutcome) -> list[dict]:
-    """One row per shared parameter: its unit and fitted value per variant."""
+    """One row per shared parameter: its unit, and per variant the bounds searched, the
+    paper's Table 2 value, the fitted value (best search) and its SD over the searches."""
     rows = []
     for name in shared_parameter_names(outcome.model):
         row = {"parameter": name, "unit": parameter_unit(name)}
         for v, o in outcome.variants.items():
-            row[v] = o.determination.shared[name]
+            det = o.determination
+            row[v] = det.shared[name]
+            lower, upper = det.bounds.get(name, (math.nan, math.nan))
+            row[f"{v}_lower"], row[f"{v}_upper"] = lower, upper
+            row[f"{v}_paper"] = _paper_value(v, name)
+            values = [s[name] for s in det.searches_shared]
+            row[f"{v}_searches"] = values
+            row[f"{v}_sd"] = float(np.std(values, ddof=1)) if len(values) > 1 else None
         rows.append(row)
     return rows
 
 
-def _fmt(x: float) -> str:
+def _paper_value(variant: str, name: str) -> float:
+    try:
+        return float(paper_parameters(variant).get(name, math.nan))
+    except (KeyError, ValueError):
+        return math.nan
+
+
+def _fmt(x: float | None) -> str:
+    if x is None or not math.isfinite(x):
+        return "—"
     return f"{x:.3g}" if abs(x) < 1000 else f"{x:.0f}"
 
 
 def table2_markdown(outcome: StudyOutcome) -> str:
     variants = list(outcome.variants)
-    lines = ["| parameter | unit | " + " | ".join(variants) + " |", "|---|---|" + "---|" * len(variants)]
+    header = ["parameter", "unit"] + [f"{v} {k}" for v in variants for k in ("fitted ± SD", "paper", "bounds")]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in table2_rows(outcome):
-        lines.append(f"| {r['parameter']} | {r['unit']} | " + " | ".join(_fmt(r[v]) for v in variants) + " |")
+        cells = [r["parameter"], r["unit"]]
+        for v in variants:
+            sd = r[f"{v}_sd"]
+            cells += [_fmt(r[v]) + (f" ± {_fmt(sd)}" if sd is not None else ""), _fmt(r[f"{v}_paper"]),
+                      f"{_fmt(r[f'{v}_lower'])} to {_fmt(r[f'{v}_upper'])}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append(f"Fitted: the best of {outcome.config.searches} independent searches, ± the SD of the "
+                 "searches' values; paper: Table 2 of the reference study; bounds: the range searched.")
     lines.append("")
     lines.append("Per-trial values (initial mass-centre velocity, m/s; initial trunk angular velocity, rad/s; "
                  "ball release time, s):")
@@ -122,9 +229,12 @@ def table2_csv(outcome: StudyOutcome) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     variants = list(outcome.variants)
-    w.writerow(["parameter", "unit"] + variants)
+    w.writerow(["parameter", "unit"] + variants
+               + [f"{v}_{k}" for v in variants for k in ("sd", "paper", "lower", "upper")])
     for r in table2_rows(outcome):
-        w.writerow([r["parameter"], r["unit"]] + [f"{r[v]:.9g}" for v in variants])
+        w.writerow([r["parameter"], r["unit"]] + [f"{r[v]:.9g}" for v in variants]
+                   + ["" if r[f"{v}_{k}"] is None else f"{r[f'{v}_{k}']:.9g}" for v in variants
+                      for k in ("sd", "paper", "lower", "upper")])
     return buf.getvalue()
 
 
@@ -149,6 +259,15 @@ def write_figures(outcome: StudyOutcome, out: Path) -> dict[str, Path]:
             {v: r}, out / f"kinematics_{v}.png",
             recorded={"trunk_orientation_deg": (t.times_s, np.degrees(t.trunk_orientation_rad)),
                       "com_velocity_m_per_s": (t.times_s, t.com_velocity_m_per_s)})
+    figures["convergence"] = plots.plot_convergence(convergence_histories(outcome), out / "convergence.png")
+    release_vectors = {}
+    for name, trial in outcome.trials.items():
+        sims = {v: o.simulations[name] for v, o in outcome.variants.items() if name in o.simulations}
+        figures[f"forces_{name}"] = plots.plot_trial_forces(trial, sims, out / f"forces_{name}.png",
+                                                            marks=trial_marks(trial))
+        release_vectors[name] = (trial.ball_release_velocity_m_per_s,
+                                 {v: r.ball_release_velocity_m_per_s for v, r in sims.items()})
+    figures["release_velocity"] = plots.plot_release_velocities(release_vectors, out / "release_velocity.png")
     v = "TM" if "TM" in per_variant else next(iter(per_variant))
     name, r = per_variant[v]
     t = outcome.trials[name]
@@ -156,6 +275,27 @@ def write_figures(outcome: StudyOutcome, out: Path) -> dict[str, Path]:
     figures["animation"] = plots.animate_stick_figure(outcome.variants[v].simulators[name], r,
                                                       out / f"stick_figure_{v}_{name}.gif", recorded=recorded_points)
     return figures
+
+
+def convergence_histories(outcome: StudyOutcome) -> dict:
+    """Per variant and stage, each independent search's (label, history, simulations per
+    evaluation), for :func:`anglesim.plots.plot_convergence`."""
+    out = {}
+    for v, o in outcome.variants.items():
+        det = o.determination
+        evaluations = o.evaluations or [o.evaluation]
+        out[v] = {"determination": [(f"seed {r.seed}", r.history, len(det.trials)) for r in det.searches],
+                  "evaluation": [(f"seed {e.search.seed}", e.search.history, len(e.trials)) for e in evaluations]}
+    return out
+
+
+def trial_marks(trial) -> dict[str, float | None]:
+    """The recording's instants drawn on a trial's force figure: contact, the lab's release
+    (the recorded event) and, where the recording knows it, the true release."""
+    events = dict(trial.events)
+    return {"contact": events.get("front_foot_contact", trial.t_start),
+            "lab release": events.get("ball_release", trial.ball_release_time_s),
+            "true release": trial.metadata.get("true_ball_release_s")}
 
 
 def _img(path: Path) -> str:
@@ -195,8 +335,8 @@ def _md_table_html(md: str) -> str:
 def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: str) -> str:
     cfg = outcome.config
     rows = [r for r in table1_rows(outcome) if r["stage"] == "combined"]
-    by_f = " < ".join(r["variant"] for r in sorted(rows, key=lambda r: r["F"]))
     by_f1 = " < ".join(r["variant"] for r in sorted(rows, key=lambda r: r["F1"]))
+    ranked, _ = ranking(outcome)
     penalties = sorted({p for r in table1_rows(outcome) for p in r["penalties"]})
     parts = [
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
@@ -208,17 +348,27 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         f"<h1>Coincident joint centres: {html.escape(cfg.name)}</h1>",
         f"<p class='note'>Model {html.escape(outcome.model.name)} ({outcome.model.athlete_mass_kg:.1f} kg); "
         f"determination on {html.escape(', '.join(cfg.determination))}, evaluation on {html.escape(cfg.evaluation)}; "
-        f"{html.escape(cfg.optimiser)}, budget {html.escape(cfg.budget.name)}, {cfg.restarts} restarts, seed {cfg.seed}; "
+        f"{html.escape(cfg.optimiser)}, budget {html.escape(cfg.budget.name)}, {cfg.searches} independent searches "
+        f"per variant, seeds from {cfg.seed}; "
         f"{outcome.elapsed_s / 60:.1f} min.</p>",
         "<h2>What it says</h2>",
-        f"<p>Ordered by combined F (lower is closer to the recording): <b>{by_f}</b>; by F1 (ground reaction "
-        f"force): <b>{by_f1}</b>. Penalties fired: {html.escape(', '.join(penalties) or 'none')}.</p>",
+        f"<p>{html.escape(ranked)} Lower is closer to the recording. By F1 (ground reaction force, best "
+        f"searches): <b>{by_f1}</b>. Penalties fired: {html.escape(', '.join(penalties) or 'none')}.</p>",
         "<h2>Table 1: score components</h2>", _md_table_html(t1),
+        "<h2>Every trial's score (best search)</h2>", _md_table_html(per_trial_markdown(outcome)),
+        "<h2>Convergence of every search</h2>",
+        "<p class='note'>The best score each independent search had found against the simulations it had run "
+        "(determination: three per evaluation; evaluation: one).</p>", _img(figures["convergence"]),
         "<h2>Figure 4: ground reaction force, simulated and recorded</h2>", _img(figures["figure4"]),
+        "<h2>Every trial's ground reaction force</h2>",
+        "<p class='note'>Grey lines: contact, the lab's release (the recorded event) and, where known, the true "
+        "release; in each variant's colour: its simulated (fitted) release, dotted, and foot-off, dash-dotted.</p>",
+        *[_img(p) for k, p in figures.items() if k.startswith("forces_")],
+        "<h2>Ball release velocity, simulated and recorded</h2>", _img(figures["release_velocity"]),
         "<h2>Trunk orientation and mass-centre velocity</h2>",
         *[_img(p) for k, p in figures.items() if k.startswith("kinematics_")],
         "<h2>Stick figure: simulation over recording</h2>", _img(figures["animation"]),
-        "<h2>Table 2: fitted viscoelastic parameters</h2>", _md_table_html(t2),
+        "<h2>Table 2: fitted viscoelastic parameters, with the paper's and the bounds</h2>", _md_table_html(t2),
         "</body></html>",
     ]
     return "\n".join(parts)
@@ -236,6 +386,8 @@ def write_report(outcome: StudyOutcome, out: str | Path) -> dict[str, Path]:
     atomic_write_text(paths["table1_csv"], table1_csv(outcome))
     atomic_write_text(paths["table2_md"], t2)
     atomic_write_text(paths["table2_csv"], table2_csv(outcome))
+    paths["scores_csv"] = out / "scores.csv"
+    atomic_write_text(paths["scores_csv"], scores_csv(outcome))
     figures = write_figures(outcome, out)
     paths.update(figures)
     paths["results"] = write_json(outcome, out / "results.json")
