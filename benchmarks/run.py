@@ -22,8 +22,8 @@ import numpy as np
 
 from anglesim.model.description import load_model
 from anglesim.model.parameters import paper_parameters
-from anglesim.recording.trial import load_recorded_trial
-from anglesim.simulation.trials import recorded_trial
+from anglesim.simulation.simulate import Simulator
+from anglesim.simulation.trials import load_trial
 
 
 def _median_ms(fn, repeats: int) -> float:
@@ -38,9 +38,9 @@ def _median_ms(fn, repeats: int) -> float:
 def main() -> int:
     model = load_model()
     shared = paper_parameters("TM")
-    trial = recorded_trial(load_recorded_trial("reference:1"), model, "TM")
-    sim = trial.simulator()
-    per_trial = dict(trial.per_trial)
+    trial = load_trial("reference:1")
+    sim = Simulator.for_trial(model, "TM", trial)
+    per_trial = trial.values
     t0 = time.perf_counter()
     sim.run(shared, per_trial)  # loads (or compiles) the kernel
     first = time.perf_counter() - t0

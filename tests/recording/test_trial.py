@@ -499,17 +499,18 @@ def test_running_stance_has_a_contact_but_no_release(running_path, tmp_path):
     recording = read_c3d(running_path, mapping)
     frame, onset = contact_frame(recording)
     assert onset == pytest.approx(0.037, abs=0.003) and frame == 8  # 200 Hz frames: 0.040 s
-    with pytest.raises(RecordingError, match="Running_0002.c3d: series 'ball' never gets farther"):
+    # The runner lands on the right foot: declared the left, the sides cross the plate foot.
+    with pytest.raises(RecordingError, match="Running_0002.c3d: series 'left foot' .* the sides cross the plate foot"):
         prepare_trial(running_path, mapping=mapping)
+    with pytest.raises(RecordingError, match="Running_0002.c3d: series 'ball' never gets farther"):
+        prepare_trial(running_path, mapping=mapping, front_foot="right")
 
 
-def test_plate_loaded_under_the_back_foot_is_flagged(tmp_path):
-    from anglesim.recording.trial import FrontFootWarning
-
+def test_plate_loaded_under_the_back_foot_is_refused(tmp_path):
     points, truth = synthetic_points()
     truth = dict(truth, left_ankle_at_contact=points["right_ankle"][CONTACT_FRAME])
     path, _ = write_bowling_c3d(tmp_path / "back_foot.c3d", points=points, truth=truth)
-    with pytest.warns(FrontFootWarning, match="from the right foot"):
+    with pytest.raises(RecordingError, match=r"back_foot.c3d: series 'left foot' .*the sides cross the plate foot"):
         prepare_trial(path)
 
 

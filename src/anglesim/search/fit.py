@@ -25,7 +25,7 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.parameters import dump_parameters
-from anglesim.model.trial import RecordedTrial
+from anglesim.model.trial import RecordedTrial, TrialValues
 from anglesim.score.score import TrialScore
 from anglesim.search.annealing import AnnealingSettings, anneal
 from anglesim.search.cmaes import cma_es
@@ -45,7 +45,7 @@ class FitResult:
     stage : {"determination", "evaluation"}
     shared : dict
         The shared viscoelastic parameters (fitted, or fixed for an evaluation).
-    per_trial : dict trial -> dict
+    per_trial : dict trial -> TrialValues
         Each trial's own four values.
     scores : list of TrialScore
         Each trial's F1–F4, F and penalties at the best point.
@@ -63,7 +63,7 @@ class FitResult:
     stage: str
     trials: list[str]
     shared: dict[str, float]
-    per_trial: dict[str, dict[str, float]]
+    per_trial: dict[str, TrialValues]
     scores: list[TrialScore]
     objective: float
     search: SearchResult
@@ -87,6 +87,11 @@ class FitResult:
         return self.search.success
 
     @property
+    def parameters(self) -> dict[str, float]:
+        """The shared parameters: what :func:`evaluate` and a simulation take."""
+        return self.shared
+
+    @property
     def nfev(self) -> int:
         return sum(r.nfev for r in self.restarts) if self.restarts else self.search.nfev
 
@@ -99,8 +104,8 @@ class FitResult:
             "variant": self.variant, "stage": self.stage, "trials": self.trials, "objective": self.objective,
             "success": self.success, "message": self.search.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
-            "shared": self.shared, "per_trial": self.per_trial, "scores": [s.as_dict() for s in self.scores],
-            "penalties": self.penalties, "searches": self.searches_F,
+            "shared": self.shared, "per_trial": {k: dict(v) for k, v in self.per_trial.items()},
+            "scores": [s.as_dict() for s in self.scores], "penalties": self.penalties, "searches": self.searches_F,
             "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "message": r.message}
                          for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],

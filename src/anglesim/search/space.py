@@ -24,7 +24,7 @@ import numpy as np
 from anglesim.files import read_toml
 from anglesim.model.description import ModelDescription
 from anglesim.model.parameters import TRIAL_PARAMETERS, ParameterError, shared_parameter_names
-from anglesim.model.trial import RecordedTrial
+from anglesim.model.trial import TRIAL_VALUE_NAMES, RecordedTrial, TrialValues
 
 
 def default_bounds_path() -> Path:
@@ -109,18 +109,18 @@ class ParameterSpace:
         return dict(zip(self.names, map(float, self.full(free))))
 
     @cached_property
-    def _split_plan(self) -> tuple[list[tuple[str, int]], list[list[tuple[str, int]]]]:
+    def _split_plan(self) -> tuple[list[tuple[str, int]], list[list[int]]]:
         shared = [(k, i) for i, k in enumerate(self.names) if ":" not in k]
-        per_trial = [[(k.split(":", 1)[1], i) for i, k in enumerate(self.names) if k.startswith(f"{t}:")]
-                     for t in self.trials]
+        place = {k: i for i, k in enumerate(self.names)}
+        per_trial = [[place[f"{t}:{p}"] for p in TRIAL_VALUE_NAMES] for t in self.trials]
         return shared, per_trial
 
-    def split(self, free: np.ndarray) -> tuple[dict[str, float], list[dict[str, float]]]:
-        """Shared values and one per-trial mapping per trial (a search asks at every
-        evaluation: the names' places are worked out once)."""
+    def split(self, free: np.ndarray) -> tuple[dict[str, float], list[TrialValues]]:
+        """Shared values and each trial's own values (a search asks at every evaluation:
+        the names' places are worked out once)."""
         x = self.full(free).tolist()
         shared_plan, trial_plans = self._split_plan
-        return {k: x[i] for k, i in shared_plan}, [{k: x[i] for k, i in plan} for plan in trial_plans]
+        return {k: x[i] for k, i in shared_plan}, [TrialValues(*(x[i] for i in plan)) for plan in trial_plans]
 
     def check_start(self) -> None:
         """Refuse bounds that exclude the start point or are empty, naming the parameter."""
@@ -129,13 +129,6 @@ class ParameterSpace:
                 raise ParameterError(f"bounds of {n}: lower {lo} {u} is above upper {hi} {u}")
             if not lo <= s <= hi:
                 raise ParameterError(f"bounds of {n} ({lo} to {hi} {u}) exclude its start {s} {u}")
-
-
-def _per_trial_start(trial: RecordedTrial) -> dict[str, float]:
-    v = trial.initial.com_velocity_m_per_s
-    return {"initial_com_velocity_x": float(v[0]), "initial_com_velocity_y": float(v[1]),
-            "initial_trunk_angular_velocity": float(trial.initial.trunk_angular_velocity_rad_per_s),
-            "ball_release_time": float(trial.ball_release_time_s)}
 
 
 def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds: Mapping[str, Any] | None = None,
@@ -189,7 +182,7 @@ def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds
             raise ParameterError(f"{source}: {n}: a log scale needs lower + log_offset > 0")
         offsets.append(offset)
     for t in trials:
-        recorded = _per_trial_start(t)
+        recorded = t.values
         for p, unit in TRIAL_PARAMETERS.items():
             spec = dict(per_trial_kinds.get(p, {}))
             spec.update(overrides.get(p, {}))

@@ -20,13 +20,11 @@ import numpy as np
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.drive import Drive
 from anglesim.model.parameters import ParameterError, check_shared
-from anglesim.model.trial import InitialConditions
+from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
 
 DEFAULT_MAX_STEP_S = 1.0e-4
-PER_TRIAL_KEYS = ("initial_com_velocity_x", "initial_com_velocity_y", "initial_trunk_angular_velocity",
-                  "ball_release_time")
 # RK4 is stable for a real eigenvalue down to h*lambda = -2.79; keep a margin.
 _STABLE_H_LAMBDA = 1.5
 
@@ -114,6 +112,11 @@ def parameter_arrays(model: ModelDescription, shared: Mapping[str, float]) -> tu
     return contact, wob
 
 
+def _release(values: TrialValues) -> float:
+    """The release time a run uses, s: a model without a ball has none (inf)."""
+    return math.inf if math.isnan(values.ball_release_time) else float(values.ball_release_time)
+
+
 class Simulator:
     """One trial of one model variant, ready to simulate any parameter set.
 
@@ -134,10 +137,15 @@ class Simulator:
         Largest RK4 step, s. The step is ``output_interval_s / k`` for the smallest whole
         ``k`` within it; a parameter set whose dampers need a smaller step gets one
         (tabulated once and kept).
+    defaults : TrialValues, optional
+        The per-trial values a run takes where it gives none: the trial's recorded ones
+        (:meth:`for_trial` passes them). Without them the velocities are those of
+        ``initial`` and a run of a model with a ball must say when it is released.
     """
 
     def __init__(self, model: ModelDescription, variant: str, drive: Drive, t_start: float, t_end: float,
-                 initial: InitialConditions, output_interval_s: float, max_step_s: float = DEFAULT_MAX_STEP_S):
+                 initial: InitialConditions, output_interval_s: float, max_step_s: float = DEFAULT_MAX_STEP_S,
+                 defaults: TrialValues | None = None):
         check_variant(variant)
         if not t_end > t_start:
             raise ValueError(f"the phase must end after it starts ({t_start} to {t_end} s)")
@@ -147,6 +155,7 @@ class Simulator:
         self.variant = variant
         self.drive = drive
         self.initial = initial
+        self.defaults = defaults if defaults is not None else TrialValues.starting_from(initial, math.nan)
         self.t_start = float(t_start)
         self.n_out = int(round((t_end - t_start) / output_interval_s)) + 1
         self.output_interval_s = float(output_interval_s)
@@ -165,6 +174,16 @@ class Simulator:
         self.output_shape = shape(model, variant, drive, self.output_times)
         self.rigid_mass = self.output_shape.rigid_mass
         self._table(self.base_substeps)
+
+    @classmethod
+    def for_trial(cls, model: ModelDescription, variant: str, trial: RecordedTrial,
+                  output_interval_s: float | None = None, max_step_s: float = DEFAULT_MAX_STEP_S) -> "Simulator":
+        """The simulator of a recorded trial: its drive, phase and initial conditions,
+        output at its frames (or every ``output_interval_s``), and its recorded per-trial
+        values (release time included) as the defaults of a run."""
+        return cls(model, variant, trial.drive, trial.t_start, trial.t_end, trial.initial,
+                   trial.frame_interval_s if output_interval_s is None else output_interval_s,
+                   max_step_s=max_step_s, defaults=trial.values)
 
     # -- tabulation -------------------------------------------------------------------
 
@@ -244,30 +263,45 @@ class Simulator:
                 substeps: int | None = None, checked: tuple | None = None) -> tuple:
         """The engine's inputs for one run: ``(substeps, y0, release_s, contact, wobbling)``.
 
-        ``checked`` is ``(check_shared(shared), parameter_arrays(...))`` when the caller
-        already has them (the trials of one objective evaluation share one set).
+        ``trial`` as :meth:`run`'s; ``checked`` is ``(check_shared(shared),
+        parameter_arrays(...))`` when the caller already has them (the trials of one
+        objective evaluation share one set).
         """
         if checked is None:
             shared = check_shared(self.model, shared)
             contact, wob = parameter_arrays(self.model, shared)
         else:
             shared, (contact, wob) = checked
-        trial = trial or {}
-        for key in trial:
-            if key not in PER_TRIAL_KEYS:
-                raise ParameterError(f"unknown per-trial parameter {key!r}")
+        values = self.trial_values(trial)
         k = substeps or self.substeps_for(shared)
-        vc = self.initial.com_velocity_m_per_s
-        vc = (trial.get("initial_com_velocity_x", vc[0]), trial.get("initial_com_velocity_y", vc[1]))
-        y0 = self.initial_state(vc, trial.get("initial_trunk_angular_velocity"))
-        release = float(trial.get("ball_release_time", math.inf))
-        return k, y0, release, contact, wob
+        y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
+                                values.initial_trunk_angular_velocity)
+        return k, y0, _release(values), contact, wob
 
     def _outputs(self, rows: int, ny: int) -> dict[str, np.ndarray]:
         nc, nw = len(self.model.contact_points), len(self.model.wobbling_masses)
         return {"y": np.empty((rows, ny)), "dy": np.empty((rows, ny)), "forces": np.empty((rows, 2 * nc + 2 * nw + 2)),
                 "touched": np.zeros((rows, nc), dtype=np.bool_), "com": np.empty((rows, 6)),
                 "wob_disp": np.empty((rows, nw, 2)), "contact_disp": np.empty((rows, nc, 2))}
+
+    def trial_values(self, values: Mapping[str, float] | None = None) -> TrialValues:
+        """The per-trial values of a run: ``values`` (all four, or some by name) over the
+        simulator's defaults.
+
+        Raises
+        ------
+        ParameterError
+            An unknown name, or no release time for a model with a ball (pass
+            ``ball_release_time=math.inf`` to hold it throughout).
+        """
+        try:
+            out = values if isinstance(values, TrialValues) else self.defaults.with_changes(values)
+        except KeyError as exc:
+            raise ParameterError(exc.args[0]) from None
+        if math.isnan(out.ball_release_time) and self.model.implement is not None:
+            raise ParameterError("no ball release time: give ball_release_time (s; math.inf holds the ball "
+                                 "throughout), or build the simulator with Simulator.for_trial")
+        return out
 
     def run(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
             substeps: int | None = None) -> SimulationResult:
@@ -277,11 +311,11 @@ class Simulator:
         ----------
         shared : mapping
             The shared viscoelastic parameters (``anglesim.model.parameters``).
-        trial : mapping, optional
-            Per-trial values: ``initial_com_velocity_x``, ``initial_com_velocity_y``,
-            ``initial_trunk_angular_velocity``, ``ball_release_time`` (s, drive time).
-            Missing ones take the initial conditions given to the simulator and a
-            release after the phase.
+        trial : TrialValues or mapping, optional
+            The per-trial values (:meth:`trial_values`): ``initial_com_velocity_x``,
+            ``initial_com_velocity_y`` (m/s), ``initial_trunk_angular_velocity`` (rad/s),
+            ``ball_release_time`` (s, drive time). Those left out take the simulator's
+            defaults (a recorded trial's own values).
         substeps : int, optional
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
@@ -299,9 +333,10 @@ class Simulator:
         return self._result(o, touch_x, touch_time, starts, status, written, k, release)
 
     def run_many(self, shared_sets: Sequence[Mapping[str, float]],
-                 trials: Sequence[Mapping[str, float]]) -> list[SimulationResult]:
-        """Simulate many parameter sets at once, spread over numba's threads; each result
-        is bit for bit the one :meth:`run` gives."""
+                 trials: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
+        """Simulate many parameter sets at once, spread over numba's threads; one result
+        each, bit for bit the one :meth:`run` gives (``trials``: each set's per-trial
+        values, as :meth:`run`'s ``trial``)."""
         if len(shared_sets) != len(trials):
             raise ValueError("one per-trial mapping is needed for each parameter set")
         if self._group is None:

@@ -7,6 +7,7 @@ import base64
 import csv
 import html
 import io
+import json
 import math
 from pathlib import Path
 
@@ -15,7 +16,7 @@ import numpy as np
 from anglesim import plots
 from anglesim.model.parameters import paper_parameters, parameter_unit, shared_parameter_names
 from anglesim.files import atomic_write_text
-from anglesim.study.run import StudyOutcome, write_json
+from anglesim.study.run import StudyOutcome
 
 COMPONENTS = ("F1", "F2", "F3", "F4", "F")
 UNITS = {"F1": "%", "F2": "%", "F3": "°", "F4": "%", "F": "%"}
@@ -372,6 +373,38 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def outcome_json(outcome: StudyOutcome) -> dict:
+    """Everything of a study as JSON-ready data (without the time histories).
+
+    Per variant and stage, ``searches`` holds the final F of every independent search."""
+    variants = {}
+    for v, o in outcome.variants.items():
+        det, ev = o.determination.as_dict(), o.evaluation.as_dict()
+        ev["searches"] = o.searches_F("evaluation")  # every search's evaluation, not only the best's
+        variants[v] = {"determination": det, "evaluation": ev, "combined": {"searches": o.searches_F("combined")},
+                       "evaluations": [e.as_dict() for e in o.evaluations]}
+    return {
+        "study": outcome.config.name,
+        "budget": outcome.config.budget.name,
+        "optimiser": outcome.config.optimiser,
+        "seed": outcome.config.seed,
+        "searches": outcome.config.searches,
+        "model": outcome.model.name,
+        "athlete_mass_kg": outcome.model.athlete_mass_kg,
+        "trials": {"determination": list(outcome.trials)[:-1], "evaluation": list(outcome.trials)[-1]},
+        "table1": table1_rows(outcome),
+        "table2": table2_rows(outcome),
+        "variants": variants,
+        "elapsed_s": outcome.elapsed_s,
+    }
+
+
+def write_json(outcome: StudyOutcome, path: Path) -> Path:
+    """``results.json``: :func:`outcome_json`, written whole or not at all."""
+    atomic_write_text(path, json.dumps(outcome_json(outcome), indent=2, default=float) + "\n")
+    return path
 
 
 def write_report(outcome: StudyOutcome, out: str | Path) -> dict[str, Path]:
