@@ -1,12 +1,22 @@
 """Speed figures a person can compare: `make bench`.
 
-Prints, for the TM variant of the bundled bowler on its first reference trial (a 0.143 s
+Prints, for the TM variant of the bundled bowler on its first reference trial (a 0.147 s
 front-foot-contact phase at 300 Hz) with the paper's Table 2 TM parameters:
 
-- ms_per_simulation: one simulation at a time on one core (the median of repeated runs,
-  after the compiled code is loaded), including the Python around the kernel;
-- kernel_ms_per_simulation: the compiled integration alone;
-- simulations_per_second with 1 and 2 threads when many parameter sets run together.
+- ms_per_simulation: one ``Simulator.run`` at a time on one core (numba on one
+  thread), including the Python around the kernel: the median over repeated runs of the
+  CPU time the run took (``time.thread_time``), which another program's load on the
+  machine does not inflate; ``ms_per_simulation_wall`` is the same median in wall-clock
+  time (equal to it on a quiet machine);
+- kernel_ms_per_simulation: the compiled simulation alone (CPU time);
+- objective_overhead_ratio: one evaluation of the 3-trial TM objective (simulations,
+  scores, penalties) over the sum of its 3 trials' ``Simulator.run`` (CPU time, one
+  thread);
+- two_core_speedup: the wall-clock throughput of the multi-trial kernel on 2 threads over
+  1 thread, for what a CMA-ES generation asks (16 points x 3 trials = 48 simulations and
+  their scores in one call); two_core_speedup_one_evaluation: the same for a single
+  evaluation (3 trials on 2 threads: 1.5 at most). Wall-clock: rerun on a quiet machine.
+- simulations_per_second with 1 and 2 threads for 256 parameter sets of one trial.
 """
 
 from __future__ import annotations
@@ -22,17 +32,35 @@ import numpy as np
 
 from anglesim.model.description import load_model
 from anglesim.model.parameters import paper_parameters
+from anglesim.search.objective import Objective, Problem
+from anglesim.search.space import build_space, load_bounds
+from anglesim.simulation import engine
 from anglesim.simulation.simulate import Simulator
-from anglesim.simulation.trials import load_trial
+from anglesim.simulation.trials import load_trial, load_trials
+
+TRIALS = ("reference:1", "reference:2", "reference:3")
 
 
-def _median_ms(fn, repeats: int) -> float:
+def _median_ms(fn, repeats: int, clock=time.perf_counter) -> float:
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append((time.perf_counter() - t0) * 1000.0)
+        times.append((clock() - t0) * 1000.0)
     return statistics.median(times)
+
+
+def _kernel_call(sim: Simulator, shared, values):
+    """The compiled simulation of one run, its inputs prepared once."""
+    k, y0, release, contact, wob = sim.prepare(shared, values)
+    table, _ = sim._table(k)
+    o = sim._outputs(sim.n_out, y0.size)
+    nc = contact.shape[0]
+    args = (table, sim.output_interval_s / k, k * (sim.n_out - 1), k, y0, contact, wob, sim.wobbling_mass,
+            sim.rigid_mass, sim.ball_mass, sim.s7, sim.d8, release - sim.t_start, sim.model.gravity_m_per_s2,
+            o["y"], o["dy"], o["forces"], o["touched"], np.empty(nc), np.empty(nc), np.zeros(nc, dtype=np.int64),
+            o["com"], o["wob_disp"], o["contact_disp"])
+    return lambda: engine.simulate(*args)
 
 
 def main() -> int:
@@ -47,22 +75,61 @@ def main() -> int:
     result = sim.run(shared, per_trial)
     print(f"machine: {platform.machine()} {os.cpu_count()} cores, python {platform.python_version()}, "
           f"numba {numba.__version__}")
+    print(f"load average at start: {' '.join(f'{x:.1f}' for x in os.getloadavg())} (timings on a loaded machine "
+          "are slower and noisier; CPU-time figures less so)")
     print(f"trial: {trial.name}, variant TM, phase {trial.t_end - trial.t_start:.3f} s, "
           f"{result.n_steps} RK4 steps of {result.step_s * 1e3:.4f} ms, first call {first:.2f} s")
     numba.set_num_threads(1)
-    ms = _median_ms(lambda: sim.run(shared, per_trial), 300)
-    print(f"ms_per_simulation: {ms:.3f}")
-    rng = np.random.default_rng(1)
+    run = lambda: sim.run(shared, per_trial)  # noqa: E731
+    print(f"ms_per_simulation: {_median_ms(run, 400, time.thread_time):.3f}")
+    print(f"ms_per_simulation_wall: {_median_ms(run, 400):.3f}")
+    print(f"kernel_ms_per_simulation: {_median_ms(_kernel_call(sim, shared, per_trial), 400, time.thread_time):.3f}")
+
+    trials = load_trials(TRIALS, model=model)
+    space = build_space(model, trials, load_bounds(None))
+    objective = Objective(Problem(model, "TM", tuple(trials), space))
+    x = space.free_start
+    objective.evaluate(x)
+    sims = objective.evaluator.scorer.simulators
+    shared_x, values_x = space.split(x)
+    ratios = []
+    for _ in range(5):
+        whole = _median_ms(lambda: objective.evaluate(x), 60, time.thread_time)
+        parts = sum(_median_ms(lambda s=s, v=v: s.run(shared_x, v), 60, time.thread_time)
+                    for s, v in zip(sims, values_x))
+        ratios.append(whole / parts)
+    print(f"objective_overhead_ratio: {statistics.median(ratios):.3f} (3-trial evaluation over its 3 simulations; "
+          f"repeats {', '.join(f'{r:.3f}' for r in ratios)})")
+
+    rng = np.random.default_rng(2)
+    lower, upper = space.free_lower, space.free_upper
+    points = [x + 0.05 * (upper - lower) * rng.uniform(-1, 1, x.size) for _ in range(16)]
+    points = [np.clip(p, lower, upper) for p in points]
+    objective.evaluate_many(points)
+    for label, work, repeats in (("two_core_speedup", lambda: objective.evaluate_many(points), 7),
+                                 ("two_core_speedup_one_evaluation", lambda: objective.evaluate(x), 40)):
+        speedups = []
+        for _ in range(3):
+            timed = {}
+            for threads in (1, 2):
+                numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+                timed[threads] = _median_ms(work, repeats)
+            speedups.append(timed[1] / timed[2])
+        numba.set_num_threads(1)
+        print(f"{label}: {statistics.median(speedups):.2f} (wall clock, 2 threads over 1; repeats "
+              f"{', '.join(f'{s:.2f}' for s in speedups)})")
+
     n_sets = 256
     sets = [{k: v * rng.uniform(0.8, 1.2) for k, v in shared.items()} for _ in range(n_sets)]
-    trials = [per_trial] * n_sets
-    sim.run_many(sets[:2], trials[:2])
+    values = [per_trial] * n_sets
+    sim.run_many(sets[:2], values[:2])
     for threads in (1, 2):
         if threads > numba.config.NUMBA_NUM_THREADS:
             continue
         numba.set_num_threads(threads)
-        ms_batch = _median_ms(lambda: sim.run_many(sets, trials), 5)
+        ms_batch = _median_ms(lambda: sim.run_many(sets, values), 5)
         print(f"simulations_per_second_{threads}_thread{'s' if threads > 1 else ''}: {n_sets / ms_batch * 1000:.0f}")
+    print(f"numba threading layer: {numba.threading_layer()}")
     return 0
 
 

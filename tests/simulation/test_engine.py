@@ -83,8 +83,8 @@ def test_many_parameter_sets_at_once_equal_one_at_a_time_bit_for_bit(bowler, dri
 
     sim = _sim(bowler, drive)
     base = paper_parameters("TM")
-    sets = [dict(base, **{"toe.vertical_stiffness": base["toe.vertical_stiffness"] * f,
-                          "shank.wobbling_damping": base["shank.wobbling_damping"] * f}) for f in (0.8, 1.0, 1.3, 3.0)]
+    sets = [dict(base, **{"toe.vertical_stiffness": base["toe.vertical_stiffness"] * f}) for f in (0.8, 1.0, 1.3)]
+    sets.append(dict(base, **{"shank.wobbling_damping": 50 * base["shank.wobbling_damping"]}))
     trials = [{"ball_release_time": RELEASE_S + dt, "initial_com_velocity_x": 4.5 + dt * 10}
               for dt in (0, .002, .004, .006)]
     assert len({sim.substeps_for(s) for s in sets}) > 1  # tasks at different steps share a call
