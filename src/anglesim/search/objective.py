@@ -12,11 +12,12 @@ from __future__ import annotations
 import hashlib
 import math
 import pickle
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Sequence
 
+import numba
 import numpy as np
 
 from anglesim.model.description import ModelDescription
@@ -65,6 +66,7 @@ class TrialScorer:
         ]
         self.group = SimulatorGroup(self.simulators)
         self.groups = {w.name: w.group for w in problem.model.wobbling_masses}
+        self._overlap: ThreadPoolExecutor | None = None
 
     def score(self, index: int, free: np.ndarray) -> TrialScore:
         shared, per_trial = self.problem.space.split(np.asarray(free, dtype=float))
@@ -76,21 +78,47 @@ class TrialScorer:
                               {f"refused: {exc}": 0.0})
         return score_trial(result, trial, self.groups)
 
-    def score_points(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
-        """Every trial's score at each point: one task per (point, trial), all in one call.
+    def close(self) -> None:
+        """Stop the thread that runs batches beside the scoring, if one was started."""
+        if self._overlap is not None:
+            self._overlap.shutdown()
+            self._overlap = None
 
-        The same scores as :meth:`score` one by one, bit for bit; a point the engine
+    def score_points(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
+        """Every trial's score at each point: one task per (point, trial), run by the
+        compiled kernel over numba's threads.
+
+        With more than one thread and many points, the tasks run in batches, and Python
+        scores each batch while the kernel (which releases the GIL) runs the next. The
+        scores are those of :meth:`score` one by one, bit for bit; a point the engine
         refuses is scored alone, so that it does not stop the others."""
         trials = self.problem.trials
-        splits = [self.problem.space.split(np.asarray(p, dtype=float)) for p in points]
-        tasks = [(i, shared, per_trial[i]) for shared, per_trial in splits for i in range(len(trials))]
-        try:
-            results = self.group.run(tasks)
-        except (ValueError, FloatingPointError):
-            return [[self.score(i, p) for i in range(len(trials))] for p in points]
-        scores = [score_trial(r, trials[i], self.groups) for (i, _, _), r in zip(tasks, results)]
         n = len(trials)
+        splits = [self.problem.space.split(np.asarray(p, dtype=float)) for p in points]
+        tasks = [(i, shared, per_trial[i]) for shared, per_trial in splits for i in range(n)]
+        try:
+            scores = self._run_and_score(tasks)
+        except (ValueError, FloatingPointError):
+            return [[self.score(i, p) for i in range(n)] for p in points]
         return [scores[k * n:(k + 1) * n] for k in range(len(points))]
+
+    def _run_and_score(self, tasks: list) -> list[TrialScore]:
+        trials = self.problem.trials
+        threads = numba.get_num_threads()
+        size = max(2 * threads, len(tasks) // 4)
+        if threads == 1 or len(tasks) < 2 * size:
+            return [score_trial(r, trials[i], self.groups) for (i, _, _), r in zip(tasks, self.group.run(tasks))]
+        if self._overlap is None:
+            self._overlap = ThreadPoolExecutor(max_workers=1, thread_name_prefix="anglesim-kernel")
+        batches = [tasks[k:k + size] for k in range(0, len(tasks), size)]
+        scores: list[TrialScore] = []
+        running = self._overlap.submit(self.group.run, batches[0])
+        for k, batch in enumerate(batches):
+            results = running.result()
+            if k + 1 < len(batches):
+                running = self._overlap.submit(self.group.run, batches[k + 1])
+            scores += [score_trial(r, trials[i], self.groups) for (i, _, _), r in zip(batch, results)]
+        return scores
 
 
 _WORKER_SCORERS: dict[str, TrialScorer] = {}
@@ -136,7 +164,7 @@ class LocalEvaluator:
         return self.scorer.score_points(points)
 
     def close(self) -> None:
-        pass
+        self.scorer.close()
 
 
 class PoolEvaluator:

@@ -15,11 +15,21 @@ implement's point. The laws are in :mod:`anglesim.simulation.laws`.
 from __future__ import annotations
 
 import math
+import os
 
+import numba
 import numpy as np
 from numba import njit, prange
 
 from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_force, wobbling_force
+
+# The searches fork worker processes, and GNU OpenMP (numba's usual layer on Linux)
+# kills a forked child that uses it: take a fork-safe layer (TBB if installed, else
+# numba's own workqueue) unless the environment chose one. The workqueue is not safe
+# for launches from two threads at once: ``anglesim.simulation.simulate`` launches
+# ``simulate_tasks`` under one lock.
+if "NUMBA_THREADING_LAYER" not in os.environ:
+    numba.config.THREADING_LAYER = "forksafe"
 
 # Columns of the contact parameter array.
 S1, D2, S3, D4, L0 = range(5)
@@ -345,7 +355,7 @@ def simulate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_m
     return status, written
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=True, nogil=True, error_model="numpy")
 def simulate_tasks(tables, table_row, h, n_steps, out_every, y0s, contact_params, wob_params, wob_mass, rigid_mass,
                    ball_mass, s7, d8, release_offsets, g, out_row, out_y, out_dy, out_forces, out_touched, touch_x,
                    touch_time, contact_starts, com, wob_disp, contact_disp, status, written):
@@ -359,7 +369,8 @@ def simulate_tasks(tables, table_row, h, n_steps, out_every, y0s, contact_params
     of task ``k``'s time histories are ``out_row[k]`` to ``out_row[k + 1]`` of
     ``out_y``, ``out_dy``, ``out_forces``, ``out_touched``, ``com``, ``wob_disp`` and
     ``contact_disp``. Each task runs exactly the code of a serial :func:`simulate`, so
-    the results do not depend on the number of threads.
+    the results do not depend on the number of threads. The call releases the GIL, so
+    that Python can score one batch while the next one runs.
     """
     for k in prange(y0s.shape[0]):
         t0 = table_row[k]

@@ -11,6 +11,7 @@ histories of SPEC §4).
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Mapping, Sequence
@@ -388,6 +389,10 @@ class Simulator:
         )
 
 
+# one launch of the parallel kernel at a time (engine module: the fork-safe layer is not thread-safe)
+_LAUNCH = threading.Lock()
+
+
 class SimulatorGroup:
     """Simulators of one model variant (a fit's trials) run together: one compiled call
     runs any number of (trial, parameter set) tasks, spread over numba's threads.
@@ -443,10 +448,11 @@ class SimulatorGroup:
         touch_x, touch_time = np.empty((n, nc)), np.empty((n, nc))
         starts = np.zeros((n, nc), dtype=np.int64)
         status, written = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-        engine.simulate_tasks(self._tables, table_row, h, substeps * (n_out - 1), substeps, y0s, contact, wob,
-                              first.wobbling_mass, first.rigid_mass, first.ball_mass, first.s7, first.d8, offsets,
-                              first.model.gravity_m_per_s2, out_row, o["y"], o["dy"], o["forces"], o["touched"],
-                              touch_x, touch_time, starts, o["com"], o["wob_disp"], o["contact_disp"], status, written)
+        with _LAUNCH:
+            engine.simulate_tasks(self._tables, table_row, h, substeps * (n_out - 1), substeps, y0s, contact, wob,
+                                  first.wobbling_mass, first.rigid_mass, first.ball_mass, first.s7, first.d8, offsets,
+                                  first.model.gravity_m_per_s2, out_row, o["y"], o["dy"], o["forces"], o["touched"],
+                                  touch_x, touch_time, starts, o["com"], o["wob_disp"], o["contact_disp"], status, written)
         results = []
         for k, (index, _) in enumerate(prepared):
             rows = slice(out_row[k], out_row[k + 1])
