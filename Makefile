@@ -31,6 +31,7 @@ browser:
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 	$(BIN)/python benchmarks/fit.py
+	$(BIN)/python benchmarks/optimisers.py 2000 2   # the README's figure: optimisers.py 24000 3
 
 clean:
 	rm -rf $(VENV) demo-output .pytest_cache

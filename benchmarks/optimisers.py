@@ -55,10 +55,10 @@ def main(budget: int = 3000, seeds: int = 3, variant: str = "TM") -> int:
         hit = sorted(3 * n for n in reach if n is not None)
         median_reach = f"{statistics.median(hit):.0f}" if len(hit) * 2 > len(reach) else "-"
         sd = statistics.stdev(finals) if len(finals) > 1 else 0.0
-        print(f"  {optimiser}: median best after " + ", ".join(f"{int(f * 100)}% {a:.3f}" for f, a in zip(fractions, at))
-              + f"; final {statistics.mean(finals):.3f} ± {sd:.3f} (min {min(finals):.3f}, max {max(finals):.3f}); "
-              f"simulations to within 0.5 of the best: median {median_reach} ({len(hit)}/{len(reach)} seeds); "
-              f"{seconds:.0f} s")
+        progress = ", ".join(f"{int(f * 100)}% {a:.3f}" for f, a in zip(fractions, at))
+        print(f"  {optimiser}: median best after {progress}; final {statistics.mean(finals):.3f} ± {sd:.3f} "
+              f"(min {min(finals):.3f}, max {max(finals):.3f}); simulations to within 0.5 of the best: "
+              f"median {median_reach} ({len(hit)}/{len(reach)} seeds); {seconds:.0f} s")
     return 0
 
 

@@ -8,7 +8,7 @@ A TOML file::
     evaluation = "reference:4"
     variants = ["PM", "HM", "TM"]
     budget = "demo"          # "demo", "paper", "tiny", or a number of evaluations
-    optimiser = "annealing"  # or "cma-es"
+    optimiser = "cma-es"     # or "annealing" (default: the budget's)
     restarts = 3             # independent searches per variant (default: the budget's)
     seed = 0
     measurements = ""        # Yeadon file; empty: the bundled athlete's
@@ -41,6 +41,7 @@ class Budget:
     evaluation_evaluations: int
     annealing: AnnealingSettings
     searches: int = 3  # independent searches per variant
+    optimiser: str = "annealing"  # the study's optimiser unless one is chosen
 
 
 BUDGETS = {
@@ -67,13 +68,18 @@ class StudyConfig:
     evaluation: str = "reference:4"
     variants: tuple[str, ...] = VARIANTS
     budget: Budget = field(default_factory=lambda: BUDGETS["demo"])
-    optimiser: str = "annealing"
+    optimiser: str | None = None  # None: the budget's (cma-es at demo, Corana annealing at paper)
     restarts: int | None = None  # independent searches per variant; None: the budget's
     seed: int = 0
     measurements: str | None = None
     model: str | None = None
     allow_partial_score: bool = False
     source: str = "defaults"
+
+    @property
+    def chosen_optimiser(self) -> str:
+        """The optimiser the study runs: the one chosen, else the budget's."""
+        return self.optimiser or self.budget.optimiser
 
     @property
     def searches(self) -> int:
@@ -86,7 +92,7 @@ class StudyConfig:
 
 def parse_budget(value: str | int) -> Budget:
     """A budget preset by name, or a number of determination evaluations (evaluation
-    gets a tenth, at least 100), with the demo's annealing schedule."""
+    gets a tenth, at least 100), with the demo's searches, optimiser and annealing schedule."""
     if isinstance(value, str) and value in BUDGETS:
         return BUDGETS[value]
     try:
@@ -95,7 +101,8 @@ def parse_budget(value: str | int) -> Budget:
         raise ValueError(f"budget {value!r}: use {', '.join(BUDGETS)} or a number of evaluations") from None
     if n < 1:
         raise ValueError(f"budget {n}: at least one evaluation")
-    return Budget(str(n), n, max(100, n // 10), BUDGETS["demo"].annealing)
+    demo = BUDGETS["demo"]
+    return Budget(str(n), n, max(100, n // 10), demo.annealing, demo.searches, demo.optimiser)
 
 
 def load_config(path: str | Path | None) -> StudyConfig:

@@ -349,8 +349,8 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         f"<h1>Coincident joint centres: {html.escape(cfg.name)}</h1>",
         f"<p class='note'>Model {html.escape(outcome.model.name)} ({outcome.model.athlete_mass_kg:.1f} kg); "
         f"determination on {html.escape(', '.join(cfg.determination))}, evaluation on {html.escape(cfg.evaluation)}; "
-        f"{html.escape(cfg.optimiser)}, budget {html.escape(cfg.budget.name)}, {cfg.searches} independent searches "
-        f"per variant, seeds from {cfg.seed}; "
+        f"{html.escape(cfg.chosen_optimiser)}, budget {html.escape(cfg.budget.name)}, {cfg.searches} independent "
+        f"searches per variant, seeds from {cfg.seed}; "
         f"{outcome.elapsed_s / 60:.1f} min.</p>",
         "<h2>What it says</h2>",
         f"<p>{html.escape(ranked)} Lower is closer to the recording. By F1 (ground reaction force, best "
@@ -388,7 +388,7 @@ def outcome_json(outcome: StudyOutcome) -> dict:
     return {
         "study": outcome.config.name,
         "budget": outcome.config.budget.name,
-        "optimiser": outcome.config.optimiser,
+        "optimiser": outcome.config.chosen_optimiser,
         "seed": outcome.config.seed,
         "searches": outcome.config.searches,
         "model": outcome.model.name,

@@ -110,9 +110,9 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
         ev_ckpt = checkpoints / f"{variant}-evaluation.ckpt"
         n = config.searches
         say(f"{variant}: determination, {n} independent searches x {b.determination_evaluations} evaluations "
-            f"({config.optimiser}, seeds {config.seed} to {config.seed + n - 1})")
-        det = determine(model, variant, det_trials, optimiser=config.optimiser, budget=b.determination_evaluations,
-                        seed=config.seed, restarts=n, settings=b.annealing, workers=workers,
+            f"({config.chosen_optimiser}, seeds {config.seed} to {config.seed + n - 1})")
+        det = determine(model, variant, det_trials, optimiser=config.chosen_optimiser,
+                        budget=b.determination_evaluations, seed=config.seed, restarts=n, settings=b.annealing, workers=workers,
                         scheduler=scheduler, checkpoint=det_ckpt, resume=resume and _exists(det_ckpt, n),
                         progress=progress)
         _stopped(det, "determination", variant)
@@ -147,7 +147,7 @@ def _evaluations(model: ModelDescription, variant: str, trial: RecordedTrial, de
 
     def kwargs(k: int) -> dict:
         ckpt = checkpoint if n == 1 else Path(f"{checkpoint}.{k}")
-        return dict(optimiser=config.optimiser, budget=b.evaluation_evaluations, seed=config.seed + k,
+        return dict(optimiser=config.chosen_optimiser, budget=b.evaluation_evaluations, seed=config.seed + k,
                     settings=b.annealing, checkpoint=ckpt, resume=resume and ckpt.exists(), scheduler=scheduler)
 
     if n == 1 or scheduler:
