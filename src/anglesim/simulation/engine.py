@@ -51,15 +51,14 @@ def _moving_point(row, col, c, s, w):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always", error_model="numpy")
-def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
+def _rhs(row, y, c, s, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
          s7, d8, g, dy, forces):
-    """Derivatives of the state; ``forces`` gets each contact's (Rx, Ry), each wobbling
-    force on its mass, and the force on the ball (all N, global)."""
+    """Derivatives of the state; ``c, s``: the cosine and sine of its root orientation
+    ``y[2]`` (the caller often has them); ``forces`` gets each contact's (Rx, Ry), each
+    wobbling force on its mass, and the force on the ball (all N, global)."""
     nc = contact_params.shape[0]
     nw = wob_mass.shape[0]
     gx, gy, th, gvx, gvy, w = y[0], y[1], y[2], y[3], y[4], y[5]
-    c = math.cos(th)
-    s = math.sin(th)
     fx = 0.0
     fy = -rigid_mass * g
     tau = 0.0
@@ -129,8 +128,8 @@ def derivatives(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_par
     ``dy``; ``forces`` gets each contact's force, each wobbling force on its mass and the
     force on the ball (N, global). ``row`` is one row of the shape table; for checks and
     for the accelerations of a given state (:mod:`anglesim.simulation.dynamics`)."""
-    _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-         s7, d8, g, dy, forces)
+    _rhs(row, y, math.cos(y[2]), math.sin(y[2]), held, contact_params, touched, x_touch, x0, yc0, wob_params,
+         wob_mass, rigid_mass, ball_mass, s7, d8, g, dy, forces)
 
 
 @njit(cache=True, error_model="numpy")
@@ -158,25 +157,26 @@ def _interpolate_row(table, s, out):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _rk4_step(r0, r_mid, r1, h, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
+def _rk4_step(r0, r_mid, r1, h, y, cy, sy, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
               rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready):
-    """One RK4 step; ``k1_ready``: ``k1`` already holds the derivative at ``(r0, y)``."""
+    """One RK4 step; ``cy, sy``: the cosine and sine of ``y[2]``; ``k1_ready``: ``k1``
+    already holds the derivative at ``(r0, y)``."""
     n = y.shape[0]
     if not k1_ready:
-        _rhs(r0, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-             s7, d8, g, k1, forces)
+        _rhs(r0, y, cy, sy, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass,
+             ball_mass, s7, d8, g, k1, forces)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-         s7, d8, g, k2, forces)
+    _rhs(r_mid, tmp, math.cos(tmp[2]), math.sin(tmp[2]), held, contact_params, touched, x_touch, x0, yc0, wob_params,
+         wob_mass, rigid_mass, ball_mass, s7, d8, g, k2, forces)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-         s7, d8, g, k3, forces)
+    _rhs(r_mid, tmp, math.cos(tmp[2]), math.sin(tmp[2]), held, contact_params, touched, x_touch, x0, yc0, wob_params,
+         wob_mass, rigid_mass, ball_mass, s7, d8, g, k3, forces)
     for i in range(n):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(r1, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass, s7,
-         d8, g, k4, forces)
+    _rhs(r1, tmp, math.cos(tmp[2]), math.sin(tmp[2]), held, contact_params, touched, x_touch, x0, yc0, wob_params,
+         wob_mass, rigid_mass, ball_mass, s7, d8, g, k4, forces)
     for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -218,11 +218,13 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
     row_a = np.empty(table.shape[1])
     row_b = np.empty(table.shape[1])
     row_c = np.empty(table.shape[1])
+    c = math.cos(y[2])  # of the current state's root orientation, kept with it
+    s = math.sin(y[2])
     for i in range(nc):
         touch_x[i] = np.nan
         touch_time[i] = np.nan
         contact_starts[i] = 0
-        X, yc = _contact_coordinates(table[0], y, contact_params, i, math.cos(y[2]), math.sin(y[2]))
+        X, yc = _contact_coordinates(table[0], y, contact_params, i, c, s)
         x0[i], yc0[i] = X, yc
         if yc < 0.0:  # already compressed at the start: it touched here
             touched[i] = True
@@ -239,7 +241,7 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
         k1_ready = False
         if step % out_every == 0 and written < n_out:
             held = t < release_offset
-            _rhs(table[2 * step], y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
+            _rhs(table[2 * step], y, c, s, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
                  rigid_mass, ball_mass, s7, d8, g, k1, forces)
             for i in range(n):
                 out_y[written, i] = y[i]
@@ -259,14 +261,15 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
             s0 = 2.0 * step
             _interpolate_row(table, s0 + h1 / h, row_a)
             _interpolate_row(table, s0 + 2.0 * h1 / h, row_b)
-            _rk4_step(table[2 * step], row_a, row_b, h1, y, True, contact_params, touched, x_touch, x0, yc0,
+            _rk4_step(table[2 * step], row_a, row_b, h1, y, c, s, True, contact_params, touched, x_touch, x0, yc0,
                       wob_params, wob_mass, rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready)
             h2 = h - h1
             _interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, row_c)
-            _rk4_step(row_b, row_c, table[2 * step + 2], h2, y, False, contact_params, touched, x_touch, x0,
-                      yc0, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, False)
+            _rk4_step(row_b, row_c, table[2 * step + 2], h2, y, math.cos(y[2]), math.sin(y[2]), False,
+                      contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8,
+                      g, k1, k2, k3, k4, tmp, forces, False)
         else:
-            _rk4_step(table[2 * step], table[2 * step + 1], table[2 * step + 2], h, y,
+            _rk4_step(table[2 * step], table[2 * step + 1], table[2 * step + 2], h, y, c, s,
                       t < release_offset, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
                       rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready)
         ok = abs(y[5]) <= _ANGULAR_VELOCITY_LIMIT
