@@ -8,7 +8,7 @@ A TOML file::
     evaluation = "reference:4"
     variants = ["PM", "HM", "TM"]
     budget = "demo"          # "demo", "paper", "tiny", or a number of evaluations
-    optimiser = "cma-es"     # or "annealing" (default: the budget's)
+    optimiser = "annealing"  # or "cma-es" (default: the budget's, annealing)
     restarts = 3             # independent searches per variant (default: the budget's)
     seed = 0
     measurements = ""        # Yeadon file; empty: the bundled athlete's
@@ -47,8 +47,9 @@ class Budget:
 BUDGETS = {
     "tiny": Budget("tiny", 40, 20, AnnealingSettings(initial_temperature=2.0, sweeps_per_adjustment=1,
                                                      adjustments_per_temperature=1), searches=2),
-    # ~24 temperatures of 990 evaluations for 33 parameters, cooling from 2 to ~0.04 points
-    "demo": Budget("demo", 24000, 3000, AnnealingSettings(initial_temperature=2.0, temperature_reduction=0.85,
+    # ~32 temperatures of 990 evaluations for 33 parameters, cooling from 2 to ~0.01 points;
+    # 3 searches per variant on 2 cores: about 8 minutes for the study (README)
+    "demo": Budget("demo", 32000, 3000, AnnealingSettings(initial_temperature=2.0, temperature_reduction=0.85,
                                                           sweeps_per_adjustment=10, adjustments_per_temperature=3)),
     # Corana et al.'s schedule: NS = 20, NT = 100, rT = 0.85, until the last four
     # temperatures agree to 1e-3 (or two million evaluations, some hours a search)
@@ -68,7 +69,7 @@ class StudyConfig:
     evaluation: str = "reference:4"
     variants: tuple[str, ...] = VARIANTS
     budget: Budget = field(default_factory=lambda: BUDGETS["demo"])
-    optimiser: str | None = None  # None: the budget's (cma-es at demo, Corana annealing at paper)
+    optimiser: str | None = None  # None: the budget's (Corana annealing, which converges fastest: README)
     restarts: int | None = None  # independent searches per variant; None: the budget's
     seed: int = 0
     measurements: str | None = None
