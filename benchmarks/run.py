@@ -8,14 +8,13 @@ front-foot-contact phase at 300 Hz) with the paper's Table 2 TM parameters:
   CPU time the run took (``time.thread_time``), which another program's load on the
   machine does not inflate; ``ms_per_simulation_wall`` is the same median in wall-clock
   time (equal to it on a quiet machine);
-- kernel_ms_per_simulation: the compiled simulation alone (CPU time);
 - objective_overhead_ratio: one evaluation of the 3-trial TM objective (simulations,
   scores, penalties) over the sum of its 3 trials' ``Simulator.run`` (CPU time, one
   thread);
-- two_core_speedup: the wall-clock throughput of the multi-trial kernel on 2 threads over
-  1 thread, for what a CMA-ES generation asks (16 points x 3 trials = 48 simulations and
-  their scores in one call); two_core_speedup_one_evaluation: the same for a single
-  evaluation (3 trials on 2 threads: 1.5 at most). Wall-clock: rerun on a quiet machine.
+- two_core_speedup: the wall-clock throughput of ``Objective.evaluate_many`` on 2 numba
+  threads over 1 thread, for what a CMA-ES generation asks (16 points x 3 trials);
+  two_core_speedup_one_evaluation: the same for a single evaluation. Wall-clock: rerun
+  on a quiet machine.
 - simulations_per_second with 1 and 2 threads for 256 parameter sets of one trial.
 """
 
@@ -34,7 +33,6 @@ from anglesim.model.description import load_model
 from anglesim.model.parameters import paper_parameters
 from anglesim.search.objective import Objective, Problem
 from anglesim.search.space import build_space, load_bounds
-from anglesim.simulation import engine
 from anglesim.simulation.simulate import Simulator
 from anglesim.simulation.trials import load_trial, load_trials
 
@@ -48,19 +46,6 @@ def _median_ms(fn, repeats: int, clock=time.perf_counter) -> float:
         fn()
         times.append((clock() - t0) * 1000.0)
     return statistics.median(times)
-
-
-def _kernel_call(sim: Simulator, shared, values):
-    """The compiled simulation of one run, its inputs prepared once."""
-    k, y0, release, contact, wob = sim.prepare(shared, values)
-    table, _ = sim._table(k)
-    o = sim._outputs(sim.n_out, y0.size)
-    nc = contact.shape[0]
-    args = (table, sim.output_interval_s / k, k * (sim.n_out - 1), k, y0, contact, wob, sim.wobbling_mass,
-            sim.rigid_mass, sim.ball_mass, sim.s7, sim.d8, release - sim.t_start, sim.model.gravity_m_per_s2,
-            o["y"], o["dy"], o["forces"], o["touched"], np.empty(nc), np.empty(nc), np.zeros(nc, dtype=np.int64),
-            o["com"], o["wob_disp"], o["contact_disp"])
-    return lambda: engine.simulate(*args)
 
 
 def main() -> int:
@@ -83,7 +68,6 @@ def main() -> int:
     run = lambda: sim.run(shared, per_trial)  # noqa: E731
     print(f"ms_per_simulation: {_median_ms(run, 400, time.thread_time):.3f}")
     print(f"ms_per_simulation_wall: {_median_ms(run, 400):.3f}")
-    print(f"kernel_ms_per_simulation: {_median_ms(_kernel_call(sim, shared, per_trial), 400, time.thread_time):.3f}")
 
     trials = load_trials(TRIALS, model=model)
     space = build_space(model, trials, load_bounds(None))

@@ -226,7 +226,8 @@ def test_a_first_sample_compressed_beyond_the_recorded_force_is_reported(referen
     with pytest.warns(GroundWarning, match=r"series 'ground' at frame 8: the model's \w+ contact point is \d+ mm "
                                            r"below the ground .*beyond what the force explains"):
         trial = prepare_trial(_shifted(reference, -0.1))
-    assert trial.metadata["ground"]["first_sample_penetration_m"] > 0.05
+    # 0.1 m less the lowest contact point's height at contact (the heel landmark, ~5 cm)
+    assert trial.metadata["ground"]["first_sample_penetration_m"] > 0.04
     with warnings.catch_warnings():
         warnings.simplefilter("error", GroundWarning)
         assert "warning" not in prepare_trial(reference).metadata["ground"]
@@ -268,3 +269,85 @@ def test_a_body_needs_both_mass_and_height_and_plausible_values():
         body_for(mass_kg=80.0)
     with pytest.raises(RecordingError, match=r"series 'height_m' is 1880 m"):
         body_for(mass_kg=80.0, height_m=1880.0)
+
+
+# ---------------------------------------------------------------- real recordings of other labs
+
+
+def test_a_real_c3d_event_group_named_by_a_mapping_agrees_with_the_plate(qualisys):
+    # Qualisys walking: the lab's own labels LHS/RTO, named as a mapping's [events] would.
+    from anglesim.recording.events import front_foot_contact, named_events
+
+    events = named_events({k: list(v) for k, v in qualisys.events.items()},
+                          {"front_foot_contact": "LHS", "ball_release": "RTO"})
+    assert events["front_foot_contact"] == pytest.approx(0.070, abs=1e-3)
+    assert events["ball_release"] == pytest.approx(0.165, abs=1e-3)  # the first toe-off after the strike
+    # The lab's heel strike and the 25 N rule on plate 0 agree within two frames (200 Hz).
+    assert abs(front_foot_contact(qualisys.plates[0]) - events["front_foot_contact"]) < 2.0 / qualisys.points.rate_hz
+
+
+def test_a_real_trc_and_mot_are_read_together(gait_folder):
+    recording = read_recording(gait_folder / "subject01_walk1.trc",
+                               RecordingOptions(forces=str(gait_folder / "subject01_walk1_grf.mot")))
+    assert recording.vertical_axis == 1 and recording.vertical_axis_source == "file convention"  # OpenSim: Y up
+    assert len(recording.plates) == 2 and recording.plates[0].rate_hz == 600.0 and recording.points.rate_hz == 60.0
+    peaks = [float(np.max(p.vertical_N)) for p in recording.plates]
+    assert all(600.0 < peak < 1200.0 for peak in peaks)  # about a body weight and a quarter while walking
+    # Declared otherwise, the plates' forces point down along it: refused, naming the file.
+    with pytest.raises(RecordingError, match=r"subject01_walk1_grf.mot: series 'plate 0 vertical force' is negative"):
+        read_recording(gait_folder / "subject01_walk1.trc",
+                       RecordingOptions(forces=str(gait_folder / "subject01_walk1_grf.mot"), vertical_axis="z"))
+
+
+TENNIS_MAPPING = """
+vertical_axis = "z"
+optional = ["ball"]
+
+[joint_centres]
+left_toe = "LTOE"
+left_mtp = { midpoint = ["LTOE", "LTOE", "LHEE"] }
+left_ankle = "LANK"
+left_knee = "LKNE"
+left_hip = { midpoint = ["LASI", "LPSI"] }
+left_shoulder = "LSHO"
+left_elbow = "LELB"
+left_wrist = { midpoint = ["LWRA", "LWRB"] }
+left_hand = "LFIN"
+right_toe = "RTOE"
+right_mtp = { midpoint = ["RTOE", "RTOE", "RHEE"] }
+right_ankle = "RANK"
+right_knee = "RKNE"
+right_hip = { midpoint = ["RASI", "RPSI"] }
+right_shoulder = "RSHO"
+right_elbow = "RELB"
+right_wrist = { midpoint = ["RWRA", "RWRB"] }
+right_hand = "RFIN"
+head_top = { midpoint = ["LFHD", "RFHD", "LBHD", "RBHD"], offset_m = [0, 0, 0.08] }
+
+[markers]
+ball = "BALL"
+"""
+
+
+def test_a_real_serve_with_markers_only_is_inspected_on_what_it_has(tennis_path, tmp_path):
+    # OptiTrack markers at 50 Hz, no plate, no ball, no events: the lab's events file and a
+    # radar ball speed; skin markers as joint centres.
+    from anglesim.recording.inspect import inspect_file
+
+    mapping = tmp_path / "tennis.toml"
+    mapping.write_text(TENNIS_MAPPING)
+    events = write_events(tmp_path / "events.csv", {"front_foot_contact": 6.8, "ball_release": 7.62})
+    options = RecordingOptions(mapping=str(mapping), events=str(events), ball_speed=50.0)
+    # An acromion marker is no shoulder centre: overhead, its distance to the elbow marker
+    # changes by 13 %, beyond the default tolerance, and the message says where.
+    summary, trial = inspect_file(tennis_path, options=options)
+    assert trial is None
+    assert "series 'left_upper_arm length (left_shoulder to left_elbow)' is not constant" in summary["problems"][0]
+    summary, trial = inspect_file(tennis_path, options=replace(options, segment_length_tolerance=0.2))
+    assert trial is not None, summary["problems"]
+    assert summary["score_components_omitted"] == ["F1"]
+    assert summary["ground"]["from"] == "the front foot's lowest contact point at contact"
+    assert summary["ball_release_speed_m_per_s"] == pytest.approx(50.0)
+    # The server moves along the lab's -y: the plane says so, against each lab axis.
+    angles = summary["plane"]["forward_angle_to_lab_axes_deg"]
+    assert angles["y"] > 150.0 and angles["z"] == pytest.approx(90.0)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -36,13 +37,16 @@ def run(args: argparse.Namespace) -> int:
 
     path = trial_path(args.file)
     if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such C3D file")
+        raise FileNotFoundError(f"{path}: no such recording file")
     summary, trial = inspect_file(path, **recording_options(args))
     if args.plot is not None:
         if trial is None:
             summary["problems"].append(f"no plot: the trial could not be prepared, so {args.plot} was not drawn")
         else:
             summary["plot"] = str(plot_trial(trial, args.plot))
+    if trial is None:  # on stderr, with --quiet too
+        problems = "; ".join(str(p) for p in summary.get("problems", [])) or "the trial could not be prepared"
+        print(f"anglesim inspect: {problems}", file=sys.stderr)
     if args.quiet:
         pass
     elif args.json:
@@ -59,13 +63,13 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "inspect", help="show what a recording holds and what the model would get from it",
         description="Print the points, plates, rates, events, phase, ball release velocity and spline "
-                    "residuals of a C3D recording.",
+                    "residuals of a recording (C3D, TRC or CSV, with its forces and events files).",
     )
-    p.add_argument("file", metavar="FILE", help="a C3D recording, or reference:N")
+    p.add_argument("file", metavar="FILE", help="a recording (C3D, TRC or CSV), or reference:N")
     p.add_argument("--json", action="store_true", help="print JSON (SI units, radians) instead of a table")
     p.add_argument("--plot", metavar="OUT.png", default=None,
                    help="draw the projected stick figure over the phase beside the force")
     add_recording_options(p)
-    add_quiet_option(p, "print nothing (the exit code says whether the trial could be prepared)")
+    add_quiet_option(p, "print nothing but the problems of a trial that cannot be prepared")
     p.set_defaults(func=run)
     return p

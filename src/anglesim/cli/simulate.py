@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 from anglesim.cli.options import (
@@ -11,9 +12,13 @@ from anglesim.cli.options import (
     EXIT_OK,
     VARIANT_CHOICES,
     add_model_options,
+    add_output_option,
     add_quiet_option,
     add_recording_options,
+    finite_float,
     model_from_args,
+    positive_float,
+    prepare_output,
     trial_from_args,
 )
 
@@ -23,10 +28,21 @@ def run(args: argparse.Namespace) -> int:
     from anglesim.model.description import VARIANTS
     from anglesim.simulation.run import simulate
 
+    from anglesim.recording.trial import recording_notes, recording_report
+
+    prepare_output(args)
+    from anglesim.recording.landmarks import model_with_landmarks
+
     model = model_from_args(args, [args.trial])
     trial = trial_from_args(args, args.trial, model)
+    model = model_with_landmarks(model, [trial])  # the seat and contact points the recording measures
+    if not args.quiet:
+        for note in recording_notes(trial):
+            print(note)
     variants = VARIANTS if args.variant == "all" else (args.variant,)
-    values = None if args.release_time is None else {"ball_release_time": args.release_time}
+    values = trial_values(args.parameters, trial.name)
+    if args.release_time is not None:
+        values["ball_release_time"] = args.release_time
     interval = None if args.output_rate is None else 1.0 / args.output_rate
     out = Path(args.out)
     done = {}
@@ -34,8 +50,11 @@ def run(args: argparse.Namespace) -> int:
         simulation = simulate(model, trial, variant, parameters=args.parameters, values=values,
                               output_interval_s=interval, max_step_s=args.max_step)
         folder = out / variant if len(variants) > 1 else out
-        simulation.write(folder, extra={"parameters": str(args.parameters)})
+        simulation.write(folder, extra={"parameters": str(args.parameters), "recording": recording_report(trial)})
         done[variant] = simulation
+        if not simulation.success:
+            print(f"anglesim simulate: {variant} did not succeed: {simulation.message} (written to {folder})",
+                  file=sys.stderr)
         if not args.quiet:
             speed = simulation.ball_release_speed
             s = simulation.summary()
@@ -66,6 +85,25 @@ def _plots(done: dict, trial, out: Path, args: argparse.Namespace) -> None:  # n
         print(f"plots -> {out}")
 
 
+def trial_values(parameters: str, trial: str) -> dict[str, float]:
+    """The per-trial values the parameter file gives ``trial`` (a fit's ``[trials."NAME"]``
+    table, or top-level values for any trial); a file with values for other trials only
+    is refused, naming them."""
+    from anglesim.model.parameters import ParameterError, load_trial_values
+
+    if parameters == "paper":
+        return {}
+    values = load_trial_values(parameters)
+    if trial in values:
+        return values[trial]
+    if "" in values:
+        return values[""]
+    if values:
+        raise ParameterError(f"{parameters}: per-trial values for {', '.join(values)}, none for trial {trial}: "
+                             f"simulate one of those trials, or give {trial}'s values in a [trials.\"{trial}\"] table")
+    return {}
+
+
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add ``simulate`` to the command line."""
     p = sub.add_parser("simulate", help="simulate one trial and write timeseries.csv, summary.json and plots",
@@ -77,12 +115,14 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_recording_options(p)
     add_model_options(p, (*VARIANT_CHOICES, "all"))
     p.add_argument("--parameters", default="paper",
-                   help="viscoelastic parameter TOML, or 'paper' for the paper's Table 2 values of the variant")
-    p.add_argument("--release-time", type=float, default=None, help="ball release time, s (default: the trial's)")
-    p.add_argument("--output-rate", type=float, default=None,
+                   help="viscoelastic parameter TOML (a fit's parameters.toml: its values for this trial are "
+                        "used too), or 'paper' for the paper's Table 2 values of the variant")
+    p.add_argument("--release-time", type=finite_float, default=None,
+                   help="ball release time, s (default: the parameter file's for the trial, else the trial's)")
+    p.add_argument("--output-rate", type=positive_float, default=None,
                    help="output samples per second (default: the recording's frame rate)")
-    p.add_argument("--max-step", type=float, default=1e-4, help="largest integration step, s (default 1e-4)")
-    p.add_argument("--out", default="simulation-output", help="output folder (default ./simulation-output)")
+    p.add_argument("--max-step", type=positive_float, default=1e-4, help="largest integration step, s (default 1e-4)")
+    add_output_option(p, "simulation-output")
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures and the animation")
     add_quiet_option(p)
     p.set_defaults(func=run)

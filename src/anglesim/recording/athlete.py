@@ -43,6 +43,8 @@ import tomli_w
 import yeadon
 
 from anglesim.model.description import ModelDescription, ModelError, description_to_dict, load_model, model_from_dict
+from anglesim.model.trial import RecordedTrial
+from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.inertia import (
     WOBBLING_MASS_FRACTIONS,
     WOBBLING_MASS_SOURCES,
@@ -65,6 +67,13 @@ __all__ = [
 #: The heel contact point lies behind the ankle joint centre by this fraction of the
 #: ankle-MTP (rearfoot) length (module docstring: a declared choice).
 HEEL_BEHIND_FRACTION = 1.0 / 3.0
+
+#: The implement's seat on the bowling hand (a named point of the hand segment).
+BALL_SEAT = "ball_seat"
+
+#: Foot landmarks that default to their segment's distal joint centre (the MTP over the
+#: rearfoot's, the toe over the forefoot's) until a recording places them.
+_DISTAL_LANDMARKS = ("mtp_landmark", "toe_landmark")
 
 # Yeadon's heel-depth measurement of each leg (J: left, K: right).
 _HEEL_DEPTH_KEY = {"left": "Lj6d", "right": "Lk6d"}
@@ -110,6 +119,12 @@ def _segment_entry(template: Any, planar: PlanarSegment, heel_depth_m: float | N
             continue
         if name == "heel" and heel_depth_m is not None:
             points["heel"] = list(heel_point(planar.length_m, heel_depth_m))
+        elif name == BALL_SEAT:
+            # the paper's seat, at the hand's distal end; a recording's ball marker may move it
+            points[BALL_SEAT] = [planar.length_m, 0.0]
+        elif name in _DISTAL_LANDMARKS:
+            # without a recorded landmark: the segment's distal joint centre (toe, MTP)
+            points[name] = [planar.length_m, 0.0]
         else:
             raise ModelError(
                 f"{where}: segment {template.name!r}: point {name!r} has no counterpart in the Yeadon "
@@ -285,13 +300,16 @@ def write_model(description: ModelDescription, path: str | PathLike[str], header
         for key, label in (("wobbling_mass_fractions_source", "Wobbling-mass fractions"), ("heel_rule", "Heel point")):
             if key in meta:
                 lines.append(f"{label}: {meta[key]}.")
+        for line in meta.get("measured_points", []):
+            lines.append(f"Measured on recordings: {line}.")
         header = "\n".join(lines)
     comment = "".join(f"# {line}".rstrip() + "\n" for line in header.splitlines())
     path.write_text(comment + "\n" + _toml(raw), encoding="utf-8")
     return path
 
 
-def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | PathLike[str] | None = None) -> Path:
+def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | PathLike[str] | None = None,
+                             trials: Sequence[RecordedTrial] = ()) -> Path:
     """Write the bundled ``fast_bowler`` structure with the bundled athlete's parameters.
 
     Parameters
@@ -301,10 +319,17 @@ def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | 
         bundled description (its hand-written comments are replaced by the header).
     measurement_file : path, optional
         Default: the bundled ``bowler_measurements.txt``.
+    trials : RecordedTrial sequence, optional
+        The athlete's recordings, prepared: their ball marker and foot landmarks place
+        the ball seat and the contact points (:mod:`anglesim.recording.landmarks`). The
+        bundled description is written with the bundled reference recordings
+        (``anglesim athlete OUT.toml --recordings reference``).
     """
     measurements = Path(measurement_file) if measurement_file is not None else bundled_measurements_path()
     template = load_model()
     model = athlete_model(measurements, template, bowling_arm=str(template.metadata.get("bowling_arm", "right")))
+    if trials:
+        model = model_with_landmarks(model, trials)
     return write_model(model, path)
 
 
@@ -312,32 +337,38 @@ def select_model(
     description: str | PathLike[str] | None = None,
     measurement_file: str | PathLike[str] | None = None,
     trials: Sequence[str] = (),
-    bowling_arm: str = "right",
+    bowling_arm: str | None = None,
+    *,
+    front_foot: str | None = None,
+    mass_kg: float | None = None,
+    height_m: float | None = None,
 ) -> ModelDescription:
     """The model a command or a study runs: the one place that chooses it.
 
     Parameters
     ----------
     description : path, optional
-        A model description TOML; when given it is the model.
+        A model description TOML; when given it is the model (handed as asked).
     measurement_file : path, optional
         The athlete's Yeadon measurement file: without a description, the model is the
         bundled structure with this athlete's segments (:func:`athlete_model`).
     trials : sequence of str
         The trials the model is for: the engine's own ``synthetic`` trials are made with
-        the bundled bowler, so for them alone the measurements do not change the model.
-    bowling_arm : {"right", "left"}
+        the bundled bowler, so for them alone the athlete does not change the model.
+    bowling_arm, front_foot : {"right", "left"}, optional
+        The model mirrored for a left-hander (:func:`anglesim.model.handedness.handed`).
+    mass_kg, height_m : float, optional
+        Without measurements, the bundled body scaled to them (an approximation).
 
     Returns
     -------
     ModelDescription
         The description, else the athlete's model, else the bundled fast bowler.
     """
-    if description:
-        return load_model(description)
-    if not measurement_file or (trials and all(str(t).split(":", 1)[0] == "synthetic" for t in trials)):
-        return load_model()  # the bundled description is the bundled athlete's
-    return athlete_model(measurement_file, bowling_arm=bowling_arm)
+    if trials and all(str(t).split(":", 1)[0] == "synthetic" for t in trials):
+        return load_model(description)  # the bundled description is the bundled athlete's
+    return model_for(measurement_file, model=description, bowling_arm=bowling_arm, front_foot=front_foot,
+                     mass_kg=mass_kg, height_m=height_m)
 
 
 def model_for(measurement_file: str | PathLike[str] | None = None, *, model: str | PathLike[str] | None = None,
@@ -352,21 +383,22 @@ def model_for(measurement_file: str | PathLike[str] | None = None, *, model: str
         bundled set scaled (:mod:`anglesim.recording.body`, an approximation, said so in
         the model's ``body`` metadata); with neither, the bundled athlete.
     model : path, optional
-        A model description TOML. The bundled bowler's structure gets the athlete's
-        Yeadon segments; another model (a javelin thrower, a pitcher) keeps its own
-        segment parameters unless a body is given.
+        A model description TOML, used as it is (its own segment parameters), handed as
+        asked; without one, the bundled bowler's structure with the athlete's Yeadon
+        segments.
     bowling_arm, front_foot : {"left", "right"}, optional
         Mirrored from the model's own by :func:`anglesim.model.handedness.handed`.
     """
-    from anglesim.model.description import bundled_model_path
     from anglesim.model.handedness import handed
     from anglesim.recording.body import body_for
 
     body = body_for(measurement_file, mass_kg, height_m)
-    own = model is not None and Path(model).resolve() != bundled_model_path().resolve()
-    template = handed(load_model(model), bowling_arm, front_foot)
-    if own and body.source == "bundled":
-        return template
+    if model is not None:
+        return handed(load_model(model), bowling_arm, front_foot)
+    template = handed(load_model(), bowling_arm, front_foot)
+    if body.source == "bundled" and template is not None and bowling_arm in (None, "right") \
+            and front_foot in (None, "left"):
+        return template  # the bundled description is the bundled athlete's
     arm = str(template.metadata.get("bowling_arm", "right"))
     result = athlete_model(body.measurement_file, template, bowling_arm=arm)
     result.metadata["body"] = body.note

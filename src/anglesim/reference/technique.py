@@ -60,10 +60,16 @@ class TrialParameters:
     knee_peak_time: float = 0.045
     knee_release: float = 13.0
     thigh_ffc: float = 45.0
+    thigh_mid_frac: float = 0.7
+    thigh_release: float = 9.0
+    trunk_flex_mid: float = 5.0
+    trunk_flex_late_frac: float = 0.7
+    trunk_flex_follow: float = 8.0
     pelvis_yaw_ffc: float = -44.0
     pelvis_yaw_release: float = 22.0
     shoulder_yaw_ffc: float = -98.6
     shoulder_yaw_release: float = -1.4
+    shoulder_counter: float = 3.0
     trunk_flex_release: float = 42.0
     trunk_lat_release: float = -35.0
     arm_release: float = 29.0
@@ -75,8 +81,14 @@ class TrialParameters:
     toe_up_ffc: float = 12.2
     foot_flat_time: float = 0.012
     heel_rise: float = 8.6
+    back_thigh_release: float = 38.0
+    back_knee_mid: float = 95.0
     plate_target_dx: float = 0.0
     plate_target_dy: float = 0.0
+    #: K of the known-answer family: the athlete's hip and shoulder widths (the
+    #: pelvis and shoulder-girdle lengths) are scaled by K, so the projected hip and
+    #: shoulder separations scale by K (see ``anglesim.reference.model.build_mjcf``).
+    separation_scale: float = 1.0
 
     def as_dict(self) -> dict[str, float]:
         """Parameters as a plain dict."""
@@ -202,10 +214,11 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
                key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, -3, -4]))
     sy0, sy1 = p.shoulder_yaw_ffc, p.shoulder_yaw_release
     tho = _zyx(key([T0, 0.0, 0.15 * tr, 0.6 * tr, tr, T1],
-                   [sy0 + 3, sy0, sy0 - 3, sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
+                   [sy0 + p.shoulder_counter, sy0, sy0 - p.shoulder_counter,
+                    sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
                key([T0, 0.0, 0.35 * tr, 0.8 * tr, tr, T1],
-                   [-6, -5, 5, 0.7 * p.trunk_flex_release, p.trunk_flex_release,
-                    p.trunk_flex_release + 8]),
+                   [-6, -5, p.trunk_flex_mid, p.trunk_flex_late_frac * p.trunk_flex_release,
+                    p.trunk_flex_release, p.trunk_flex_release + p.trunk_flex_follow]),
                key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
                    [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
                     p.trunk_lat_release, p.trunk_lat_release]))
@@ -222,7 +235,9 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
     # The thigh stays well forward through mid-phase (70 % of its contact angle at
     # half-time; 55 % made the body vault over the leg and the foot leave the plate at
     # 68-76 ms), which keeps the front foot loaded until ~75 ms.
-    thigh_l = (_rz(yaw_f) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1], [th_f + 12, th_f, 0.7 * th_f, 9, 2]))
+    thigh_l = (_rz(yaw_f) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1],
+                                              [th_f + 12, th_f, p.thigh_mid_frac * th_f, p.thigh_release,
+                                               p.thigh_release - 7]))
                * Rot.from_euler("x", np.radians(p.front_leg_across) * np.ones((len(t), 1))))
     # Flexing after contact to a peak, then extending before release (Portus et al.'s
     # "flexor-extender"); shape-preserving so that the peak is the designed one.
@@ -244,8 +259,10 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
 
     # -- back (right) leg swinging through ------------------------------------------
     yaw_b = key([T0, 0.0, tr, T1], [-12, -10, -4, 0])  # the back leg swings along the run-up line
-    thigh_r = _rz(yaw_b) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1], [-38, -34, 5, 38, 50]))
-    knee_r = key([T0, 0.0, 0.5 * tr, tr, T1], [38, 50, 95, 80, 60])  # the back foot clears the ground
+    bt = p.back_thigh_release
+    thigh_r = _rz(yaw_b) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1], [-38, -34, 5, bt, bt + 12]))
+    # the back foot clears the ground
+    knee_r = key([T0, 0.0, 0.5 * tr, tr, T1], [38, 50, p.back_knee_mid, 0.84 * p.back_knee_mid, 60])
     shank_r = thigh_r * _ry(knee_r)
     foot_r = shank_r * _ry(key([T0, tr, T1], [30, 25, 20]))
     hip = _relative(pel, thigh_r, SEQ_DEFAULT)

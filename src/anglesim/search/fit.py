@@ -16,24 +16,25 @@ from __future__ import annotations
 import json
 import math
 import multiprocessing
+import os
+import signal
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
-
-import numpy as np
+from typing import Any, Callable, Mapping, Sequence
 
 from anglesim.model.description import ModelDescription, check_variant
-from anglesim.model.parameters import dump_parameters
+from anglesim.model.parameters import dump_parameters, dump_trial_values
 from anglesim.model.trial import RecordedTrial, TrialValues
-from anglesim.score.score import TrialScore
+from anglesim.score.score import DIVERGED_SCORE, TrialScore
 from anglesim.search.annealing import AnnealingSettings, anneal
+from anglesim.search.checkpoint import CheckpointError
 from anglesim.search.cmaes import cma_es
 from anglesim.search.objective import Objective, Problem, make_evaluator
-from anglesim.search.result import SearchResult
+from anglesim.search.result import SearchResult, interruption
+from anglesim.search.settings import OPTIMISERS, Checkpointing, Parallelism, ProblemSettings, SearchSettings
 from anglesim.search.space import build_space, load_bounds
-
-OPTIMISERS = ("annealing", "cma-es")
 
 
 @dataclass
@@ -53,6 +54,10 @@ class FitResult:
         The mean penalised score (what was minimised).
     search : SearchResult
         The best search (its nfev, history, message); ``restarts`` holds all of them.
+    at_limits : dict name -> dict
+        Every fitted value within 2 % of its range of a bound
+        (:meth:`anglesim.search.space.ParameterSpace.at_limits`): per-trial ones are
+        named ``<trial>:<parameter>``.
     searches_shared : list of dict
         Each independent search's shared parameters (the order of :attr:`searches`).
     bounds : dict name -> (lower, upper)
@@ -68,23 +73,47 @@ class FitResult:
     objective: float
     search: SearchResult
     restarts: list[SearchResult] = field(default_factory=list)
+    at_limits: dict[str, dict[str, Any]] = field(default_factory=dict)
     searches_shared: list[dict[str, float]] = field(default_factory=list)
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     @property
     def searches(self) -> list[SearchResult]:
-        """Every independent search, the best among them."""
         return self.restarts or [self.search]
 
     @property
     def searches_F(self) -> list[float]:
-        """Each search's final F: the mean over the trials of F (Eq. 7, without
-        penalties) at the best point that search found."""
-        return [float(np.mean([s.F for s in r.detail])) if r.detail else math.nan for r in self.searches]
+        """Each independent search's final F: the mean over the trials of F (Eq. 7,
+        without penalties) at the best point that search found."""
+        return [sum(s.F for s in r.detail) / len(r.detail) if r.detail else math.nan for r in self.searches]
+
+    @property
+    def status(self) -> str:
+        """``"interrupted"`` or ``"paused"`` if any search was, else ``"completed"``."""
+        statuses = {r.status for r in self.searches}
+        return next((s for s in ("interrupted", "paused") if s in statuses), "completed")
+
+    @property
+    def problems(self) -> list[str]:
+        """Why this fit is not a success (empty when it is): a search that did not end by
+        its own rule, a trial whose simulation diverged or was refused at the best point,
+        or a penalty that fired there (the answer breaks the model's limits)."""
+        out = [f"search of seed {r.seed} {r.message}" for r in self.searches if not r.success]
+        if not self.scores:
+            out.append("no point was evaluated")
+        diverged = [s.trial for s in self.scores if not math.isfinite(s.F) or s.F >= DIVERGED_SCORE]
+        if diverged:
+            out.append(f"the simulation of {', '.join(diverged)} diverged or was refused at the best point found")
+        penalised = {t: p for t, p in self.penalties.items() if t not in diverged}
+        if penalised:
+            out.append("penalties fired at the best point found (" +
+                       "; ".join(f"{t}: {', '.join(p)}" for t, p in penalised.items()) + ")")
+        return out
 
     @property
     def success(self) -> bool:
-        return self.search.success
+        """Every search ended by its own rule and the best point is a valid answer."""
+        return not self.problems
 
     @property
     def parameters(self) -> dict[str, float]:
@@ -102,27 +131,35 @@ class FitResult:
     def as_dict(self) -> dict[str, Any]:
         return {
             "variant": self.variant, "stage": self.stage, "trials": self.trials, "objective": self.objective,
-            "success": self.success, "message": self.search.message, "optimiser": self.search.optimiser,
+            "success": self.success, "status": self.status, "problems": self.problems,
+            "message": self.search.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
             "shared": self.shared, "per_trial": {k: dict(v) for k, v in self.per_trial.items()},
-            "scores": [s.as_dict() for s in self.scores], "penalties": self.penalties, "searches": self.searches_F,
-            "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "message": r.message}
-                         for r in self.restarts],
+            "scores": [s.as_dict() for s in self.scores],
+            "penalties": self.penalties,
+            "at_limits": self.at_limits,
+            "searches": self.searches_F,
+            "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": r.status,
+                          "message": r.message} for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],
         }
 
     def write(self, folder: str | Path) -> dict[str, Path]:
-        """``fit.json`` (everything) and ``parameters.toml`` (shared, then per trial)."""
-        from anglesim.files import atomic_write_text
+        """``fit.json`` (everything) and ``parameters.toml`` (shared, then per trial),
+        both or neither. A result that is not a success says so in both files' heads."""
+        from anglesim.files import atomic_write_many
 
         folder = Path(folder)
         paths = {"json": folder / "fit.json", "parameters": folder / "parameters.toml"}
-        atomic_write_text(paths["json"], json.dumps(self.as_dict(), indent=2, default=float) + "\n")
-        text = f"# {self.stage} of variant {self.variant} on {', '.join(self.trials)}: F = {self.objective:.3f}\n"
-        text += dump_parameters(self.shared)
-        for trial, values in self.per_trial.items():
-            text += f"\n# trial {trial}\n" + "\n".join(f"# {k} = {v!r}" for k, v in values.items()) + "\n"
-        atomic_write_text(paths["parameters"], text)
+        head = f"# {self.stage} of variant {self.variant} on {', '.join(self.trials)}: F = {self.objective:.3f}\n"
+        if self.status != "completed":
+            head = (f"# PARTIAL: {self.status} after {self.nfev} evaluations, not the end of the search; "
+                    "resume it from its checkpoint\n") + head
+        elif not self.success:
+            head = f"# NOT A SUCCESS: {'; '.join(self.problems)}\n" + head
+        text = head + dump_parameters(self.shared) + dump_trial_values(self.per_trial)
+        atomic_write_many({paths["json"]: json.dumps(self.as_dict(), indent=2, default=float) + "\n",
+                           paths["parameters"]: text})
         return paths
 
 
@@ -140,29 +177,68 @@ def _objective_functions(objective: Objective):
 def run_search(problem: Problem, optimiser: str = "annealing", *, budget: int, seed: int = 0,
                settings: AnnealingSettings | None = None, checkpoint: str | Path | None = None,
                resume: bool = False, pause_after: int | None = None, progress: bool = False, workers: int | None = None,
-               scheduler: str | None = None, label: str | None = None, progress_queue=None) -> SearchResult:
+               scheduler: str | None = None, label: str | None = None, progress_queue=None,
+               should_stop: Callable[[], bool] | None = None) -> SearchResult:
     """One search of ``problem``'s space (run here, or as a task on a worker).
 
     ``progress_queue`` (a multiprocessing queue) receives ``(seed, evaluations, best)``
-    every 50 evaluations, for a progress bar in the parent process.
+    every 50 evaluations, for a progress bar in the parent process. ``should_stop`` is
+    asked between two proposals whether to stop as if interrupted.
     """
     if optimiser not in OPTIMISERS:
         raise ValueError(f"unknown optimiser {optimiser!r}: choose {', '.join(OPTIMISERS)}")
+    if resume and checkpoint is not None and not Path(checkpoint).exists() and _never_started(checkpoint):
+        resume = False  # one of several searches stopped before it began: it begins now
     objective = Objective(problem, make_evaluator(problem, workers, scheduler))
     single, many = _objective_functions(objective)
     space = problem.space
     label = label or f"{problem.variant} {optimiser}"
     report = None if progress_queue is None else (lambda n, best: progress_queue.put((seed, n, best)))
+    common = dict(budget=budget, seed=seed, checkpoint=checkpoint, resume=resume, pause_after=pause_after,
+                  progress=progress, report=report, label=label, should_stop=should_stop)
     try:
         if optimiser == "annealing":
-            return anneal(single, space.free_lower, space.free_upper, space.free_start, budget=budget, seed=seed,
-                          settings=settings or AnnealingSettings(), checkpoint=checkpoint, resume=resume,
-                          pause_after=pause_after, progress=progress, report=report, label=label)
-        return cma_es(many, space.free_lower, space.free_upper, space.free_start, budget=budget, seed=seed,
-                      checkpoint=checkpoint, resume=resume, pause_after=pause_after, progress=progress,
-                      report=report, label=label)
+            return anneal(single, space.free_lower, space.free_upper, space.free_start,
+                          settings=settings or AnnealingSettings(), **common)
+        return cma_es(many, space.free_lower, space.free_upper, space.free_start, **common)
     finally:
         objective.close()
+
+
+def _never_started(checkpoint: str | Path) -> bool:
+    """Whether the searches beside ``checkpoint`` (``name.0``, ``name.1``, ...) were
+    stopped, some before they began: then a missing one is a search to begin afresh."""
+    path = Path(checkpoint)
+    stem, _, k = path.name.rpartition(".")
+    return bool(stem) and k.isdigit() and any(path.parent.glob(f"{stem}.[0-9]*"))
+
+
+class SearchFailed(RuntimeError):
+    """A search of several failed (its worker died, say); the others were stopped and
+    checkpointed."""
+
+
+# A worker process's link to the parent that runs the searches: set by the pool's initialiser.
+_WORKER: dict[str, Any] = {}
+
+
+def _search_worker_start(stop, queue, parent: int) -> None:
+    """Initialise a search worker: the parent stops it through ``stop`` (a signal to the
+    whole process group is caught by each search in its own loop; idle, it is ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _WORKER.update(stop=stop, queue=queue, parent=parent)
+
+
+def _worker_should_stop() -> bool:
+    # a worker whose parent died (killed outright) stops and checkpoints rather than
+    # running on unseen
+    return _WORKER["stop"].is_set() or os.getppid() != _WORKER["parent"]
+
+
+def _worker_search(problem: Problem, optimiser: str, **kwargs) -> SearchResult:
+    return run_search(problem, optimiser, progress_queue=_WORKER["queue"], should_stop=_worker_should_stop,
+                      **kwargs)
 
 
 def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts: int, settings, checkpoint,
@@ -178,28 +254,127 @@ def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts
                            workers=workers, scheduler=scheduler)]
     kwargs = [dict(budget=budget, seed=seed + k, settings=settings, checkpoint=checkpoint_of(k), resume=resume,
                    pause_after=pause_after) for k in range(restarts)]
+    if resume and checkpoint is not None and not any(Path(kw["checkpoint"]).exists() for kw in kwargs):
+        raise CheckpointError(f"{checkpoint}.0 ... .{restarts - 1}: no checkpoint to resume from")
     if scheduler:
-        from distributed import Client
+        return _cluster_searches(problem, optimiser, kwargs, scheduler)
+    return _pool_searches(problem, optimiser, kwargs, min(restarts, workers or restarts), progress)
 
-        client = Client(scheduler)
+
+def _pool_searches(problem: Problem, optimiser: str, kwargs: list[dict], workers: int,
+                   progress: bool) -> list[SearchResult]:
+    """Several searches on a local process pool, all stopped together.
+
+    SIGINT or SIGTERM to this process stops every search between two proposals, each
+    writing its checkpoint (one not yet begun stops at once); the pool then ends with
+    no process left behind. A search that fails stops the others the same way, and
+    :class:`SearchFailed` names it.
+    """
+    context = multiprocessing.get_context()
+    stop = context.Event()
+    queue = context.Queue() if progress else None
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_search_worker_start,
+                               initargs=(stop, queue, os.getpid()))
+    with interruption(on_signal=stop.set):
         try:
-            futures = [client.submit(run_search, problem, optimiser, pure=False, **kw) for kw in kwargs]
-            return client.gather(futures)
+            futures = [pool.submit(_worker_search, problem, optimiser, **kw) for kw in kwargs]
+            if progress:
+                _follow(futures, queue, sum(kw["budget"] for kw in kwargs),
+                        f"{problem.variant} {optimiser} x{len(kwargs)}", stop)
+            else:
+                _wait_all(futures, stop)
         finally:
-            client.close()
-    with ProcessPoolExecutor(max_workers=min(restarts, workers or restarts), initializer=one_thread_per_process) as pool:
-        if not progress:
-            futures = [pool.submit(run_search, problem, optimiser, **kw) for kw in kwargs]
-            return [f.result() for f in futures]
-        with multiprocessing.Manager() as manager:
-            queue = manager.Queue()
-            futures = [pool.submit(run_search, problem, optimiser, progress_queue=queue, **kw) for kw in kwargs]
-            _follow(futures, queue, restarts * budget, f"{problem.variant} {optimiser} x{restarts}")
-            return [f.result() for f in futures]
+            stop.set()  # whatever ended the wait (an error here too), no search runs on
+            pool.shutdown(wait=True)
+            if queue is not None:
+                queue.close()
+                queue.join_thread()
+    results, failures = [], []
+    for kw, f in zip(kwargs, futures):
+        try:
+            results.append(f.result())
+        except BaseException as exc:  # noqa: BLE001 - reported below, with which search it was
+            failures.append(f"the search of seed {kw['seed']} failed ({type(exc).__name__}: {exc})")
+    if failures:
+        saved = [str(kw["checkpoint"]) for kw in kwargs if kw["checkpoint"] and Path(kw["checkpoint"]).exists()]
+        raise SearchFailed("; ".join(failures) + (f"; the checkpoints {', '.join(saved)} let it resume"
+                                                  if saved else ""))
+    return results
 
 
-def _follow(futures, queue, total: int, label: str) -> None:
-    """One progress bar over several searches in worker processes, fed by their reports."""
+def _cluster_stop(name: str) -> Callable[[], bool]:
+    """Whether the parent set the cluster event ``name``: asked between two proposals,
+    the scheduler is asked at most once a second (a round trip per proposal would cost
+    more than the proposal)."""
+    from distributed import Event
+
+    event = Event(name)
+    seen = {"at": -math.inf, "set": False}
+
+    def should_stop() -> bool:
+        now = time.monotonic()
+        if now - seen["at"] >= 1.0:
+            seen["at"], seen["set"] = now, event.is_set()
+        return seen["set"]
+
+    return should_stop
+
+
+def _cluster_search(problem: Problem, optimiser: str, stop_name: str, **kwargs) -> SearchResult:
+    """One search as a task on a Dask worker, stopped by the parent's cluster event."""
+    return run_search(problem, optimiser, should_stop=_cluster_stop(stop_name), **kwargs)
+
+
+def _cluster_searches(problem: Problem, optimiser: str, kwargs: list[dict], scheduler: str) -> list[SearchResult]:
+    """Several searches on a Dask cluster, stopped together as on a local pool: SIGINT or
+    SIGTERM here sets a cluster event that every search checks (within a second) between
+    two proposals, and each writes its checkpoint; a search that fails stops the others."""
+    import threading
+    import uuid
+
+    from distributed import Client, Event
+
+    client = Client(scheduler)
+    stop = Event(f"anglesim-stop-{uuid.uuid4().hex}", client=client)
+    signalled = threading.Event()
+    try:
+        with interruption(on_signal=signalled.set):  # the handler only flags: the client is not re-entrant
+            futures = [client.submit(_cluster_search, problem, optimiser, stop.name, pure=False, **kw)
+                       for kw in kwargs]
+            stopping = False
+            while not all(f.done() for f in futures):
+                if not stopping and (signalled.is_set() or any(f.status == "error" for f in futures)):
+                    stop.set()
+                    stopping = True
+                time.sleep(0.2)
+            results, failures = [], []
+            for kw, f in zip(kwargs, futures):
+                try:
+                    results.append(f.result())
+                except Exception as exc:  # noqa: BLE001 - reported with which search it was
+                    failures.append(f"the search of seed {kw['seed']} failed ({type(exc).__name__}: {exc})")
+    finally:
+        client.close()
+    if failures:
+        raise SearchFailed("; ".join(failures))
+    return results
+
+
+def _wait_all(futures, stop) -> None:
+    """Wait for every search; the first that fails stops the others."""
+    from concurrent.futures import FIRST_EXCEPTION, wait
+
+    pending = futures
+    while pending:
+        done, pending = wait(pending, return_when=FIRST_EXCEPTION)
+        if any(f.exception() is not None for f in done):
+            stop.set()
+
+
+def _follow(futures, queue, total: int, label: str, stop) -> None:
+    """One progress bar over several searches in worker processes, fed by their reports;
+    the first search that fails stops the others."""
+    import queue as queues
     from concurrent.futures import wait
 
     from anglesim.search.result import progress_bar
@@ -210,8 +385,13 @@ def _follow(futures, queue, total: int, label: str) -> None:
     try:
         while True:
             finished_all = all(f.done() for f in futures)
-            while not queue.empty():
-                seed, n, value = queue.get()
+            if any(f.done() and f.exception() is not None for f in futures):
+                stop.set()
+            while True:
+                try:
+                    seed, n, value = queue.get_nowait()
+                except queues.Empty:
+                    break
                 bar.update(n - done.get(seed, 0), best=min(best, value))
                 best = min(best, value)
                 done[seed] = n
@@ -222,69 +402,84 @@ def _follow(futures, queue, total: int, label: str) -> None:
         bar.close()
 
 
-def one_thread_per_process() -> None:
-    """A pool worker's compiled kernels run on one thread: the processes share the cores."""
-    import numba
-
-    numba.set_num_threads(1)
-
-
 def _fit_result(problem: Problem, stage: str, searches: list[SearchResult]) -> FitResult:
     best = min(searches, key=lambda r: (r.fun if math.isfinite(r.fun) else math.inf, r.seed))
     shared, per_trial = problem.space.split(best.x)
     scores = list(best.detail) if best.detail is not None else []
     return FitResult(problem.variant, stage, [t.name for t in problem.trials], shared,
                      {t.name: v for t, v in zip(problem.trials, per_trial)}, scores, float(best.fun), best,
-                     searches if len(searches) > 1 else [], [problem.space.split(r.x)[0] for r in searches],
+                     searches if len(searches) > 1 else [], problem.space.at_limits(best.x),
+                     [problem.space.split(r.x)[0] for r in searches],
                      {n: (float(lo), float(hi)) for n, lo, hi in zip(problem.space.names, problem.space.lower,
                                                                      problem.space.upper)})
 
 
+def _search(search: SearchSettings | None, fields: Mapping[str, Any], budget: int) -> SearchSettings:
+    """The search settings asked for: ``search`` (default: ``budget`` evaluations) with the
+    fields given as keywords."""
+    return (search or SearchSettings(budget=budget)).with_fields(fields)
+
+
+def _problem(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], settings: ProblemSettings,
+             shared_fixed: Mapping[str, float] | None, evaluation: bool) -> Problem:
+    check_variant(variant)
+    bounds = settings.bounds if isinstance(settings.bounds, Mapping) else load_bounds(settings.bounds)
+    space = build_space(model, trials, bounds, shared_fixed=shared_fixed, evaluation=evaluation)
+    step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
+    return Problem(model, variant, tuple(trials), space, scoring_window=settings.scoring_window, **step)
+
+
 def determine(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], *,
-              bounds: Mapping[str, Any] | str | Path | None = None, optimiser: str = "annealing",
-              budget: int = 20000, seed: int = 0, restarts: int = 1, settings: AnnealingSettings | None = None,
-              workers: int | None = None, scheduler: str | None = None, checkpoint: str | Path | None = None,
-              resume: bool = False, pause_after: int | None = None, progress: bool = False,
-              fixed: Mapping[str, float] | None = None, max_step_s: float | None = None) -> FitResult:
+              search: SearchSettings | None = None, parallel: Parallelism | None = None,
+              checkpoint: Checkpointing | None = None, problem: ProblemSettings | None = None,
+              progress: bool = False, **search_fields: Any) -> FitResult:
     """Determine one common parameter set for ``trials`` (paper: three) at once.
 
     Parameters
     ----------
-    budget : int
-        Objective evaluations per search (each simulates every trial once).
-    restarts : int
-        Independent searches (seeds ``seed``, ``seed + 1``, ...) run in parallel; the best
-        is kept.
-    workers : int, optional
-        Local processes (default: one search per process, up to the restarts).
-    scheduler : str, optional
-        A Dask scheduler address (``tcp://host:8786``): the searches run on its workers.
-    fixed : mapping, optional
-        Shared parameters held at given values (the rest are searched).
+    model : ModelDescription
+    variant : {"PM", "HM", "TM"}
+    trials : sequence of RecordedTrial
+    search : SearchSettings, optional
+        Optimiser, budget (default 20,000 evaluations per search), seed, annealing schedule.
+    parallel : Parallelism, optional
+        Restarts, local workers or a Dask scheduler (default: one search, here).
+    checkpoint : Checkpointing, optional
+        A checkpoint file, resuming, pausing (default: none).
+    problem : ProblemSettings, optional
+        Bounds, fixed shared values, the integration step.
+    progress : bool
+        Show a progress bar.
+    **search_fields
+        Fields of ``search`` given by name (``budget=2000, seed=0``).
     """
-    check_variant(variant)
-    bounds = load_bounds(bounds) if not isinstance(bounds, Mapping) else bounds
-    space = build_space(model, trials, bounds, shared_fixed=fixed)
-    problem = Problem(model, variant, tuple(trials), space, **({"max_step_s": max_step_s} if max_step_s else {}))
-    searches = _searches(problem, optimiser, budget, seed, restarts, settings, checkpoint, resume, pause_after,
-                         progress, workers, scheduler)
-    return _fit_result(problem, "determination", searches)
+    search = _search(search, search_fields, budget=20000)
+    parallel, checkpoint, problem = parallel or Parallelism(), checkpoint or Checkpointing(), problem or ProblemSettings()
+    fitted = _problem(model, variant, trials, problem, problem.fixed, evaluation=False)
+    searches = _searches(fitted, search.optimiser, search.budget, search.seed, parallel.restarts, search.annealing,
+                         checkpoint.path, checkpoint.resume, checkpoint.pause_after, progress, parallel.workers,
+                         parallel.scheduler)
+    return _fit_result(fitted, "determination", searches)
 
 
 def evaluate(model: ModelDescription, variant: str, trial: RecordedTrial, shared: Mapping[str, float], *,
-             bounds: Mapping[str, Any] | str | Path | None = None, optimiser: str = "annealing", budget: int = 2000,
-             seed: int = 0, settings: AnnealingSettings | None = None, checkpoint: str | Path | None = None,
-             resume: bool = False, progress: bool = False, scheduler: str | None = None,
-             max_step_s: float | None = None) -> FitResult:
+             search: SearchSettings | None = None, parallel: Parallelism | None = None,
+             checkpoint: Checkpointing | None = None, problem: ProblemSettings | None = None,
+             progress: bool = False, **search_fields: Any) -> FitResult:
     """Match a further trial with the shared set fixed: only its own four values vary,
-    within the bounds file's tight (``evaluation_half_width``) bounds."""
-    check_variant(variant)
-    bounds = load_bounds(bounds) if not isinstance(bounds, Mapping) else bounds
-    space = build_space(model, [trial], bounds, shared_fixed=shared, evaluation=True)
-    problem = Problem(model, variant, (trial,), space, **({"max_step_s": max_step_s} if max_step_s else {}))
-    result = run_search(problem, optimiser, budget=budget, seed=seed, settings=settings, checkpoint=checkpoint,
-                        resume=resume, progress=progress, scheduler=scheduler)
-    return _fit_result(problem, "evaluation", [result])
+    within the bounds file's tight (``evaluation_half_width``) bounds.
+
+    Arguments as :func:`determine` (the budget's default: 2,000 evaluations; one search,
+    whose trials a Dask ``parallel.scheduler`` may run).
+    """
+    search = _search(search, search_fields, budget=2000)
+    parallel, checkpoint, problem = parallel or Parallelism(), checkpoint or Checkpointing(), problem or ProblemSettings()
+    fitted = _problem(model, variant, [trial], problem, shared, evaluation=True)
+    result = run_search(fitted, search.optimiser, budget=search.budget, seed=search.seed, settings=search.annealing,
+                        checkpoint=checkpoint.path, resume=checkpoint.resume, pause_after=checkpoint.pause_after,
+                        progress=progress, scheduler=parallel.scheduler)
+    return _fit_result(fitted, "evaluation", [result])
 
 
-__all__ = ["FitResult", "OPTIMISERS", "determine", "evaluate", "one_thread_per_process", "run_search"]
+__all__ = ["Checkpointing", "FitResult", "OPTIMISERS", "Parallelism", "ProblemSettings", "SearchSettings",
+           "determine", "evaluate", "run_search"]

@@ -12,19 +12,18 @@ from __future__ import annotations
 import hashlib
 import math
 import pickle
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Sequence
 
-import numba
 import numpy as np
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.score.score import DIVERGED_SCORE, TrialScore, combine, score_trial
 from anglesim.search.space import ParameterSpace
-from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator, SimulatorGroup
+from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator
 
 
 @dataclass(frozen=True)
@@ -36,6 +35,7 @@ class Problem:
     trials: tuple[RecordedTrial, ...]
     space: ParameterSpace
     max_step_s: float = DEFAULT_MAX_STEP_S
+    scoring_window: str = "release"  # F1 and F3 over contact to release (anglesim.score.score)
 
     @cached_property
     def key(self) -> str:
@@ -43,7 +43,7 @@ class Problem:
 
         Cached: a Dask worker asks for it with every task."""
         return hashlib.sha1(pickle.dumps((self.model, self.variant, [t.name for t in self.trials],
-                                          self.space.names, self.max_step_s))).hexdigest()[:16]
+                                          self.space.names, self.max_step_s, self.scoring_window))).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -55,8 +55,7 @@ class ObjectiveValue:
 
 
 class TrialScorer:
-    """The simulators of one problem in this process; scores one trial, or every trial
-    of many points in one compiled call spread over numba's threads."""
+    """The simulators of one problem in this process; scores one trial at a time."""
 
     def __init__(self, problem: Problem):
         self.problem = problem
@@ -64,9 +63,7 @@ class TrialScorer:
             Simulator.for_trial(problem.model, problem.variant, t, max_step_s=problem.max_step_s)
             for t in problem.trials
         ]
-        self.group = SimulatorGroup(self.simulators)
-        self.groups = {w.name: w.group for w in problem.model.wobbling_masses}
-        self._overlap: ThreadPoolExecutor | None = None
+        self.limits = self.simulators[0].compiled.penalty_limits if self.simulators else None
 
     def score(self, index: int, free: np.ndarray) -> TrialScore:
         shared, per_trial = self.problem.space.split(np.asarray(free, dtype=float))
@@ -76,49 +73,7 @@ class TrialScorer:
         except (ValueError, FloatingPointError) as exc:  # a parameter set the engine refuses
             return TrialScore(trial.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
                               {f"refused: {exc}": 0.0})
-        return score_trial(result, trial, self.groups)
-
-    def close(self) -> None:
-        """Stop the thread that runs batches beside the scoring, if one was started."""
-        if self._overlap is not None:
-            self._overlap.shutdown()
-            self._overlap = None
-
-    def score_points(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
-        """Every trial's score at each point: one task per (point, trial), run by the
-        compiled kernel over numba's threads.
-
-        With more than one thread and many points, the tasks run in batches, and Python
-        scores each batch while the kernel (which releases the GIL) runs the next. The
-        scores are those of :meth:`score` one by one, bit for bit; a point the engine
-        refuses is scored alone, so that it does not stop the others."""
-        trials = self.problem.trials
-        n = len(trials)
-        splits = [self.problem.space.split(np.asarray(p, dtype=float)) for p in points]
-        tasks = [(i, shared, per_trial[i]) for shared, per_trial in splits for i in range(n)]
-        try:
-            scores = self._run_and_score(tasks)
-        except (ValueError, FloatingPointError):
-            return [[self.score(i, p) for i in range(n)] for p in points]
-        return [scores[k * n:(k + 1) * n] for k in range(len(points))]
-
-    def _run_and_score(self, tasks: list) -> list[TrialScore]:
-        trials = self.problem.trials
-        threads = numba.get_num_threads()
-        size = max(2 * threads, len(tasks) // 4)
-        if threads == 1 or len(tasks) < 2 * size:
-            return [score_trial(r, trials[i], self.groups) for (i, _, _), r in zip(tasks, self.group.run(tasks))]
-        if self._overlap is None:
-            self._overlap = ThreadPoolExecutor(max_workers=1, thread_name_prefix="anglesim-kernel")
-        batches = [tasks[k:k + size] for k in range(0, len(tasks), size)]
-        scores: list[TrialScore] = []
-        running = self._overlap.submit(self.group.run, batches[0])
-        for k, batch in enumerate(batches):
-            results = running.result()
-            if k + 1 < len(batches):
-                running = self._overlap.submit(self.group.run, batches[k + 1])
-            scores += [score_trial(r, trials[i], self.groups) for (i, _, _), r in zip(batch, results)]
-        return scores
+        return score_trial(result, trial, self.limits, self.problem.scoring_window)
 
 
 _WORKER_SCORERS: dict[str, TrialScorer] = {}
@@ -151,20 +106,20 @@ def score_task(problem: Problem, index: int, free: np.ndarray) -> TrialScore:
 
 
 class LocalEvaluator:
-    """Every trial in this process, spread over numba's threads."""
+    """Every trial in this process, one after another."""
 
     def __init__(self, problem: Problem):
         self.problem = problem
         self.scorer = TrialScorer(problem)
 
     def scores(self, free: np.ndarray) -> list[TrialScore]:
-        return self.scorer.score_points([free])[0]
+        return [self.scorer.score(i, free) for i in range(len(self.problem.trials))]
 
     def scores_many(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
-        return self.scorer.score_points(points)
+        return [self.scores(p) for p in points]
 
     def close(self) -> None:
-        self.scorer.close()
+        pass
 
 
 class PoolEvaluator:

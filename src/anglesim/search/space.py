@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -23,8 +22,13 @@ import numpy as np
 
 from anglesim.files import read_toml
 from anglesim.model.description import ModelDescription
-from anglesim.model.parameters import TRIAL_PARAMETERS, ParameterError, shared_parameter_names
+from anglesim.model.parameters import TRIAL_PARAMETERS, ParameterError, parameter_schema
 from anglesim.model.trial import TRIAL_VALUE_NAMES, RecordedTrial, TrialValues
+
+
+#: A fitted value this close to a bound (a fraction of its range) is flagged: the bound,
+#: not the data, may have decided it.
+LIMIT_FRACTION = 0.02
 
 
 def default_bounds_path() -> Path:
@@ -108,19 +112,39 @@ class ParameterSpace:
         """Named values from a vector of the free ones."""
         return dict(zip(self.names, map(float, self.full(free))))
 
-    @cached_property
-    def _split_plan(self) -> tuple[list[tuple[str, int]], list[list[int]]]:
-        shared = [(k, i) for i, k in enumerate(self.names) if ":" not in k]
-        place = {k: i for i, k in enumerate(self.names)}
-        per_trial = [[place[f"{t}:{p}"] for p in TRIAL_VALUE_NAMES] for t in self.trials]
+    def split(self, free: np.ndarray) -> tuple[dict[str, float], list[TrialValues]]:
+        """Shared values and each trial's own values."""
+        named = self.values(free)
+        shared = {k: v for k, v in named.items() if ":" not in k}
+        per_trial = [TrialValues(**{p: named[f"{t}:{p}"] for p in TRIAL_VALUE_NAMES}) for t in self.trials]
         return shared, per_trial
 
-    def split(self, free: np.ndarray) -> tuple[dict[str, float], list[TrialValues]]:
-        """Shared values and each trial's own values (a search asks at every evaluation:
-        the names' places are worked out once)."""
-        x = self.full(free).tolist()
-        shared_plan, trial_plans = self._split_plan
-        return {k: x[i] for k, i in shared_plan}, [TrialValues(*(x[i] for i in plan)) for plan in trial_plans]
+    def at_limits(self, free: np.ndarray, fraction: float = LIMIT_FRACTION) -> dict[str, dict[str, Any]]:
+        """The free parameters within ``fraction`` of their range of a bound.
+
+        Measured in the coordinates the search moves in (the logarithm for a log-scaled
+        kind), so that "near" means the same to the search for every parameter.
+
+        Returns
+        -------
+        dict name -> {"value", "limit" ("lower" or "upper"), "bound", "distance_fraction"}
+            Values and bounds in SI.
+        """
+        u = np.asarray(free, dtype=float)
+        lo, hi = self.free_lower, self.free_upper
+        values = self.full(u)[~self.fixed]
+        lower, upper = self.lower[~self.fixed], self.upper[~self.fixed]
+        out: dict[str, dict[str, Any]] = {}
+        for name, x, a, b, v, la, ub in zip(self.free_names, u, lo, hi, values, lower, upper):
+            span = b - a
+            if not span > 0:
+                continue
+            below, above = (x - a) / span, (b - x) / span
+            if min(below, above) <= fraction:
+                limit = "lower" if below <= above else "upper"
+                out[name] = {"value": float(v), "limit": limit, "bound": float(la if limit == "lower" else ub),
+                             "distance_fraction": float(max(min(below, above), 0.0))}
+        return out
 
     def check_start(self) -> None:
         """Refuse bounds that exclude the start point or are empty, naming the parameter."""
@@ -148,14 +172,15 @@ def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds
     kinds = bounds.get("kind", {})
     overrides = bounds.get("parameter", {})
     per_trial_kinds = bounds.get("trial", {})
-    shared = shared_parameter_names(model)
+    schema = parameter_schema(model)
+    shared = schema.names
     known = set(shared) | {f"{t.name}:{p}" for t in trials for p in TRIAL_PARAMETERS} | set(TRIAL_PARAMETERS)
     for name in overrides:
         if name not in known:
             raise ParameterError(f"{source}: unknown parameter {name!r} in [parameter]")
     names, lower, upper, start, fixed, units, offsets = [], [], [], [], [], [], []
-    for n in shared:
-        kind = n.rsplit(".", 1)[1]
+    for parameter in schema.shared:
+        n, kind = parameter.name, parameter.kind.name
         spec = dict(kinds.get(kind, {}))
         spec.update(overrides.get(n, {}))
         if "lower" not in spec or "upper" not in spec:
@@ -173,7 +198,9 @@ def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds
         upper.append(float(spec["upper"]))
         start.append(float(value))
         fixed.append(bool(is_fixed))
-        units.append(str(spec.get("unit", "")))
+        if spec.get("unit", parameter.unit) != parameter.unit:
+            raise ParameterError(f"{source}: {n} is in {parameter.unit}, not {spec['unit']!r}")
+        units.append(parameter.unit)
         scale = spec.get("scale", "linear")
         if scale not in ("linear", "log"):
             raise ParameterError(f"{source}: {n}: scale must be 'linear' or 'log', not {scale!r}")

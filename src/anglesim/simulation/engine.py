@@ -1,6 +1,6 @@
 """The compiled inner loop: fixed-step RK4 of the free coordinates over a tabulated shape.
 
-State vector ``y`` (all global, SI):
+State vector ``y`` (all global, SI; named slices: :class:`anglesim.model.compiled.StateLayout`):
 ``[Gx, Gy, theta, Gvx, Gvy, thetadot]`` (mass centre of the rigid part, root orientation),
 then ``[zx, zy, zvx, zvy]`` for each wobbling mass centre, then ``[bx, by, bvx, bvy]`` for
 the implement (always present; a model without one carries a massless dummy that feels
@@ -15,24 +15,13 @@ implement's point. The laws are in :mod:`anglesim.simulation.laws`.
 from __future__ import annotations
 
 import math
-import os
 
-import numba
 import numpy as np
 from numba import njit, prange
 
+from anglesim.model.compiled import FORCE, POINT_STATE, ROOT_STATE  # the state layout (StateLayout)
+from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5  # the columns of the parameter arrays
 from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_force, wobbling_force
-
-# The searches fork worker processes, and GNU OpenMP (numba's usual layer on Linux)
-# kills a forked child that uses it: take a fork-safe layer (TBB if installed, else
-# numba's own workqueue) unless the environment chose one. The workqueue is not safe
-# for launches from two threads at once: ``anglesim.simulation.simulate`` launches
-# ``simulate_tasks`` under one lock.
-if "NUMBA_THREADING_LAYER" not in os.environ:
-    numba.config.THREADING_LAYER = "forksafe"
-
-# Columns of the contact parameter array.
-S1, D2, S3, D4, L0 = range(5)
 # Status codes of a run.
 COMPLETED, DIVERGED = 0, 1
 # Beyond these the run is called diverged (a body 1 km away, or spinning at 160 rev/s).
@@ -51,14 +40,16 @@ def _moving_point(row, col, c, s, w):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always", error_model="numpy")
-def _rhs(row, y, c, s, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass,
-         s7, d8, g, dy, forces):
-    """Derivatives of the state; ``c, s``: the cosine and sine of its root orientation
-    ``y[2]`` (the caller often has them); ``forces`` gets each contact's (Rx, Ry), each
-    wobbling force on its mass, and the force on the ball (all N, global)."""
+def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, dy, forces):
+    """Derivatives of the state; ``forces`` gets each contact's (Rx, Ry), each wobbling
+    force on its mass, and the force on the ball (all N, global). ``wob_law`` (per mass)
+    and ``ball_law`` are the readings of Eq. 5 and 6 (``laws.RADIAL``, ``laws.VECTOR``)."""
     nc = contact_params.shape[0]
     nw = wob_mass.shape[0]
     gx, gy, th, gvx, gvy, w = y[0], y[1], y[2], y[3], y[4], y[5]
+    c = math.cos(th)
+    s = math.sin(th)
     fx = 0.0
     fy = -rigid_mass * g
     tau = 0.0
@@ -78,38 +69,40 @@ def _rhs(row, y, c, s, held, contact_params, touched, x_touch, x0, yc0, wob_para
                 xt = x0[i] + (X - x0[i]) * yc0[i] / (yc0[i] - yc)
             Rx, Ry = foot_ground_force(yc, gvy + vy, X - xt, gvx + vx, contact_params[i, S1],
                                        contact_params[i, D2], contact_params[i, S3], contact_params[i, D4])
-        forces[2 * i] = Rx
-        forces[2 * i + 1] = Ry
+        forces[FORCE * i] = Rx
+        forces[FORCE * i + 1] = Ry
         fx += Rx
         fy += Ry
         tau += px * Ry - py * Rx
     for j in range(nw):
         px, py, vx, vy = _moving_point(row, col, c, s, w)
         col += 4
-        k = 6 + 4 * j
+        k = ROOT_STATE + POINT_STATE * j
         Rx, Ry = wobbling_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy,
-                                wob_params[j, 0], wob_params[j, 1])
-        forces[2 * nc + 2 * j] = Rx
-        forces[2 * nc + 2 * j + 1] = Ry
+                                wob_params[j, S5], wob_params[j, D6], wob_law[j])
+        forces[FORCE * (nc + j)] = Rx
+        forces[FORCE * (nc + j) + 1] = Ry
         dy[k] = y[k + 2]
         dy[k + 1] = y[k + 3]
-        inv = 1.0 / wob_mass[j]
-        dy[k + 2] = Rx * inv
-        dy[k + 3] = Ry * inv - g
+        dy[k + 2] = Rx / wob_mass[j]
+        dy[k + 3] = Ry / wob_mass[j] - g
         fx -= Rx
         fy -= Ry
-        tau -= px * Ry - py * Rx
-    k = 6 + 4 * nw
+        # the reaction acts on the fixed part where the mass is (docs/model.md): in the
+        # vector reading R is not along v, and the pair then turns nothing as a whole
+        tau -= (y[k] - gx) * Ry - (y[k + 1] - gy) * Rx
+    k = ROOT_STATE + POINT_STATE * nw
     Rx = 0.0
     Ry = 0.0
     if held:
         px, py, vx, vy = _moving_point(row, col, c, s, w)
-        Rx, Ry = implement_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy, s7, d8)
+        Rx, Ry = implement_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy, s7, d8,
+                                 ball_law)
         fx -= Rx
         fy -= Ry
-        tau -= px * Ry - py * Rx
-    forces[2 * nc + 2 * nw] = Rx
-    forces[2 * nc + 2 * nw + 1] = Ry
+        tau -= (y[k] - gx) * Ry - (y[k + 1] - gy) * Rx  # on the hand where the ball is
+    forces[FORCE * (nc + nw)] = Rx
+    forces[FORCE * (nc + nw) + 1] = Ry
     dy[k] = y[k + 2]
     dy[k + 1] = y[k + 3]
     dy[k + 2] = Rx / ball_mass
@@ -122,14 +115,15 @@ def _rhs(row, y, c, s, held, contact_params, touched, x_touch, x0, yc0, wob_para
     dy[5] = (tau - row[1] * w - row[2]) / row[0]
 
 
-def derivatives(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass,
-                ball_mass, s7, d8, g, dy, forces) -> None:
+def derivatives(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+                ball_mass, s7, d8, ball_law, g, dy, forces) -> None:
     """The state's derivatives at one instant (the kernel's own right-hand side), into
     ``dy``; ``forces`` gets each contact's force, each wobbling force on its mass and the
-    force on the ball (N, global). ``row`` is one row of the shape table; for checks and
-    for the accelerations of a given state (:mod:`anglesim.simulation.dynamics`)."""
-    _rhs(row, y, math.cos(y[2]), math.sin(y[2]), held, contact_params, touched, x_touch, x0, yc0, wob_params,
-         wob_mass, rigid_mass, ball_mass, s7, d8, g, dy, forces)
+    force on the ball (N, global). ``row`` is one row of the shape table; ``wob_law`` and
+    ``ball_law`` are the readings of Eq. 5 and 6. For checks and for the accelerations of
+    a given state (:mod:`anglesim.simulation.dynamics`)."""
+    _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, dy, forces)
 
 
 @njit(cache=True, error_model="numpy")
@@ -157,26 +151,25 @@ def _interpolate_row(table, s, out):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _rk4_step(r0, r_mid, r1, h, y, cy, sy, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
-              rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready):
-    """One RK4 step; ``cy, sy``: the cosine and sine of ``y[2]``; ``k1_ready``: ``k1``
-    already holds the derivative at ``(r0, y)``."""
+def _rk4_step(r0, r_mid, r1, h, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
+              rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp, forces, k1_ready):
+    """One RK4 step; ``k1_ready``: ``k1`` already holds the derivative at ``(r0, y)``."""
     n = y.shape[0]
     if not k1_ready:
-        _rhs(r0, y, cy, sy, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass,
-             ball_mass, s7, d8, g, k1, forces)
+        _rhs(r0, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+             ball_mass, s7, d8, ball_law, g, k1, forces)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(r_mid, tmp, math.cos(tmp[2]), math.sin(tmp[2]), held, contact_params, touched, x_touch, x0, yc0, wob_params,
-         wob_mass, rigid_mass, ball_mass, s7, d8, g, k2, forces)
+    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, k2, forces)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(r_mid, tmp, math.cos(tmp[2]), math.sin(tmp[2]), held, contact_params, touched, x_touch, x0, yc0, wob_params,
-         wob_mass, rigid_mass, ball_mass, s7, d8, g, k3, forces)
+    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, k3, forces)
     for i in range(n):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(r1, tmp, math.cos(tmp[2]), math.sin(tmp[2]), held, contact_params, touched, x_touch, x0, yc0, wob_params,
-         wob_mass, rigid_mass, ball_mass, s7, d8, g, k4, forces)
+    _rhs(r1, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
+         ball_mass, s7, d8, ball_law, g, k4, forces)
     for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -192,8 +185,8 @@ def _contact_coordinates(row, y, contact_params, i, c, s):
 
 
 @njit(cache=True, error_model="numpy")
-def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8,
-              release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts):
+def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_law, wob_mass, rigid_mass, ball_mass,
+              s7, d8, ball_law, release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts):
     """Integrate from row 0 for ``n_steps`` steps of ``h`` seconds.
 
     ``release_offset`` is the ball release time from the first row, s. Every
@@ -218,13 +211,11 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
     row_a = np.empty(table.shape[1])
     row_b = np.empty(table.shape[1])
     row_c = np.empty(table.shape[1])
-    c = math.cos(y[2])  # of the current state's root orientation, kept with it
-    s = math.sin(y[2])
     for i in range(nc):
         touch_x[i] = np.nan
         touch_time[i] = np.nan
         contact_starts[i] = 0
-        X, yc = _contact_coordinates(table[0], y, contact_params, i, c, s)
+        X, yc = _contact_coordinates(table[0], y, contact_params, i, math.cos(y[2]), math.sin(y[2]))
         x0[i], yc0[i] = X, yc
         if yc < 0.0:  # already compressed at the start: it touched here
             touched[i] = True
@@ -241,8 +232,8 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
         k1_ready = False
         if step % out_every == 0 and written < n_out:
             held = t < release_offset
-            _rhs(table[2 * step], y, c, s, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
-                 rigid_mass, ball_mass, s7, d8, g, k1, forces)
+            _rhs(table[2 * step], y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
+                 rigid_mass, ball_mass, s7, d8, ball_law, g, k1, forces)
             for i in range(n):
                 out_y[written, i] = y[i]
                 out_dy[written, i] = k1[i]
@@ -261,21 +252,24 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
             s0 = 2.0 * step
             _interpolate_row(table, s0 + h1 / h, row_a)
             _interpolate_row(table, s0 + 2.0 * h1 / h, row_b)
-            _rk4_step(table[2 * step], row_a, row_b, h1, y, c, s, True, contact_params, touched, x_touch, x0, yc0,
-                      wob_params, wob_mass, rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready)
+            _rk4_step(table[2 * step], row_a, row_b, h1, y, True, contact_params, touched, x_touch, x0, yc0,
+                      wob_params, wob_law, wob_mass, rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp,
+                      forces, k1_ready)
             h2 = h - h1
             _interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, row_c)
-            _rk4_step(row_b, row_c, table[2 * step + 2], h2, y, math.cos(y[2]), math.sin(y[2]), False,
-                      contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8,
-                      g, k1, k2, k3, k4, tmp, forces, False)
+            _rk4_step(row_b, row_c, table[2 * step + 2], h2, y, False, contact_params, touched, x_touch, x0,
+                      yc0, wob_params, wob_law, wob_mass, rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4,
+                      tmp, forces, False)
         else:
-            _rk4_step(table[2 * step], table[2 * step + 1], table[2 * step + 2], h, y, c, s,
-                      t < release_offset, contact_params, touched, x_touch, x0, yc0, wob_params, wob_mass,
-                      rigid_mass, ball_mass, s7, d8, g, k1, k2, k3, k4, tmp, forces, k1_ready)
-        ok = abs(y[5]) <= _ANGULAR_VELOCITY_LIMIT
+            _rk4_step(table[2 * step], table[2 * step + 1], table[2 * step + 2], h, y,
+                      t < release_offset, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
+                      rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp, forces, k1_ready)
+        ok = True
         for i in range(n):
-            # false for NaN and infinity too
-            ok &= abs(y[i]) <= _POSITION_LIMIT_M
+            if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M:
+                ok = False
+        if abs(y[5]) > _ANGULAR_VELOCITY_LIMIT:
+            ok = False
         if not ok:
             status = DIVERGED
             break
@@ -303,85 +297,17 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
     return status, written
 
 
-@njit(cache=True, error_model="numpy")
-def derive(table, out_every, y, dy, nc, natural_length, touch_x, wob_mass, rigid_mass, com, wob_disp, contact_disp):
-    """What the output samples say beside the state, from the state and its rate.
+@njit(cache=True, parallel=True, error_model="numpy")
+def integrate_many(table, h, n_steps, out_every, y0s, contact_params, wob_params, wob_law, wob_mass, rigid_mass,
+                   ball_mass, s7, d8, ball_law, release_offsets, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time,
+                   contact_starts, status):
+    """:func:`integrate` for many parameter sets at once, in parallel over the sets.
 
-    Row ``r`` of the outputs is at row ``2 * out_every * r`` of ``table``. Writes
-    ``com`` (the athlete's mass centre: position, velocity, acceleration, each x, y; m,
-    m/s, m/s²), ``wob_disp`` (each wobbling mass centre from its attachment, m) and
-    ``contact_disp`` (each contact point: x from where it first touched, and its
-    compression coordinate, m). Rows the run did not reach stay NaN.
-    """
-    nw = wob_mass.shape[0]
-    total = rigid_mass
-    for j in range(nw):
-        total += wob_mass[j]
-    for r in range(y.shape[0]):
-        row = table[2 * out_every * r]
-        gx, gy = y[r, 0], y[r, 1]
-        c = math.cos(y[r, 2])
-        s = math.sin(y[r, 2])
-        acc = np.empty(6)
-        for q in range(2):
-            acc[q] = rigid_mass * y[r, q]
-            acc[2 + q] = rigid_mass * y[r, 3 + q]
-            acc[4 + q] = rigid_mass * dy[r, 3 + q]
-        for j in range(nw):
-            k = 6 + 4 * j
-            m = wob_mass[j]
-            for q in range(2):
-                acc[q] += m * y[r, k + q]
-                acc[2 + q] += m * y[r, k + 2 + q]
-                acc[4 + q] += m * dy[r, k + 2 + q]
-            col = 3 + 4 * (nc + j)
-            wob_disp[r, j, 0] = y[r, k] - (gx + c * row[col] - s * row[col + 1])
-            wob_disp[r, j, 1] = y[r, k + 1] - (gy + s * row[col] + c * row[col + 1])
-        for q in range(6):
-            com[r, q] = acc[q] / total
-        for i in range(nc):
-            col = 3 + 4 * i
-            contact_disp[r, i, 0] = gx + c * row[col] - s * row[col + 1] - touch_x[i]
-            contact_disp[r, i, 1] = gy + s * row[col] + c * row[col + 1] - natural_length[i]
-
-
-@njit(cache=True, error_model="numpy")
-def simulate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_mass, rigid_mass, ball_mass, s7, d8,
-             release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts, com,
-             wob_disp, contact_disp):
-    """:func:`integrate`, then :func:`derive` on its outputs; returns ``(status, rows_written)``."""
-    status, written = integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_mass, rigid_mass,
-                                ball_mass, s7, d8, release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x,
-                                touch_time, contact_starts)
-    derive(table, out_every, out_y, out_dy, contact_params.shape[0], contact_params[:, L0], touch_x, wob_mass,
-           rigid_mass, com, wob_disp, contact_disp)
-    return status, written
-
-
-@njit(cache=True, parallel=True, nogil=True, error_model="numpy")
-def simulate_tasks(tables, table_row, h, n_steps, out_every, y0s, contact_params, wob_params, wob_mass, rigid_mass,
-                   ball_mass, s7, d8, release_offsets, g, out_row, out_y, out_dy, out_forces, out_touched, touch_x,
-                   touch_time, contact_starts, com, wob_disp, contact_disp, status, written):
-    """:func:`simulate` for many tasks at once, spread over numba's threads.
-
-    A task is one trial with one parameter set; its shape table is the
-    ``2 * n_steps[k] + 1`` rows of ``tables`` from row ``table_row[k]`` (tasks may share
-    a table). The leading axis of
-    ``y0s``, ``contact_params``, ``wob_params``, ``release_offsets``, ``touch_x``,
-    ``touch_time``, ``contact_starts``, ``status`` and ``written`` is the task; the rows
-    of task ``k``'s time histories are ``out_row[k]`` to ``out_row[k + 1]`` of
-    ``out_y``, ``out_dy``, ``out_forces``, ``out_touched``, ``com``, ``wob_disp`` and
-    ``contact_disp``. Each task runs exactly the code of a serial :func:`simulate`, so
-    the results do not depend on the number of threads. The call releases the GIL, so
-    that Python can score one batch while the next one runs.
+    The leading axis of ``y0s``, ``contact_params``, ``wob_params``,
+    ``release_offsets`` and of every output array is the parameter set.
     """
     for k in prange(y0s.shape[0]):
-        t0 = table_row[k]
-        t1 = t0 + 2 * n_steps[k] + 1
-        r0, r1 = out_row[k], out_row[k + 1]
-        st, wr = simulate(tables[t0:t1], h[k], n_steps[k], out_every[k], y0s[k], contact_params[k], wob_params[k],
-                          wob_mass, rigid_mass, ball_mass, s7, d8, release_offsets[k], g, out_y[r0:r1],
-                          out_dy[r0:r1], out_forces[r0:r1], out_touched[r0:r1], touch_x[k], touch_time[k],
-                          contact_starts[k], com[r0:r1], wob_disp[r0:r1], contact_disp[r0:r1])
+        st, _ = integrate(table, h, n_steps, out_every, y0s[k], contact_params[k], wob_params[k], wob_law, wob_mass,
+                          rigid_mass, ball_mass, s7, d8, ball_law, release_offsets[k], g, out_y[k], out_dy[k], out_forces[k],
+                          out_touched[k], touch_x[k], touch_time[k], contact_starts[k])
         status[k] = st
-        written[k] = wr

@@ -11,21 +11,24 @@ histories of SPEC §4).
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Mapping, Sequence
 
 import numpy as np
 
+from anglesim.model.compiled import compile_model
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.drive import Drive
-from anglesim.model.parameters import ParameterError, check_shared
+from anglesim.model.parameters import D6, L0, ParameterError
 from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
 
 DEFAULT_MAX_STEP_S = 1.0e-4
+#: A run that starts with more vertical force than the recording's first sample by more
+#: than this (body weights) says so: a natural length or a start that puts a contact
+#: point deeper into the ground than the recorded force explains (issue 9).
+START_FORCE_TOLERANCE_BW = 0.5
 # RK4 is stable for a real eigenvalue down to h*lambda = -2.79; keep a margin.
 _STABLE_H_LAMBDA = 1.5
 
@@ -60,12 +63,15 @@ class SimulationResult:
     ball_position_m: np.ndarray
     ball_velocity_m_per_s: np.ndarray
     ball_force_N: np.ndarray  # on the ball, from the hand
+    ball_seat_position_m: np.ndarray  # (n, 2) the implement's seat on the hand
+    ball_seat_velocity_m_per_s: np.ndarray  # (n, 2)
     ball_release_time_s: float
     ball_release_velocity_m_per_s: np.ndarray  # (2,)
     athlete_mass_kg: float
     ball_mass_kg: float
     state: np.ndarray = field(repr=False)
     state_rate: np.ndarray = field(repr=False)
+    notes: list[str] = field(default_factory=list)  # what the run says about itself (also in message)
 
     def com_velocity_at(self, t: float) -> np.ndarray:
         """The athlete's mass-centre velocity at time ``t`` (s), m/s: cubic Hermite
@@ -95,22 +101,15 @@ def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
     return np.ascontiguousarray(np.stack(cols, axis=1))
 
 
-def shape_table_columns(model: ModelDescription) -> int:
-    """Columns of the engine's shape table (engine module docstring)."""
-    points = len(model.contact_points) + len(model.wobbling_masses) + 1  # the implement, or its dummy
-    return 3 + 4 * points
-
-
-def parameter_arrays(model: ModelDescription, shared: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
-    """The engine's contact (s1, d2, s3, d4, l0 per point) and wobbling (s5, d6 per mass)
-    parameter arrays from named shared parameters."""
-    contact = np.array([[shared[f"{c.name}.vertical_stiffness"], shared[f"{c.name}.vertical_damping"],
-                         shared[f"{c.name}.horizontal_stiffness"], shared[f"{c.name}.horizontal_damping"],
-                         shared[f"{c.name}.natural_length"]] for c in model.contact_points],
-                       dtype=float).reshape(-1, 5)
-    wob = np.array([[shared[f"{w.group}.wobbling_stiffness"], shared[f"{w.group}.wobbling_damping"]]
-                    for w in model.wobbling_masses], dtype=float).reshape(-1, 2)
-    return contact, wob
+def _global_point(y: np.ndarray, point, at) -> tuple[np.ndarray, np.ndarray]:
+    """Global position and velocity (n, 2) of a shape point (relative to G, root frame)
+    along the states ``y`` (layout ``at``)."""
+    rho, drho, _ = point
+    th, w = y[:, at.root_orientation], y[:, at.root_angular_velocity]
+    cos, sin = np.cos(th), np.sin(th)
+    p = np.stack([cos * rho[:, 0] - sin * rho[:, 1], sin * rho[:, 0] + cos * rho[:, 1]], -1)
+    dp = np.stack([cos * drho[:, 0] - sin * drho[:, 1], sin * drho[:, 0] + cos * drho[:, 1]], -1)
+    return y[:, at.root_position] + p, y[:, at.root_velocity] + dp + w[:, None] * perp(p)
 
 
 def _release(values: TrialValues) -> float:
@@ -142,11 +141,15 @@ class Simulator:
         The per-trial values a run takes where it gives none: the trial's recorded ones
         (:meth:`for_trial` passes them). Without them the velocities are those of
         ``initial`` and a run of a model with a ball must say when it is released.
+    recorded_start_force_N : float, optional
+        The recorded vertical ground reaction force at the first sample, N (:meth:`for_trial`
+        passes it): a run whose first-sample force exceeds it by more than
+        ``START_FORCE_TOLERANCE_BW`` says which points start compressed and by how much.
     """
 
     def __init__(self, model: ModelDescription, variant: str, drive: Drive, t_start: float, t_end: float,
                  initial: InitialConditions, output_interval_s: float, max_step_s: float = DEFAULT_MAX_STEP_S,
-                 defaults: TrialValues | None = None):
+                 defaults: TrialValues | None = None, recorded_start_force_N: float | None = None):
         check_variant(variant)
         if not t_end > t_start:
             raise ValueError(f"the phase must end after it starts ({t_start} to {t_end} s)")
@@ -154,9 +157,11 @@ class Simulator:
             raise ValueError("output_interval_s must be positive")
         self.model = model
         self.variant = variant
+        self.compiled = compile_model(model, variant)
         self.drive = drive
         self.initial = initial
         self.defaults = defaults if defaults is not None else TrialValues.starting_from(initial, math.nan)
+        self.recorded_start_force_N = None if recorded_start_force_N is None else float(recorded_start_force_N)
         self.t_start = float(t_start)
         self.n_out = int(round((t_end - t_start) / output_interval_s)) + 1
         self.output_interval_s = float(output_interval_s)
@@ -165,7 +170,6 @@ class Simulator:
         self.output_times = self.t_start + self.output_interval_s * np.arange(self.n_out)
         self._tables: dict[int, tuple[np.ndarray, Shape]] = {}
         self._start_cache = None
-        self._group: SimulatorGroup | None = None
         self.base_substeps = max(1, math.ceil(self.output_interval_s / self.max_step_s - 1e-9))
         imp = model.implement
         self.ball_mass = imp.mass_kg if imp is not None else 1.0
@@ -184,7 +188,7 @@ class Simulator:
         values (release time included) as the defaults of a run."""
         return cls(model, variant, trial.drive, trial.t_start, trial.t_end, trial.initial,
                    trial.frame_interval_s if output_interval_s is None else output_interval_s,
-                   max_step_s=max_step_s, defaults=trial.values)
+                   max_step_s=max_step_s, defaults=trial.values, recorded_start_force_N=float(trial.grf_N[0, 1]))
 
     # -- tabulation -------------------------------------------------------------------
 
@@ -200,9 +204,11 @@ class Simulator:
 
     def substeps_for(self, shared: Mapping[str, float]) -> int:
         """The number of RK4 steps per output interval that this parameter set needs."""
-        rates = [self.d8 / self.ball_mass, math.sqrt(self.s7 / self.ball_mass)]
-        for w, m in zip(self.model.wobbling_masses, self.wobbling_mass):
-            rates.append(shared[f"{w.group}.wobbling_damping"] / m)
+        return self._substeps(self.compiled.engine_arrays(shared)[1])
+
+    def _substeps(self, wobbling: np.ndarray) -> int:
+        """:meth:`substeps_for` from the engine's wobbling array (a row per mass)."""
+        rates = [self.d8 / self.ball_mass, math.sqrt(self.s7 / self.ball_mass), *(wobbling[:, D6] / self.wobbling_mass)]
         needed = math.ceil(self.output_interval_s * max(rates) / _STABLE_H_LAMBDA - 1e-9)
         return max(self.base_substeps, needed)
 
@@ -222,18 +228,12 @@ class Simulator:
         th = ic.trunk_orientation_rad
         rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
         p, dp, d, dd = self._start_points
-        perp_p, perp_d = self._start_perp
         G = np.asarray(ic.com_position_m, dtype=float) - rot @ d
-        Gv = vc - rot @ (dd + w * perp_d)
+        Gv = vc - rot @ (dd + w * perp(d))
         # every moving point (wobbling attachments, then the implement's) at once
         pos = G + p @ rot.T
-        vel = Gv + (dp + w * perp_p) @ rot.T
+        vel = Gv + (dp + w * perp(p)) @ rot.T
         return np.concatenate([[G[0], G[1], th, Gv[0], Gv[1], w], np.hstack([pos, vel]).ravel()])
-
-    @cached_property
-    def _start_perp(self) -> tuple[np.ndarray, np.ndarray]:
-        p, _, d, _ = self._start_points
-        return perp(p), perp(d)
 
     @property
     def _start_points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -259,31 +259,6 @@ class Simulator:
         return self._start_cache
 
     # -- running ----------------------------------------------------------------------
-
-    def prepare(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
-                substeps: int | None = None, checked: tuple | None = None) -> tuple:
-        """The engine's inputs for one run: ``(substeps, y0, release_s, contact, wobbling)``.
-
-        ``trial`` as :meth:`run`'s; ``checked`` is ``(check_shared(shared),
-        parameter_arrays(...))`` when the caller already has them (the trials of one
-        objective evaluation share one set).
-        """
-        if checked is None:
-            shared = check_shared(self.model, shared)
-            contact, wob = parameter_arrays(self.model, shared)
-        else:
-            shared, (contact, wob) = checked
-        values = self.trial_values(trial)
-        k = substeps or self.substeps_for(shared)
-        y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
-                                values.initial_trunk_angular_velocity)
-        return k, y0, _release(values), contact, wob
-
-    def _outputs(self, rows: int, ny: int) -> dict[str, np.ndarray]:
-        nc, nw = len(self.model.contact_points), len(self.model.wobbling_masses)
-        return {"y": np.empty((rows, ny)), "dy": np.empty((rows, ny)), "forces": np.empty((rows, 2 * nc + 2 * nw + 2)),
-                "touched": np.zeros((rows, nc), dtype=np.bool_), "com": np.empty((rows, 6)),
-                "wob_disp": np.empty((rows, nw, 2)), "contact_disp": np.empty((rows, nc, 2))}
 
     def trial_values(self, values: Mapping[str, float] | None = None) -> TrialValues:
         """The per-trial values of a run: ``values`` (all four, or some by name) over the
@@ -321,142 +296,169 @@ class Simulator:
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
         """
-        k, y0, release, contact, wob = self.prepare(shared, trial, substeps)
+        shared = self.compiled.parameters.check(shared)
+        values = self.trial_values(trial)
+        contact, wob = self.compiled.engine_arrays(shared)
+        k = substeps or self._substeps(wob)
         table, _ = self._table(k)
+        h = self.output_interval_s / k
+        y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
+                                values.initial_trunk_angular_velocity)
+        release = _release(values)
         nc = contact.shape[0]
-        o = self._outputs(self.n_out, y0.size)
-        touch_x, touch_time, starts = np.empty(nc), np.empty(nc), np.zeros(nc, dtype=np.int64)
-        status, written = engine.simulate(table, self.output_interval_s / k, k * (self.n_out - 1), k, y0, contact, wob,
-                                          self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
-                                          release - self.t_start, self.model.gravity_m_per_s2, o["y"], o["dy"],
-                                          o["forces"], o["touched"], touch_x, touch_time, starts, o["com"],
-                                          o["wob_disp"], o["contact_disp"])
-        return self._result(o, touch_x, touch_time, starts, status, written, k, release)
+        out_y = np.empty((self.n_out, y0.size))
+        out_dy = np.empty_like(out_y)
+        out_f = np.empty((self.n_out, self.compiled.state.n_forces))
+        out_touched = np.zeros((self.n_out, nc), dtype=np.bool_)
+        touch_x = np.empty(nc)
+        touch_time = np.empty(nc)
+        starts = np.zeros(nc, dtype=np.int64)
+        laws = self.compiled
+        status, written = engine.integrate(table, h, k * (self.n_out - 1), k, y0, contact, wob, laws.wobbling_laws,
+                                           self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
+                                           laws.implement_law, release - self.t_start, self.model.gravity_m_per_s2,
+                                           out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts)
+        return self._result(out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts, status, written, k, release,
+                            contact[:, L0])
 
     def run_many(self, shared_sets: Sequence[Mapping[str, float]],
                  trials: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
-        """Simulate many parameter sets at once, spread over numba's threads; one result
-        each, bit for bit the one :meth:`run` gives (``trials``: each set's per-trial
-        values, as :meth:`run`'s ``trial``)."""
+        """Simulate many parameter sets in parallel (numba threads); one result each.
+
+        ``trials`` holds each set's per-trial values (as :meth:`run`'s ``trial``). All
+        sets run at the step the stiffest of them needs.
+        """
+        arrays = self.run_many_arrays(shared_sets, trials)
+        return [self.result_from_arrays(arrays, i) for i in range(len(shared_sets))]
+
+    def run_many_arrays(self, shared_sets: Sequence[Mapping[str, float]],
+                        trials: Sequence[Mapping[str, float] | None]) -> dict:
+        """:meth:`run_many` as raw arrays, for throughput: ``state``, ``state_rate``,
+        ``forces``, ``status``... with the parameter set as the leading axis;
+        :meth:`result_from_arrays` turns one of them into a result."""
         if len(shared_sets) != len(trials):
             raise ValueError("one per-trial mapping is needed for each parameter set")
-        if self._group is None:
-            self._group = SimulatorGroup([self])
-        return self._group.run([(0, s, t) for s, t in zip(shared_sets, trials)])
+        checked = [self.compiled.parameters.check(s) for s in shared_sets]
+        values = [self.trial_values(t) for t in trials]
+        arrays = [self.compiled.engine_arrays(s) for s in checked]
+        k = max(self._substeps(a[1]) for a in arrays)
+        table, _ = self._table(k)
+        h = self.output_interval_s / k
+        contact = np.ascontiguousarray(np.stack([a[0] for a in arrays]))
+        wob = np.ascontiguousarray(np.stack([a[1] for a in arrays]))
+        y0s = np.stack([self.initial_state((v.initial_com_velocity_x, v.initial_com_velocity_y),
+                                           v.initial_trunk_angular_velocity) for v in values])
+        release = np.array([_release(v) for v in values]) - self.t_start
+        n_sets, ny = y0s.shape
+        nc = contact.shape[1]
+        out = {
+            "state": np.empty((n_sets, self.n_out, ny)),
+            "state_rate": np.empty((n_sets, self.n_out, ny)),
+            "forces": np.empty((n_sets, self.n_out, self.compiled.state.n_forces)),
+            "in_contact": np.zeros((n_sets, self.n_out, nc), dtype=np.bool_),
+            "touch_x": np.empty((n_sets, nc)),
+            "touch_time": np.empty((n_sets, nc)),
+            "contact_starts": np.zeros((n_sets, nc), dtype=np.int64),
+            "status": np.zeros(n_sets, dtype=np.int64),
+        }
+        engine.integrate_many(table, h, k * (self.n_out - 1), k, y0s, contact, wob, self.compiled.wobbling_laws,
+                              self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
+                              self.compiled.implement_law, release, self.model.gravity_m_per_s2, out["state"], out["state_rate"], out["forces"],
+                              out["in_contact"], out["touch_x"], out["touch_time"], out["contact_starts"],
+                              out["status"])
+        out["substeps"] = k
+        out["natural_length"] = contact[:, :, L0]
+        out["release_time"] = release + self.t_start
+        return out
+
+    def result_from_arrays(self, arrays: dict, index: int) -> SimulationResult:
+        """The :class:`SimulationResult` of parameter set ``index`` of :meth:`run_many`."""
+        st = int(arrays["status"][index])
+        written = self.n_out if st == engine.COMPLETED else int(np.isfinite(arrays["state"][index][:, 0]).sum())
+        return self._result(arrays["state"][index], arrays["state_rate"][index], arrays["forces"][index],
+                            arrays["in_contact"][index], arrays["touch_x"][index], arrays["touch_time"][index],
+                            arrays["contact_starts"][index], st, written, arrays["substeps"],
+                            float(arrays["release_time"][index]), arrays["natural_length"][index])
 
     # -- output -----------------------------------------------------------------------
 
-    def _result(self, o: dict[str, np.ndarray], touch_x, touch_time, starts, status, written, k,
-                release) -> SimulationResult:
+    def _result(self, y, dy, forces, touched, touch_x, touch_time, starts, status, written, k, release,
+                natural_length):
         model = self.model
+        at = self.compiled.state
         t = self.output_times
         nc = len(model.contact_points)
-        nw = len(model.wobbling_masses)
-        y, dy, forces, com = o["y"], o["dy"], o["forces"], o["com"]
-        kb = 6 + 4 * nw
-        contact_grf = {c.name: forces[:, 2 * i: 2 * i + 2] for i, c in enumerate(model.contact_points)}
-        grf = forces[:, 0:2 * nc:2].sum(axis=1) if nc else np.zeros(t.size)
-        grf = np.stack([grf, forces[:, 1:2 * nc:2].sum(axis=1) if nc else np.zeros(t.size)], -1)
-        ball_v = y[:, kb + 2: kb + 4]
+        total = self.rigid_mass + self.wobbling_mass.sum()
+        G, Gv = y[:, at.root_position], y[:, at.root_velocity]
+        com = self.rigid_mass * G
+        com_v = self.rigid_mass * Gv
+        com_a = self.rigid_mass * dy[:, at.root_velocity]
+        wob_disp = {}
+        th = y[:, at.root_orientation]
+        cos, sin = np.cos(th), np.sin(th)
+        sh = self.output_shape
+        for j, (wm, m) in enumerate(zip(model.wobbling_masses, self.wobbling_mass)):
+            z = y[:, at.wobbling_position(j)]
+            com = com + m * z
+            com_v = com_v + m * y[:, at.wobbling_velocity(j)]
+            com_a = com_a + m * dy[:, at.wobbling_velocity(j)]
+            p = sh.points[f"attachment:{wm.name}"][0]
+            attach = G + np.stack([cos * p[:, 0] - sin * p[:, 1], sin * p[:, 0] + cos * p[:, 1]], -1)
+            wob_disp[wm.name] = z - attach
+        if model.implement is not None:
+            seat, seat_v = _global_point(y, sh.points["implement"], at)
+        else:
+            seat = seat_v = np.full((t.size, 2), np.nan)
+        contact_grf = {c.name: forces[:, at.contact_force(i)] for i, c in enumerate(model.contact_points)}
+        displacement = {}
+        for i, c in enumerate(model.contact_points):
+            p = sh.points[f"contact:{c.name}"][0]
+            X = G[:, 0] + cos * p[:, 0] - sin * p[:, 1]
+            Y = G[:, 1] + sin * p[:, 0] + cos * p[:, 1]
+            # from where it first touched: there its compression coordinate was zero
+            displacement[c.name] = np.stack([X - touch_x[i], Y - natural_length[i]], -1)
+        grf = sum(contact_grf.values()) if nc else np.zeros((t.size, 2))
+        ball_v = y[:, at.ball_velocity]
         release_v = np.full(2, np.nan)
-        if model.implement is not None and release <= t[-1]:
-            i = int(np.searchsorted(t, release))
-            if math.isfinite(ball_v[i, 0]):
-                # free flight from release: exact, whatever the output spacing
-                release_v = ball_v[i] + np.array([0.0, model.gravity_m_per_s2 * (t[i] - release)])
+        after = np.nonzero((t >= release) & np.isfinite(ball_v[:, 0]))[0]
+        if after.size and model.implement is not None:
+            i = after[0]
+            # free flight from release: exact, whatever the output spacing
+            release_v = ball_v[i] + np.array([0.0, model.gravity_m_per_s2 * (t[i] - release)])
         if status == engine.DIVERGED:
             message = f"diverged at t = {t[max(written - 1, 0)]:.4f} s (state not finite or out of bounds)"
         elif not math.isfinite(release) or release > self.t_end:
             message = "completed; the ball was held throughout (release after the phase)"
         else:
             message = "completed"
-        touched = o["touched"]
+        notes = self._start_notes(grf, displacement, touched, total * model.gravity_m_per_s2)
+        if notes:
+            message = "; ".join([message] + notes)
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
-            trunk_orientation_rad=y[:, 2], trunk_angular_velocity_rad_per_s=y[:, 5], com_position_m=com[:, 0:2],
-            com_velocity_m_per_s=com[:, 2:4], com_acceleration_m_per_s2=com[:, 4:6], grf_N=grf,
-            contact_grf_N=contact_grf,
-            contact_displacement_m={c.name: o["contact_disp"][:, i] for i, c in enumerate(model.contact_points)},
-            in_contact={c.name: touched[:, i] for i, c in enumerate(model.contact_points)},
+            trunk_orientation_rad=th, trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity], com_position_m=com / total,
+            com_velocity_m_per_s=com_v / total, com_acceleration_m_per_s2=com_a / total, grf_N=grf, contact_grf_N=contact_grf,
+            contact_displacement_m=displacement,
+            in_contact={c.name: touched[:, i].copy() for i, c in enumerate(model.contact_points)},
             touch_down_time_s={c.name: float(self.t_start + touch_time[i]) for i, c in enumerate(model.contact_points)},
             contact_starts={c.name: int(starts[i]) for i, c in enumerate(model.contact_points)},
-            wobbling_displacement_m={w.name: o["wob_disp"][:, j] for j, w in enumerate(model.wobbling_masses)},
-            ball_position_m=y[:, kb: kb + 2], ball_velocity_m_per_s=ball_v,
-            ball_force_N=forces[:, 2 * nc + 2 * nw: 2 * nc + 2 * nw + 2], ball_release_time_s=release,
-            ball_release_velocity_m_per_s=release_v, athlete_mass_kg=self.rigid_mass + float(self.wobbling_mass.sum()),
-            ball_mass_kg=self.ball_mass, state=y, state_rate=dy,
+            wobbling_displacement_m=wob_disp, ball_position_m=y[:, at.ball_position], ball_velocity_m_per_s=ball_v,
+            ball_force_N=forces[:, at.ball_force], ball_seat_position_m=seat, ball_seat_velocity_m_per_s=seat_v,
+            ball_release_time_s=release,
+            ball_release_velocity_m_per_s=release_v, athlete_mass_kg=total, ball_mass_kg=self.ball_mass,
+            state=y, state_rate=dy, notes=notes,
         )
 
-
-# one launch of the parallel kernel at a time (engine module: the fork-safe layer is not thread-safe)
-_LAUNCH = threading.Lock()
-
-
-class SimulatorGroup:
-    """Simulators of one model variant (a fit's trials) run together: one compiled call
-    runs any number of (trial, parameter set) tasks, spread over numba's threads.
-
-    The shape tables of every trial (at every step size a task has needed) are kept in
-    one array, so that a call copies no table.
-    """
-
-    def __init__(self, simulators: Sequence[Simulator]):
-        self.simulators = list(simulators)
-        if not self.simulators:
-            raise ValueError("a simulator group needs at least one simulator")
-        first = self.simulators[0]
-        for sim in self.simulators[1:]:
-            if sim.model is not first.model and sim.model != first.model or sim.variant != first.variant:
-                raise ValueError("the simulators of a group must share one model and variant")
-        self._first_row: dict[tuple[int, int], int] = {}
-        self._tables = np.empty((0, shape_table_columns(first.model)))
-
-    def _table_row(self, index: int, substeps: int) -> int:
-        key = (index, substeps)
-        if key not in self._first_row:
-            table, _ = self.simulators[index]._table(substeps)
-            self._first_row[key] = self._tables.shape[0]
-            self._tables = np.ascontiguousarray(np.concatenate([self._tables, table]))
-        return self._first_row[key]
-
-    def run(self, tasks: Sequence[tuple[int, Mapping[str, float], Mapping[str, float] | None]]) -> list[SimulationResult]:
-        """Simulate ``tasks``, each ``(simulator index, shared, per-trial)``; one result each,
-        bit for bit what that simulator's :meth:`Simulator.run` gives."""
-        checked: dict[int, tuple] = {}
-        prepared = []
-        for index, shared, trial in tasks:
-            sim = self.simulators[index]
-            if id(shared) not in checked:
-                s = check_shared(sim.model, shared)
-                checked[id(shared)] = (s, parameter_arrays(sim.model, s))
-            prepared.append((index, sim.prepare(shared, trial, checked=checked[id(shared)])))
-        n = len(prepared)
-        first = self.simulators[0]
-        table_row = np.array([self._table_row(i, p[0]) for i, p in prepared], dtype=np.int64)
-        n_out = np.array([self.simulators[i].n_out for i, _ in prepared], dtype=np.int64)
-        out_row = np.concatenate([[0], np.cumsum(n_out)]).astype(np.int64)
-        substeps = np.array([p[0] for _, p in prepared], dtype=np.int64)
-        h = np.array([self.simulators[i].output_interval_s / p[0] for i, p in prepared])
-        y0s = np.stack([p[1] for _, p in prepared])
-        release = np.array([p[2] for _, p in prepared])
-        offsets = release - np.array([self.simulators[i].t_start for i, _ in prepared])
-        contact = np.stack([p[3] for _, p in prepared])
-        wob = np.stack([p[4] for _, p in prepared])
-        nc = contact.shape[1]
-        o = first._outputs(int(out_row[-1]), y0s.shape[1])
-        touch_x, touch_time = np.empty((n, nc)), np.empty((n, nc))
-        starts = np.zeros((n, nc), dtype=np.int64)
-        status, written = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-        with _LAUNCH:
-            engine.simulate_tasks(self._tables, table_row, h, substeps * (n_out - 1), substeps, y0s, contact, wob,
-                                  first.wobbling_mass, first.rigid_mass, first.ball_mass, first.s7, first.d8, offsets,
-                                  first.model.gravity_m_per_s2, out_row, o["y"], o["dy"], o["forces"], o["touched"],
-                                  touch_x, touch_time, starts, o["com"], o["wob_disp"], o["contact_disp"], status, written)
-        results = []
-        for k, (index, _) in enumerate(prepared):
-            rows = slice(out_row[k], out_row[k + 1])
-            results.append(self.simulators[index]._result({key: a[rows] for key, a in o.items()}, touch_x[k],
-                                                          touch_time[k], starts[k], int(status[k]), int(written[k]),
-                                                          int(substeps[k]), float(release[k])))
-        return results
+    def _start_notes(self, grf: np.ndarray, displacement: dict, touched: np.ndarray, body_weight_N: float) -> list[str]:
+        """What the first sample says against the recorded force there (class docstring)."""
+        if self.recorded_start_force_N is None or not np.isfinite(grf[0, 1]):
+            return []
+        excess = (grf[0, 1] - self.recorded_start_force_N) / body_weight_N
+        if not excess > START_FORCE_TOLERANCE_BW:
+            return []
+        deep = [f"{c.name} {-1e3 * displacement[c.name][0, 1]:.1f} mm" for i, c in enumerate(self.model.contact_points)
+                if touched[0, i]]
+        return [f"starts compressed ({', '.join(deep)}): {grf[0, 1] / body_weight_N:.2f} BW at the first sample "
+                f"against {self.recorded_start_force_N / body_weight_N:.2f} BW recorded (a natural length above the "
+                "contact point's height at contact)"]

@@ -12,10 +12,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from anglesim.files import prepare_output
 from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.athlete import select_model
+from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.search.fit import FitResult, determine, evaluate
+from anglesim.simulation.output import write_result
+from anglesim.search.settings import Checkpointing, Parallelism, SearchSettings
 from anglesim.simulation.simulate import SimulationResult, Simulator
 from anglesim.simulation.trials import load_trials
 from anglesim.study.config import StudyConfig
@@ -61,11 +65,15 @@ class StudyOutcome:
     trials: dict[str, RecordedTrial]
     variants: dict[str, VariantOutcome]
     elapsed_s: float
+    sensitivity: list[dict] | None = None  # anglesim.study.sensitivity rows, when asked for
 
 
 def study_model(config: StudyConfig) -> ModelDescription:
     """The model of the study (:func:`anglesim.recording.athlete.select_model`)."""
-    return select_model(config.model, config.measurements, [*config.determination, config.evaluation])
+    common = config.recording
+    return select_model(config.model, config.measurements, [*config.determination, config.evaluation],
+                        bowling_arm=common.get("bowling_arm"), front_foot=common.get("front_foot"),
+                        mass_kg=common.get("mass_kg"), height_m=common.get("height_m"))
 
 
 def refuse_partial_scores(trials, allowed: bool) -> None:
@@ -90,13 +98,20 @@ def refuse_partial_scores(trials, allowed: bool) -> None:
 def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, progress: bool = False,
               say: Callable[[str], None] = lambda s: None, workers: int | None = None,
               scheduler: str | None = None) -> StudyOutcome:
-    """Run the study of ``config``, checkpointing into ``out/checkpoints``."""
+    """Run the study of ``config``, checkpointing into ``out/checkpoints``.
+
+    ``out`` is made and checked writable first. Each fit is written to
+    ``out/fits/VARIANT/STAGE`` (a stopped one too, headed partial, before
+    :class:`StudyInterrupted`), and each fitted simulation's time series and summary to
+    ``out/simulations/VARIANT/TRIAL``.
+    """
     t0 = time.monotonic()
-    out = Path(out)
+    out = prepare_output(out, "--out")
     model = study_model(config)
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
-    trials = {t.name: t for t in load_trials(specs, model=model, measurement_file=config.measurements)}
+    trials = {t.name: t for t in load_trials(specs, model=model, options=config.recording_options)}
+    model = model_with_landmarks(model, list(trials.values()))
     refuse_partial_scores(trials.values(), config.allow_partial_score)
     names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
@@ -111,16 +126,19 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
         n = config.searches
         say(f"{variant}: determination, {n} independent searches x {b.determination_evaluations} evaluations "
             f"({config.chosen_optimiser}, seeds {config.seed} to {config.seed + n - 1})")
-        det = determine(model, variant, det_trials, optimiser=config.chosen_optimiser,
-                        budget=b.determination_evaluations, seed=config.seed, restarts=n, settings=b.annealing, workers=workers,
-                        scheduler=scheduler, checkpoint=det_ckpt, resume=resume and _exists(det_ckpt, n),
+        det = determine(model, variant, det_trials,
+                        search=SearchSettings(config.chosen_optimiser, b.determination_evaluations, config.seed,
+                                              b.annealing),
+                        parallel=Parallelism(n, workers, scheduler),
+                        checkpoint=Checkpointing(det_ckpt, resume and _exists(det_ckpt, n)),
                         progress=progress)
-        _stopped(det, "determination", variant)
+        fit_dir = out / "fits" / variant
+        _stopped(det, "determination", variant, fit_dir)
         say(f"{variant}: determination F = {det.objective:.2f} (searches: "
             f"{', '.join(f'{f:.2f}' for f in det.searches_F)}); evaluation on {ev_trial.name}")
-        evs = _evaluations(model, variant, ev_trial, det, config, ev_ckpt, resume, progress, workers, scheduler)
+        evs = _evaluations(model, variant, ev_trial, det, config, ev_ckpt, resume, progress, scheduler)
         for e in evs:
-            _stopped(e, "evaluation", variant)
+            _stopped(e, "evaluation", variant, fit_dir)
         ev = evs[next(k for k, r in enumerate(det.searches) if r is det.search)]
         outcome = VariantOutcome(variant, det, ev, evaluations=evs)
         for fit in (det, ev):
@@ -129,8 +147,10 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
                 sim = Simulator.for_trial(model, variant, t)
                 outcome.simulators[name] = sim
                 outcome.simulations[name] = sim.run(fit.shared, values)
+                write_result(sim, outcome.simulations[name], out / "simulations" / variant / name,
+                             extra={"trial": name, "variant": variant, "stage": fit.stage,
+                                    "parameters": str(fit_dir / fit.stage / "parameters.toml")})
         variants[variant] = outcome
-        fit_dir = out / "fits" / variant
         det.write(fit_dir / "determination")
         ev.write(fit_dir / "evaluation")
         say(f"{variant}: evaluation F = {ev.objective:.2f}")
@@ -138,42 +158,41 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
 
 
 def _evaluations(model: ModelDescription, variant: str, trial: RecordedTrial, det: FitResult, config: StudyConfig,
-                 checkpoint: Path, resume: bool, progress: bool, workers: int | None,
-                 scheduler: str | None) -> list[FitResult]:
+                 checkpoint: Path, resume: bool, progress: bool, scheduler: str | None) -> list[FitResult]:
     """One evaluation per independent determination search, with that search's shared
-    parameters (seeds follow the searches'); in parallel on local processes."""
+    parameters (seeds follow the searches'). One after another: an evaluation fits only
+    four values on one trial, seconds each."""
     b = config.budget
     n = len(det.searches_shared)
-
-    def kwargs(k: int) -> dict:
+    out = []
+    for k, shared in enumerate(det.searches_shared):
         ckpt = checkpoint if n == 1 else Path(f"{checkpoint}.{k}")
-        return dict(optimiser=config.chosen_optimiser, budget=b.evaluation_evaluations, seed=config.seed + k,
-                    settings=b.annealing, checkpoint=ckpt, resume=resume and ckpt.exists(), scheduler=scheduler)
-
-    if n == 1 or scheduler:
-        return [evaluate(model, variant, trial, shared, progress=progress and n == 1, **kwargs(k))
-                for k, shared in enumerate(det.searches_shared)]
-    from concurrent.futures import ProcessPoolExecutor
-
-    from anglesim.search.fit import one_thread_per_process
-
-    with ProcessPoolExecutor(max_workers=min(n, workers or n), initializer=one_thread_per_process) as pool:
-        futures = [pool.submit(evaluate, model, variant, trial, shared, **kwargs(k))
-                   for k, shared in enumerate(det.searches_shared)]
-        return [f.result() for f in futures]
+        out.append(evaluate(model, variant, trial, shared,
+                            search=SearchSettings(config.chosen_optimiser, b.evaluation_evaluations, config.seed + k,
+                                                  b.annealing),
+                            parallel=Parallelism(scheduler=scheduler),
+                            checkpoint=Checkpointing(ckpt, resume and ckpt.exists()), progress=progress))
+    return out
 
 
 def _exists(checkpoint: Path, restarts: int) -> bool:
+    """Whether a fit has a checkpoint to resume (of several searches, a missing one was
+    stopped before it began, and begins afresh)."""
     if restarts == 1:
         return checkpoint.exists()
-    return all(Path(f"{checkpoint}.{k}").exists() for k in range(restarts))
+    return any(Path(f"{checkpoint}.{k}").exists() for k in range(restarts))
 
 
 class StudyInterrupted(RuntimeError):
     """A fit stopped before its end; its checkpoint lets the study resume."""
 
 
-def _stopped(fit: FitResult, stage: str, variant: str) -> None:
-    statuses = [r.status for r in (fit.restarts or [fit.search])]
-    if any(s in ("interrupted", "paused") for s in statuses):
-        raise StudyInterrupted(f"{variant} {stage} stopped ({fit.search.message}); run again with --resume")
+def _stopped(fit: FitResult, stage: str, variant: str, fit_dir: Path) -> None:
+    """Raise :class:`StudyInterrupted` if a search of ``fit`` was stopped, after writing
+    the partial fit (headed so) where the finished one would go."""
+    if fit.status != "completed":
+        paths = fit.write(fit_dir / stage)
+        stopped = "; ".join(r.message for r in fit.searches if r.status != "completed")
+        raise StudyInterrupted(f"{variant} {stage} {fit.status} ({stopped}); the partial fit is in "
+                               f"{paths['json'].parent}; run again with --resume")
+
