@@ -418,13 +418,14 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
 def outcome_json(outcome: StudyOutcome) -> dict:
     """Everything of a study as JSON-ready data (without the time histories).
 
-    Per variant and stage, ``searches`` holds the final F of every independent search."""
+    Per variant and stage, ``searches`` holds the final F of every independent search (the
+    combined stage's are in ``table1``, with every stage's mean and SD)."""
     variants = {}
     for v, o in outcome.variants.items():
         det, ev = o.determination.as_dict(), o.evaluation.as_dict()
         ev["searches"] = o.searches_F("evaluation")  # every search's evaluation, not only the best's
-        variants[v] = {"determination": det, "evaluation": ev, "combined": {"searches": o.searches_F("combined")},
-                       "evaluations": [e.as_dict() for e in o.evaluations]}
+        ev["search_evaluations"] = [e.as_dict() for e in o.evaluations]
+        variants[v] = {"determination": det, "evaluation": ev}
     return {
         "study": outcome.config.name,
         "budget": outcome.config.budget.name,
