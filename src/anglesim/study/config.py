@@ -60,9 +60,9 @@ class Budget:
 BUDGETS = {
     "tiny": Budget("tiny", 40, 20, AnnealingSettings(initial_temperature=2.0, sweeps_per_adjustment=1,
                                                      adjustments_per_temperature=1), searches=2),
-    # ~32 temperatures of 990 evaluations for 33 parameters, cooling from 2 to ~0.01 points;
-    # 3 searches per variant on 2 cores: about 8 minutes for the study (README)
-    "demo": Budget("demo", 32000, 3000, AnnealingSettings(initial_temperature=2.0, temperature_reduction=0.85,
+    # ~28 temperatures of 990 evaluations for 33 parameters, cooling from 2 to ~0.02 points;
+    # 3 searches per variant on 2 cores: about 10 minutes for the study (README)
+    "demo": Budget("demo", 28000, 3000, AnnealingSettings(initial_temperature=2.0, temperature_reduction=0.85,
                                                           sweeps_per_adjustment=10, adjustments_per_temperature=3)),
     # Corana et al.'s schedule: NS = 20, NT = 100, rT = 0.85, until the last four
     # temperatures agree to 1e-3 (or two million evaluations, some hours a search)
