@@ -58,6 +58,10 @@ class FitResult:
         Every fitted value within 2 % of its range of a bound
         (:meth:`anglesim.search.space.ParameterSpace.at_limits`): per-trial ones are
         named ``<trial>:<parameter>``.
+    searches_shared : list of dict
+        Each independent search's shared parameters (the order of :attr:`searches`).
+    bounds : dict name -> (lower, upper)
+        The bounds searched within, SI (fixed values have equal bounds).
     """
 
     variant: str
@@ -70,10 +74,18 @@ class FitResult:
     search: SearchResult
     restarts: list[SearchResult] = field(default_factory=list)
     at_limits: dict[str, dict[str, Any]] = field(default_factory=dict)
+    searches_shared: list[dict[str, float]] = field(default_factory=list)
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     @property
     def searches(self) -> list[SearchResult]:
         return self.restarts or [self.search]
+
+    @property
+    def searches_F(self) -> list[float]:
+        """Each independent search's final F: the mean over the trials of F (Eq. 7,
+        without penalties) at the best point that search found."""
+        return [sum(s.F for s in r.detail) / len(r.detail) if r.detail else math.nan for r in self.searches]
 
     @property
     def status(self) -> str:
@@ -126,6 +138,7 @@ class FitResult:
             "scores": [s.as_dict() for s in self.scores],
             "penalties": self.penalties,
             "at_limits": self.at_limits,
+            "searches": self.searches_F,
             "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": r.status,
                           "message": r.message} for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],
@@ -395,7 +408,10 @@ def _fit_result(problem: Problem, stage: str, searches: list[SearchResult]) -> F
     scores = list(best.detail) if best.detail is not None else []
     return FitResult(problem.variant, stage, [t.name for t in problem.trials], shared,
                      {t.name: v for t, v in zip(problem.trials, per_trial)}, scores, float(best.fun), best,
-                     searches if len(searches) > 1 else [], problem.space.at_limits(best.x))
+                     searches if len(searches) > 1 else [], problem.space.at_limits(best.x),
+                     [problem.space.split(r.x)[0] for r in searches],
+                     {n: (float(lo), float(hi)) for n, lo, hi in zip(problem.space.names, problem.space.lower,
+                                                                     problem.space.upper)})
 
 
 def _search(search: SearchSettings | None, fields: Mapping[str, Any], budget: int) -> SearchSettings:

@@ -8,8 +8,8 @@ A TOML file::
     evaluation = "reference:4"
     variants = ["PM", "HM", "TM"]
     budget = "demo"          # "demo", "paper", "tiny", or a number of evaluations
-    optimiser = "annealing"  # or "cma-es"
-    restarts = 2             # independent searches per determination, in parallel
+    optimiser = "annealing"  # or "cma-es" (default: the budget's, annealing)
+    restarts = 3             # independent searches per variant (default: the budget's)
     seed = 0
     measurements = ""        # Yeadon file; empty: the bundled athlete's
     allow_partial_score = false  # compare variants on fewer components than F1-F4 (no plate, no ball)
@@ -29,7 +29,9 @@ working directory, as the trials are).
 
 Budgets: ``demo`` finishes the whole study within 15 minutes on a 2-core machine;
 ``paper`` is a search of the size this field runs (Corana et al.'s recommended
-schedule, hours per variant); ``tiny`` is for tests.
+schedule, hours per variant); ``tiny`` is for tests. Each variant is determined by
+independent searches (3 at ``demo``, 5 at ``paper``), each followed by its own
+evaluation, so that every answer comes with its spread over searches.
 """
 
 from __future__ import annotations
@@ -51,19 +53,23 @@ class Budget:
     determination_evaluations: int
     evaluation_evaluations: int
     annealing: AnnealingSettings
+    searches: int = 3  # independent searches per variant
+    optimiser: str = "annealing"  # the study's optimiser unless one is chosen
 
 
 BUDGETS = {
     "tiny": Budget("tiny", 40, 20, AnnealingSettings(initial_temperature=2.0, sweeps_per_adjustment=1,
-                                                     adjustments_per_temperature=1)),
-    # ~24 temperatures of 990 evaluations for 33 parameters, cooling from 2 to ~0.04 points
-    "demo": Budget("demo", 24000, 3000, AnnealingSettings(initial_temperature=2.0, temperature_reduction=0.85,
+                                                     adjustments_per_temperature=1), searches=2),
+    # ~28 temperatures of 990 evaluations for 33 parameters, cooling from 2 to ~0.02 points;
+    # 3 searches per variant on 2 cores: about 10 minutes for the study (README)
+    "demo": Budget("demo", 28000, 3000, AnnealingSettings(initial_temperature=2.0, temperature_reduction=0.85,
                                                           sweeps_per_adjustment=10, adjustments_per_temperature=3)),
     # Corana et al.'s schedule: NS = 20, NT = 100, rT = 0.85, until the last four
     # temperatures agree to 1e-3 (or two million evaluations, some hours a search)
     "paper": Budget("paper", 2_000_000, 100_000, AnnealingSettings(initial_temperature=5.0, temperature_reduction=0.85,
                                                                    sweeps_per_adjustment=20,
-                                                                   adjustments_per_temperature=100)),
+                                                                   adjustments_per_temperature=100),
+                    searches=5),
 }
 
 
@@ -76,8 +82,8 @@ class StudyConfig:
     evaluation: str = "reference:4"
     variants: tuple[str, ...] = VARIANTS
     budget: Budget = field(default_factory=lambda: BUDGETS["demo"])
-    optimiser: str = "annealing"
-    restarts: int = 2
+    optimiser: str | None = None  # None: the budget's (Corana annealing, which converges fastest: README)
+    restarts: int | None = None  # independent searches per variant; None: the budget's
     seed: int = 0
     measurements: str | None = None
     model: str | None = None
@@ -85,6 +91,16 @@ class StudyConfig:
     recording: dict[str, Any] = field(default_factory=dict)
     trial_options: dict[str, dict[str, Any]] = field(default_factory=dict)
     source: str = "defaults"
+
+    @property
+    def chosen_optimiser(self) -> str:
+        """The optimiser the study runs: the one chosen, else the budget's."""
+        return self.optimiser or self.budget.optimiser
+
+    @property
+    def searches(self) -> int:
+        """Independent searches per variant (each a determination and its evaluation)."""
+        return self.restarts if self.restarts is not None else self.budget.searches
 
     def options_for(self, spec: str):  # noqa: ANN201
         """The RecordingOptions of one trial: ``[study.recording]`` under its own ``[study.trial."<spec>"]``."""
@@ -106,7 +122,7 @@ class StudyConfig:
 
 def parse_budget(value: str | int) -> Budget:
     """A budget preset by name, or a number of determination evaluations (evaluation
-    gets a tenth, at least 100), with the demo's annealing schedule."""
+    gets a tenth, at least 100), with the demo's searches, optimiser and annealing schedule."""
     if isinstance(value, str) and value in BUDGETS:
         return BUDGETS[value]
     if isinstance(value, bool) or isinstance(value, float):
@@ -117,7 +133,8 @@ def parse_budget(value: str | int) -> Budget:
         raise ValueError(f"budget {value!r}: use {', '.join(BUDGETS)} or a number of evaluations") from None
     if n < 1:
         raise ValueError(f"budget {n}: at least one evaluation")
-    return Budget(str(n), n, max(100, n // 10), BUDGETS["demo"].annealing)
+    demo = BUDGETS["demo"]
+    return Budget(str(n), n, max(100, n // 10), demo.annealing, demo.searches, demo.optimiser)
 
 
 def load_config(path: str | Path | None) -> StudyConfig:

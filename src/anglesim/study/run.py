@@ -27,17 +27,35 @@ from anglesim.study.config import StudyConfig
 
 @dataclass
 class VariantOutcome:
-    """One variant's fits and the simulations they give."""
+    """One variant's fits and the simulations they give.
+
+    ``determination`` holds every independent search (the best one's values are the
+    answer); ``evaluations`` holds one evaluation per search, with that search's shared
+    parameters, and ``evaluation`` is the best search's.
+    """
 
     variant: str
     determination: FitResult
     evaluation: FitResult
     simulators: dict[str, Simulator] = field(default_factory=dict)
     simulations: dict[str, SimulationResult] = field(default_factory=dict)
+    evaluations: list[FitResult] = field(default_factory=list)
 
     @property
     def scores(self) -> list:
         return list(self.determination.scores) + list(self.evaluation.scores)
+
+    def searches_F(self, stage: str) -> list[float]:
+        """Each independent search's final F (mean over the stage's trials) in ``stage``:
+        determination, evaluation, or combined (all the trials, weighted as Table 1)."""
+        det = self.determination.searches_F
+        ev = [e.searches_F[0] for e in self.evaluations] if self.evaluations else [self.evaluation.searches_F[0]]
+        if stage == "determination":
+            return det
+        if stage == "evaluation":
+            return ev
+        n_det, n_ev = len(self.determination.trials), len(self.evaluation.trials)
+        return [(d * n_det + e * n_ev) / (n_det + n_ev) for d, e in zip(det, ev)]
 
 
 @dataclass
@@ -105,22 +123,24 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     for variant in config.variants:
         det_ckpt = checkpoints / f"{variant}-determination.ckpt"
         ev_ckpt = checkpoints / f"{variant}-evaluation.ckpt"
-        say(f"{variant}: determination, {config.restarts} x {b.determination_evaluations} evaluations "
-            f"({config.optimiser}, seed {config.seed})")
+        n = config.searches
+        say(f"{variant}: determination, {n} independent searches x {b.determination_evaluations} evaluations "
+            f"({config.chosen_optimiser}, seeds {config.seed} to {config.seed + n - 1})")
         det = determine(model, variant, det_trials,
-                        search=SearchSettings(config.optimiser, b.determination_evaluations, config.seed, b.annealing),
-                        parallel=Parallelism(config.restarts, workers, scheduler),
-                        checkpoint=Checkpointing(det_ckpt, resume and _exists(det_ckpt, config.restarts)),
+                        search=SearchSettings(config.chosen_optimiser, b.determination_evaluations, config.seed,
+                                              b.annealing),
+                        parallel=Parallelism(n, workers, scheduler),
+                        checkpoint=Checkpointing(det_ckpt, resume and _exists(det_ckpt, n)),
                         progress=progress)
         fit_dir = out / "fits" / variant
         _stopped(det, "determination", variant, fit_dir)
-        say(f"{variant}: determination F = {det.objective:.2f}; evaluation on {ev_trial.name}")
-        ev = evaluate(model, variant, ev_trial, det.shared,
-                      search=SearchSettings(config.optimiser, b.evaluation_evaluations, config.seed, b.annealing),
-                      parallel=Parallelism(scheduler=scheduler),
-                      checkpoint=Checkpointing(ev_ckpt, resume and ev_ckpt.exists()), progress=progress)
-        _stopped(ev, "evaluation", variant, fit_dir)
-        outcome = VariantOutcome(variant, det, ev)
+        say(f"{variant}: determination F = {det.objective:.2f} (searches: "
+            f"{', '.join(f'{f:.2f}' for f in det.searches_F)}); evaluation on {ev_trial.name}")
+        evs = _evaluations(model, variant, ev_trial, det, config, ev_ckpt, resume, progress, scheduler)
+        for e in evs:
+            _stopped(e, "evaluation", variant, fit_dir)
+        ev = evs[next(k for k, r in enumerate(det.searches) if r is det.search)]
+        outcome = VariantOutcome(variant, det, ev, evaluations=evs)
         for fit in (det, ev):
             for name, values in fit.per_trial.items():
                 t = trials[name]
@@ -135,6 +155,24 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
         ev.write(fit_dir / "evaluation")
         say(f"{variant}: evaluation F = {ev.objective:.2f}")
     return StudyOutcome(config, model, trials, variants, time.monotonic() - t0)
+
+
+def _evaluations(model: ModelDescription, variant: str, trial: RecordedTrial, det: FitResult, config: StudyConfig,
+                 checkpoint: Path, resume: bool, progress: bool, scheduler: str | None) -> list[FitResult]:
+    """One evaluation per independent determination search, with that search's shared
+    parameters (seeds follow the searches'). One after another: an evaluation fits only
+    four values on one trial, seconds each."""
+    b = config.budget
+    n = len(det.searches_shared)
+    out = []
+    for k, shared in enumerate(det.searches_shared):
+        ckpt = checkpoint if n == 1 else Path(f"{checkpoint}.{k}")
+        out.append(evaluate(model, variant, trial, shared,
+                            search=SearchSettings(config.chosen_optimiser, b.evaluation_evaluations, config.seed + k,
+                                                  b.annealing),
+                            parallel=Parallelism(scheduler=scheduler),
+                            checkpoint=Checkpointing(ckpt, resume and ckpt.exists()), progress=progress))
+    return out
 
 
 def _exists(checkpoint: Path, restarts: int) -> bool:

@@ -194,7 +194,7 @@ def run_sensitivity(outcome, say: Callable[[str], None] = lambda s: None) -> lis
                 rows.append(row)
                 continue
             fit = evaluate(m, variant, trial, o.determination.shared,
-                           search=SearchSettings(config.optimiser, b.evaluation_evaluations, config.seed, b.annealing),
+                           search=SearchSettings(config.chosen_optimiser, b.evaluation_evaluations, config.seed, b.annealing),
                            problem=ProblemSettings(scoring_window=window))
             s = fit.scores[0]
             for c in COMPONENTS:
