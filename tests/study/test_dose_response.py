@@ -34,7 +34,10 @@ def test_the_table_and_figure_have_every_scale_and_variant(dose: tuple[Path, int
     out, code = dose
     fits = [f for k in SCALES for v in json.loads((out / f"K{k:g}" / "results.json").read_text())["variants"].values()
             for f in v.values()]
-    assert code == (0 if all(f["success"] for f in fits) else 1)  # a tiny budget may leave a fit penalised
+    # A penalty at a best point is one of the study's answers (exit 0); only a fit that did
+    # not finish or diverged fails the command.
+    unfinished = [p for f in fits for p in f["problems"] if not p.startswith("penalties fired")]
+    assert code == (1 if unfinished else 0)
     with (out / "dose_response.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert {(float(r["K"]), r["variant"]) for r in rows} == {(k, v) for k in SCALES for v in ("PM", "HM", "TM")}

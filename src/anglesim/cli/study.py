@@ -60,8 +60,20 @@ def run(args: argparse.Namespace) -> int:
                 print(note)
         print(Path(paths["table1_md"]).read_text())
         print(f"report: {paths['report']} (and results.json, tables, figures in {args.out})")
-    failed = [f"{v} {fit.stage}: {'; '.join(fit.problems)}" for v, o in outcome.variants.items()
-              for fit in (o.determination, o.evaluation) if not fit.success]
+    return _exit_code({"": outcome})
+
+
+def _exit_code(outcomes: dict) -> int:
+    """Exit 1 when a fit did not finish or diverged; a penalty at a fit's best point is an
+    answer of the study (the variant cannot meet its limits on that trial), so it is said
+    on stderr and in the tables, and the study still exits 0."""
+    fits = [(f"{k}{v} {fit.stage}", fit) for k, o in outcomes.items() for v, vo in o.variants.items()
+            for fit in (vo.determination, vo.evaluation)]
+    penalised = [f"{name}: {'; '.join(fit.problems)}" for name, fit in fits if fit.problems and not fit.failures]
+    if penalised:
+        print(f"anglesim study: penalised best points (in scores.csv, table1.csv and the report): "
+              f"{' | '.join(penalised)}", file=sys.stderr)
+    failed = [f"{name}: {'; '.join(fit.failures)}" for name, fit in fits if fit.failures]
     if failed:
         print(f"anglesim study: not a success: {' | '.join(failed)}", file=sys.stderr)
         return EXIT_FAILED
@@ -86,12 +98,7 @@ def _dose_response(config, args: argparse.Namespace, say) -> int:  # noqa: ANN00
     if not args.quiet:
         print(Path(paths["dose_md"]).read_text())
         print(f"dose response: {paths['dose_md']}, {paths['dose_png']} (each member's study in {args.out}/K<k>)")
-    failed = [f"K = {k:g} {v} {fit.stage}: {'; '.join(fit.problems)}" for k, o in outcomes.items()
-              for v, vo in o.variants.items() for fit in (vo.determination, vo.evaluation) if not fit.success]
-    if failed:
-        print(f"anglesim study: not a success: {' | '.join(failed)}", file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
+    return _exit_code({f"K = {k:g} ": o for k, o in outcomes.items()})
 
 
 def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:

@@ -36,6 +36,9 @@ from anglesim.search.result import SearchResult, interruption
 from anglesim.search.settings import OPTIMISERS, Checkpointing, Parallelism, ProblemSettings, SearchSettings
 from anglesim.search.space import build_space, load_bounds
 
+# How a penalised best point is named among a fit's problems.
+PENALISED = "penalties fired at the best point found"
+
 
 @dataclass
 class FitResult:
@@ -106,7 +109,7 @@ class FitResult:
             out.append(f"the simulation of {', '.join(diverged)} diverged or was refused at the best point found")
         penalised = {t: p for t, p in self.penalties.items() if t not in diverged}
         if penalised:
-            out.append("penalties fired at the best point found (" +
+            out.append(PENALISED + " (" +
                        "; ".join(f"{t}: {', '.join(p)}" for t, p in penalised.items()) + ")")
         return out
 
@@ -114,6 +117,14 @@ class FitResult:
     def success(self) -> bool:
         """Every search ended by its own rule and the best point is a valid answer."""
         return not self.problems
+
+    @property
+    def failures(self) -> list[str]:
+        """The problems that mean the work itself did not finish or cannot be trusted (an
+        interrupted or failed search, a diverged trial), leaving out penalties at the best
+        point: those are an answer (the model cannot meet its limits there), which a study
+        reports beside its scores rather than treating as a failed run."""
+        return [p for p in self.problems if not p.startswith(PENALISED)]
 
     @property
     def parameters(self) -> dict[str, float]:
