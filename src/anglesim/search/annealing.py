@@ -23,7 +23,7 @@ from typing import Any, Callable
 import numpy as np
 
 from anglesim.search.checkpoint import Checkpointer, resume_state
-from anglesim.search.result import SearchResult, finished, interruption, progress_bar, stop_now
+from anglesim.search.result import SearchResult, finished, progress_bar, run_until_stopped
 
 
 @dataclass(frozen=True)
@@ -118,23 +118,16 @@ def anneal(objective: Callable[[np.ndarray], tuple[float, Any]], lower: np.ndarr
         state["rng"] = rng.bit_generator.state
         saver.save(state)
 
-    status = "completed"
-    with interruption(also=should_stop) as stop:
-        try:
-            while not state["done"]:
-                reason = stop_now(state, budget, stop, pause_after, evaluations_here)
-                if reason:
-                    status = reason
-                    break
-                if state["f"] is None:  # the start point, once
-                    state["f"], _ = evaluate(state["x"])
-                    continue
-                _propose(state, rng, lower, upper, evaluate)
-                _advance(state, settings, lower, upper, n)
-                if saver.due():
-                    save()  # the generator's state goes with it
-        finally:
-            bar.close()
+    def step() -> None:
+        if state["f"] is None:  # the start point, once
+            state["f"], _ = evaluate(state["x"])
+            return
+        _propose(state, rng, lower, upper, evaluate)
+        _advance(state, settings, lower, upper, n)
+        if saver.due():
+            save()  # the generator's state goes with it
+
+    status = run_until_stopped(state, budget, should_stop, pause_after, lambda: evaluations_here, step, bar)
     save()
     return finished("annealing", state, status, checkpoint, time.monotonic() - t0,
                     {"temperature": state["temperature"], "temperatures": state["temperatures_done"]})

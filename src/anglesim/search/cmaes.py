@@ -15,7 +15,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from anglesim.search.checkpoint import Checkpointer, resume_state
-from anglesim.search.result import SearchResult, finished, interruption, progress_bar, stop_now
+from anglesim.search.result import SearchResult, finished, progress_bar, run_until_stopped
 
 
 def cma_es(objective_many: Callable[[Sequence[np.ndarray]], list[tuple[float, Any]]], lower: np.ndarray,
@@ -60,33 +60,27 @@ def cma_es(objective_many: Callable[[Sequence[np.ndarray]], list[tuple[float, An
 
     saver = Checkpointer(checkpoint, checkpoint_every_s)
 
-    status = "completed"
-    with interruption(also=should_stop) as stop:
-        try:
-            while not state["done"]:
-                reason = stop_now(state, budget, stop, pause_after, evaluations_here)
-                if reason:
-                    status = reason
-                    break
-                if es.stop():
-                    state["done"], state["message"] = True, f"cma stopped: {dict(es.stop())}"
-                    break
-                candidates = es.ask()
-                points = [from_unit(u) for u in candidates]
-                values = objective_many(points)
-                fs = []
-                for p, (value, detail) in zip(points, values):
-                    value = value if math.isfinite(value) else 1e9
-                    state["nfev"] += 1
-                    evaluations_here += 1
-                    if value < state["best_f"]:
-                        state["best_f"], state["best_x"], state["best_detail"] = value, p.copy(), detail
-                        state["history"].append((state["nfev"], value))
-                    fs.append(value)
-                es.tell(candidates, fs)
-                bar.update(len(fs), best=state["best_f"], sigma=es.sigma)
-                saver.save_if_due(state)
-        finally:
-            bar.close()
+    def generation() -> None:
+        nonlocal evaluations_here
+        if es.stop():
+            state["done"], state["message"] = True, f"cma stopped: {dict(es.stop())}"
+            return
+        candidates = es.ask()
+        points = [from_unit(u) for u in candidates]
+        values = objective_many(points)
+        fs = []
+        for p, (value, detail) in zip(points, values):
+            value = value if math.isfinite(value) else 1e9
+            state["nfev"] += 1
+            evaluations_here += 1
+            if value < state["best_f"]:
+                state["best_f"], state["best_x"], state["best_detail"] = value, p.copy(), detail
+                state["history"].append((state["nfev"], value))
+            fs.append(value)
+        es.tell(candidates, fs)
+        bar.update(len(fs), best=state["best_f"], sigma=es.sigma)
+        saver.save_if_due(state)
+
+    status = run_until_stopped(state, budget, should_stop, pause_after, lambda: evaluations_here, generation, bar)
     saver.save(state)
     return finished("cma-es", state, status, checkpoint, time.monotonic() - t0, {"sigma": float(es.sigma)})

@@ -160,6 +160,25 @@ def stop_now(state: dict[str, Any], budget: int, stop: interruption, pause_after
     return None
 
 
+def run_until_stopped(state: dict[str, Any], budget: int, should_stop: Callable[[], bool] | None,
+                      pause_after: int | None, evaluations_here: Callable[[], int],
+                      step: Callable[[], None], bar: Any) -> str:
+    """A search loop: ``step()`` (one proposal, or one generation) until the search is done
+    (``state["done"]``, set by the budget or by ``step``) or stops between two steps on a
+    signal or a pause; returns the status it ended with. The progress bar is closed
+    whatever happens."""
+    with interruption(also=should_stop) as stop:
+        try:
+            while not state["done"]:
+                reason = stop_now(state, budget, stop, pause_after, evaluations_here())
+                if reason:
+                    return reason
+                step()
+        finally:
+            bar.close()
+    return "completed"
+
+
 def finished(optimiser: str, state: dict[str, Any], status: str, checkpoint, elapsed_s: float,
              extra: dict[str, Any]) -> SearchResult:
     """The :class:`SearchResult` of a search loop's final state."""
