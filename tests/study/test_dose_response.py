@@ -16,6 +16,8 @@ from anglesim.cli import main
 from anglesim.study.config import StudyConfig
 from anglesim.study.dose import member_config, member_dir, member_is_built, parse_scales
 
+from tests.study.helpers import expected_exit_code
+
 pytest.importorskip("ezc3d")
 pytest.importorskip("mujoco", reason="install anglesim[reference] to build the known-answer family")
 
@@ -32,12 +34,7 @@ def dose(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
 
 def test_the_table_and_figure_have_every_scale_and_variant(dose: tuple[Path, int]) -> None:
     out, code = dose
-    fits = [f for k in SCALES for v in json.loads((out / f"K{k:g}" / "results.json").read_text())["variants"].values()
-            for f in v.values()]
-    # A penalty at a best point is one of the study's answers (exit 0); only a fit that did
-    # not finish or diverged fails the command.
-    unfinished = [p for f in fits for p in f["problems"] if not p.startswith("penalties fired")]
-    assert code == (1 if unfinished else 0)
+    assert code == max(expected_exit_code(out / f"K{k:g}") for k in SCALES)
     with (out / "dose_response.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert {(float(r["K"]), r["variant"]) for r in rows} == {(k, v) for k in SCALES for v in ("PM", "HM", "TM")}

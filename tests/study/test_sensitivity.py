@@ -12,6 +12,8 @@ import pytest
 from anglesim.cli import main
 from anglesim.study.sensitivity import changes
 
+from tests.study.helpers import expected_exit_code
+
 TRIALS = "reference:1,reference:2,reference:3,reference:4"
 EXPECTED = ("release time -5 ms", "release time +5 ms", "ball seat -2 cm", "ball seat +2 cm", "ball law",
             "wobbling fraction -0.1", "wobbling fraction +0.1", "scoring window", "spline error estimate x0.5",
@@ -27,9 +29,7 @@ def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("sensitivity")
     code = main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--sensitivity",
                  "--out", str(out), "--quiet"])
-    # a tiny budget may leave a fit penalised: the exit code says whether every fit succeeded
-    fits = json.loads((out / "results.json").read_text())["variants"]
-    assert code == (0 if all(f["success"] for v in fits.values() for f in v.values()) else 1)
+    assert code == expected_exit_code(out)
     return out
 
 

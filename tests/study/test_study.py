@@ -13,6 +13,8 @@ import pytest
 
 from anglesim.cli import main
 
+from tests.study.helpers import expected_exit_code
+
 TRIALS = "synthetic:1,synthetic:2,synthetic:3,synthetic:4"
 
 
@@ -25,9 +27,7 @@ def study(tmp_path_factory) -> Path:
 
 
 def _expected_code(out: Path) -> int:
-    """A tiny budget may leave a fit penalised: the exit code must say whether every fit succeeded."""
-    fits = json.loads((out / "results.json").read_text())["variants"]
-    return 0 if all(f["success"] for v in fits.values() for f in v.values()) else 1
+    return expected_exit_code(out)
 
 
 def test_every_output_is_written_and_parses(study):
