@@ -19,7 +19,8 @@ import time
 
 from anglesim.model.description import load_model
 from anglesim.search.fit import determine
-from anglesim.search.trials import resolve_trials
+from anglesim.search.settings import Parallelism, SearchSettings
+from anglesim.simulation.trials import load_trials
 from anglesim.study.config import BUDGETS
 
 TRIALS = ("reference:1", "reference:2", "reference:3")
@@ -37,12 +38,13 @@ def best_at(history: list, evaluations: int) -> float:
 
 def main(budget: int = 3000, seeds: int = 3, variant: str = "TM") -> int:
     model = load_model()
-    trials = resolve_trials(TRIALS, model)
+    trials = load_trials(TRIALS, model=model)
     searches = {}
     for optimiser in ("annealing", "cma-es"):
         t0 = time.perf_counter()
-        fit = determine(model, variant, trials, budget=budget, seed=0, restarts=seeds, optimiser=optimiser,
-                        settings=BUDGETS["demo"].annealing)
+        fit = determine(model, variant, trials, parallel=Parallelism(restarts=seeds),
+                        search=SearchSettings(optimiser=optimiser, budget=budget, seed=0,
+                                              annealing=BUDGETS["demo"].annealing))
         searches[optimiser] = (fit.restarts or [fit.search], time.perf_counter() - t0)
     best = min(r.fun for runs, _ in searches.values() for r in runs)
     print(f"optimisers on {variant}, {seeds} seeds x {budget} evaluations (x3 simulations), "
