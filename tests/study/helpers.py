@@ -10,6 +10,4 @@ def expected_exit_code(out: Path) -> int:
     """1 when a fit did not finish or diverged, else 0: a tiny budget may leave a fit's best
     point penalised, which the study reports as one of its answers (exit 0)."""
     fits = json.loads((Path(out) / "results.json").read_text())["variants"]
-    unfinished = [p for v in fits.values() for f in v.values() for p in f["problems"]
-                  if not p.startswith("penalties fired")]
-    return 1 if unfinished else 0
+    return 1 if any(f["failures"] for v in fits.values() for f in v.values()) else 0

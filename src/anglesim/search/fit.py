@@ -96,18 +96,31 @@ class FitResult:
         statuses = {r.status for r in self.searches}
         return next((s for s in ("interrupted", "paused") if s in statuses), "completed")
 
+    def _diverged(self) -> list[str]:
+        return [s.trial for s in self.scores if not math.isfinite(s.F) or s.F >= DIVERGED_SCORE]
+
     @property
-    def problems(self) -> list[str]:
-        """Why this fit is not a success (empty when it is): a search that did not end by
-        its own rule, a trial whose simulation diverged or was refused at the best point,
-        or a penalty that fired there (the answer breaks the model's limits)."""
+    def failures(self) -> list[str]:
+        """Why the work itself did not finish or cannot be trusted: a search that did not
+        end by its own rule, no point evaluated, a trial whose simulation diverged or was
+        refused at the best point. Penalties at the best point are not among them: those
+        are an answer (the model cannot meet its limits there), which a study reports
+        beside its scores rather than treating as a failed run."""
         out = [f"search of seed {r.seed} {r.message}" for r in self.searches if not r.success]
         if not self.scores:
             out.append("no point was evaluated")
-        diverged = [s.trial for s in self.scores if not math.isfinite(s.F) or s.F >= DIVERGED_SCORE]
+        diverged = self._diverged()
         if diverged:
             out.append(f"the simulation of {', '.join(diverged)} diverged or was refused at the best point found")
+        return out
+
+    @property
+    def problems(self) -> list[str]:
+        """Why this fit is not a success (empty when it is): its :attr:`failures`, and a
+        penalty that fired at the best point (the answer breaks the model's limits)."""
+        diverged = self._diverged()
         penalised = {t: p for t, p in self.penalties.items() if t not in diverged}
+        out = self.failures
         if penalised:
             out.append(PENALISED + " (" +
                        "; ".join(f"{t}: {', '.join(p)}" for t, p in penalised.items()) + ")")
@@ -117,14 +130,6 @@ class FitResult:
     def success(self) -> bool:
         """Every search ended by its own rule and the best point is a valid answer."""
         return not self.problems
-
-    @property
-    def failures(self) -> list[str]:
-        """The problems that mean the work itself did not finish or cannot be trusted (an
-        interrupted or failed search, a diverged trial), leaving out penalties at the best
-        point: those are an answer (the model cannot meet its limits there), which a study
-        reports beside its scores rather than treating as a failed run."""
-        return [p for p in self.problems if not p.startswith(PENALISED)]
 
     @property
     def parameters(self) -> dict[str, float]:
@@ -142,7 +147,7 @@ class FitResult:
     def as_dict(self) -> dict[str, Any]:
         return {
             "variant": self.variant, "stage": self.stage, "trials": self.trials, "objective": self.objective,
-            "success": self.success, "status": self.status, "problems": self.problems,
+            "success": self.success, "status": self.status, "problems": self.problems, "failures": self.failures,
             "message": self.search.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
             "shared": self.shared, "per_trial": {k: dict(v) for k, v in self.per_trial.items()},
