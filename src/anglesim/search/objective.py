@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import multiprocessing
 import pickle
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -23,7 +24,7 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.score.score import DIVERGED_SCORE, TrialScore, combine, score_trial
 from anglesim.search.space import ParameterSpace
-from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator
+from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator, SimulatorGroup
 
 
 @dataclass(frozen=True)
@@ -55,15 +56,18 @@ class ObjectiveValue:
 
 
 class TrialScorer:
-    """The simulators of one problem in this process; scores one trial at a time."""
+    """The simulators of one problem in this process; scores one trial, or every trial of
+    many points with the simulations spread over threads (:class:`SimulatorGroup`)."""
 
-    def __init__(self, problem: Problem):
+    def __init__(self, problem: Problem, threads: int | None = None):
         self.problem = problem
         self.simulators = [
             Simulator.for_trial(problem.model, problem.variant, t, max_step_s=problem.max_step_s)
             for t in problem.trials
         ]
         self.limits = self.simulators[0].compiled.penalty_limits if self.simulators else None
+        self.group = SimulatorGroup(self.simulators) if self.simulators else None
+        self.threads = threads
 
     def score(self, index: int, free: np.ndarray) -> TrialScore:
         shared, per_trial = self.problem.space.split(np.asarray(free, dtype=float))
@@ -71,9 +75,39 @@ class TrialScorer:
         try:
             result = self.simulators[index].run(shared, per_trial[index])
         except (ValueError, FloatingPointError) as exc:  # a parameter set the engine refuses
-            return TrialScore(trial.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
-                              {f"refused: {exc}": 0.0})
+            return _refused(trial, exc)
         return score_trial(result, trial, self.limits, self.problem.scoring_window)
+
+    def score_points(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
+        """Every trial's score at each point: one task per (point, trial), the simulations
+        spread over ``threads`` threads (default ``anglesim.simulation.simulate.kernel_threads``)
+        while this thread scores the finished ones.
+
+        The scores are those of :meth:`score` one by one, bit for bit; a point the engine
+        refuses is scored alone, so that it does not stop the others."""
+        trials = self.problem.trials
+        n = len(trials)
+        tasks = []
+        for p in points:
+            shared, per_trial = self.problem.space.split(np.asarray(p, dtype=float))
+            tasks += [(i, shared, per_trial[i]) for i in range(n)]
+        try:
+            prepared = self.group.prepare(tasks)
+        except (ValueError, FloatingPointError):
+            return [[self.score(i, p) for i in range(n)] for p in points]
+        window = self.problem.scoring_window
+        scores = [score_trial(r, trials[i], self.limits, window)
+                  for (i, _), r in zip(prepared, self.group.results(prepared, self.threads))]
+        return [scores[k * n:(k + 1) * n] for k in range(len(points))]
+
+    def close(self) -> None:
+        if self.group is not None:
+            self.group.close()
+
+
+def _refused(trial: RecordedTrial, exc: Exception) -> TrialScore:
+    """The score of a parameter set the engine refuses."""
+    return TrialScore(trial.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE, {f"refused: {exc}": 0.0})
 
 
 _WORKER_SCORERS: dict[str, TrialScorer] = {}
@@ -106,20 +140,27 @@ def score_task(problem: Problem, index: int, free: np.ndarray) -> TrialScore:
 
 
 class LocalEvaluator:
-    """Every trial in this process, one after another."""
+    """Every trial in this process, the simulations spread over threads.
 
-    def __init__(self, problem: Problem):
+    ``threads``: default numba's thread count (``NUMBA_NUM_THREADS``,
+    ``numba.set_num_threads``), or 1 in a worker process of several searches, which
+    spread over the cores already.
+    """
+
+    def __init__(self, problem: Problem, threads: int | None = None):
         self.problem = problem
-        self.scorer = TrialScorer(problem)
+        if threads is None and multiprocessing.parent_process() is not None:
+            threads = 1
+        self.scorer = TrialScorer(problem, threads)
 
     def scores(self, free: np.ndarray) -> list[TrialScore]:
-        return [self.scorer.score(i, free) for i in range(len(self.problem.trials))]
+        return self.scorer.score_points([free])[0]
 
     def scores_many(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
-        return [self.scores(p) for p in points]
+        return self.scorer.score_points(points)
 
     def close(self) -> None:
-        pass
+        self.scorer.close()
 
 
 class PoolEvaluator:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from anglesim.model.compiled import FORCE, POINT_STATE, ROOT_STATE  # the state layout (StateLayout)
 from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5  # the columns of the parameter arrays
@@ -184,7 +184,7 @@ def _contact_coordinates(row, y, contact_params, i, c, s):
     return y[0] + px, y[1] + py - contact_params[i, L0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_law, wob_mass, rigid_mass, ball_mass,
               s7, d8, ball_law, release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts):
     """Integrate from row 0 for ``n_steps`` steps of ``h`` seconds.
@@ -297,17 +297,54 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
     return status, written
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def integrate_many(table, h, n_steps, out_every, y0s, contact_params, wob_params, wob_law, wob_mass, rigid_mass,
-                   ball_mass, s7, d8, ball_law, release_offsets, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time,
-                   contact_starts, status):
-    """:func:`integrate` for many parameter sets at once, in parallel over the sets.
+@njit(cache=True, nogil=True, error_model="numpy")
+def derive(out_table, y, dy, forces, nc, natural_length, touch_x, wob_mass, rigid_mass, total_mass, com, wob_disp,
+           contact_disp, seat, grf):
+    """What the output samples say beside the state, from the state, its rate and the
+    shape at the output times (``out_table``: a row per sample, the shape table's columns).
 
-    The leading axis of ``y0s``, ``contact_params``, ``wob_params``,
-    ``release_offsets`` and of every output array is the parameter set.
+    Writes ``com`` (the athlete's mass centre: position, velocity, acceleration, each x, y;
+    m, m/s, m/s²), ``wob_disp`` (each wobbling mass centre from its attachment, m),
+    ``contact_disp`` (each contact point: x from where it first touched, and its
+    compression coordinate, m), ``seat`` (the implement's point: x, y, vx, vy; m, m/s)
+    and ``grf`` (the total ground force, N). The arithmetic is that of the numpy
+    expressions it replaced, operation for operation (no fast-math licence here), so the
+    values are the same to the bit. Rows the run did not reach come out NaN.
     """
-    for k in prange(y0s.shape[0]):
-        st, _ = integrate(table, h, n_steps, out_every, y0s[k], contact_params[k], wob_params[k], wob_law, wob_mass,
-                          rigid_mass, ball_mass, s7, d8, ball_law, release_offsets[k], g, out_y[k], out_dy[k], out_forces[k],
-                          out_touched[k], touch_x[k], touch_time[k], contact_starts[k])
-        status[k] = st
+    nw = wob_mass.shape[0]
+    for r in range(y.shape[0]):
+        row = out_table[r]
+        gx, gy, gvx, gvy, w = y[r, 0], y[r, 1], y[r, 3], y[r, 4], y[r, 5]
+        c = math.cos(y[r, 2])
+        s = math.sin(y[r, 2])
+        px, py = rigid_mass * gx, rigid_mass * gy
+        vx, vy = rigid_mass * gvx, rigid_mass * gvy
+        ax, ay = rigid_mass * dy[r, 3], rigid_mass * dy[r, 4]
+        for j in range(nw):
+            k = ROOT_STATE + POINT_STATE * j
+            m = wob_mass[j]
+            px, py = px + m * y[r, k], py + m * y[r, k + 1]
+            vx, vy = vx + m * y[r, k + 2], vy + m * y[r, k + 3]
+            ax, ay = ax + m * dy[r, k + 2], ay + m * dy[r, k + 3]
+            col = 3 + 4 * (nc + j)
+            wob_disp[r, j, 0] = y[r, k] - (gx + (c * row[col] - s * row[col + 1]))
+            wob_disp[r, j, 1] = y[r, k + 1] - (gy + (s * row[col] + c * row[col + 1]))
+        com[r, 0], com[r, 1] = px / total_mass, py / total_mass
+        com[r, 2], com[r, 3] = vx / total_mass, vy / total_mass
+        com[r, 4], com[r, 5] = ax / total_mass, ay / total_mass
+        fx = 0.0
+        fy = 0.0
+        for i in range(nc):
+            col = 3 + 4 * i
+            contact_disp[r, i, 0] = gx + c * row[col] - s * row[col + 1] - touch_x[i]
+            contact_disp[r, i, 1] = gy + s * row[col] + c * row[col + 1] - natural_length[i]
+            fx = fx + forces[r, FORCE * i]
+            fy = fy + forces[r, FORCE * i + 1]
+        grf[r, 0], grf[r, 1] = fx, fy
+        col = 3 + 4 * (nc + nw)
+        qx = c * row[col] - s * row[col + 1]
+        qy = s * row[col] + c * row[col + 1]
+        dqx = c * row[col + 2] - s * row[col + 3]
+        dqy = s * row[col + 2] + c * row[col + 3]
+        seat[r, 0], seat[r, 1] = gx + qx, gy + qy
+        seat[r, 2], seat[r, 3] = gvx + dqx + w * -qy, gvy + dqy + w * qx

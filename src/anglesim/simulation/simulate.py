@@ -3,7 +3,8 @@
 ``Simulator`` tabulates everything that depends on the drive alone (the prescribed shape,
 ``anglesim.simulation.kinematics``) when it is built; ``Simulator.run`` then integrates
 the free coordinates for one parameter set in about a millisecond, and
-``Simulator.run_many`` does so for many sets in parallel. A run returns a
+``Simulator.run_many`` (and :class:`SimulatorGroup`, for several trials) does so for
+many in parallel threads. A run returns a
 :class:`SimulationResult` that explains itself (status, message, steps, the time
 histories of SPEC §4).
 """
@@ -11,9 +12,11 @@ histories of SPEC §4).
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
+from typing import Iterator, Mapping, Sequence
 
+import numba
 import numpy as np
 
 from anglesim.model.compiled import compile_model
@@ -101,17 +104,6 @@ def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
     return np.ascontiguousarray(np.stack(cols, axis=1))
 
 
-def _global_point(y: np.ndarray, point, at) -> tuple[np.ndarray, np.ndarray]:
-    """Global position and velocity (n, 2) of a shape point (relative to G, root frame)
-    along the states ``y`` (layout ``at``)."""
-    rho, drho, _ = point
-    th, w = y[:, at.root_orientation], y[:, at.root_angular_velocity]
-    cos, sin = np.cos(th), np.sin(th)
-    p = np.stack([cos * rho[:, 0] - sin * rho[:, 1], sin * rho[:, 0] + cos * rho[:, 1]], -1)
-    dp = np.stack([cos * drho[:, 0] - sin * drho[:, 1], sin * drho[:, 0] + cos * drho[:, 1]], -1)
-    return y[:, at.root_position] + p, y[:, at.root_velocity] + dp + w[:, None] * perp(p)
-
-
 def _release(values: TrialValues) -> float:
     """The release time a run uses, s: a model without a ball has none (inf)."""
     return math.inf if math.isnan(values.ball_release_time) else float(values.ball_release_time)
@@ -169,6 +161,7 @@ class Simulator:
         self.max_step_s = float(max_step_s)
         self.output_times = self.t_start + self.output_interval_s * np.arange(self.n_out)
         self._tables: dict[int, tuple[np.ndarray, Shape]] = {}
+        self._group: SimulatorGroup | None = None
         self._start_cache = None
         self.base_substeps = max(1, math.ceil(self.output_interval_s / self.max_step_s - 1e-9))
         imp = model.implement
@@ -178,6 +171,9 @@ class Simulator:
         self.wobbling_mass = np.array([model.segments[w.segment].mass_kg * w.fraction for w in model.wobbling_masses])
         self.output_shape = shape(model, variant, drive, self.output_times)
         self.rigid_mass = self.output_shape.rigid_mass
+        self.total_mass = self.rigid_mass + self.wobbling_mass.sum()
+        # the shape at the output times, for the derived outputs (engine.derive)
+        self.output_table = shape_table(model, self.output_shape)
         self._table(self.base_substeps)
 
     @classmethod
@@ -296,128 +292,69 @@ class Simulator:
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
         """
-        shared = self.compiled.parameters.check(shared)
-        values = self.trial_values(trial)
-        contact, wob = self.compiled.engine_arrays(shared)
-        k = substeps or self._substeps(wob)
+        k, y0, release, contact, wob = self.prepare(self.compiled.parameters.check(shared), trial, substeps)
+        return self._result(*self._simulate(k, y0, release, contact, wob), k, release, contact[:, L0])
+
+    def _simulate(self, k: int, y0: np.ndarray, release: float, contact: np.ndarray, wob: np.ndarray) -> tuple:
+        """The compiled integration and its derived outputs for prepared inputs (:meth:`prepare`):
+        ``(outputs, touch_x, touch_time, contact_starts, status, rows_written)``. Holds
+        the GIL only to enter the compiled code, so that threads can run several at once."""
         table, _ = self._table(k)
-        h = self.output_interval_s / k
+        o = _outputs(self.n_out, y0.size, self.compiled.state)
+        nc = contact.shape[0]
+        touch_x, touch_time, starts = np.empty(nc), np.empty(nc), np.zeros(nc, dtype=np.int64)
+        laws = self.compiled
+        status, written = engine.integrate(table, self.output_interval_s / k, k * (self.n_out - 1), k, y0, contact, wob,
+                                           laws.wobbling_laws, self.wobbling_mass, self.rigid_mass, self.ball_mass,
+                                           self.s7, self.d8, laws.implement_law, release - self.t_start,
+                                           self.model.gravity_m_per_s2, o["y"], o["dy"], o["forces"], o["touched"],
+                                           touch_x, touch_time, starts)
+        engine.derive(self.output_table, o["y"], o["dy"], o["forces"], nc, contact[:, L0], touch_x, self.wobbling_mass,
+                      self.rigid_mass, self.total_mass, o["com"], o["wob_disp"], o["contact_disp"], o["seat"], o["grf"])
+        return o, touch_x, touch_time, starts, status, written
+
+    def prepare(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
+                substeps: int | None = None, arrays: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
+        """The engine's inputs for one run of checked shared values (``compiled.parameters.check``):
+        ``(substeps, y0, release_s, contact, wobbling)``. ``arrays``: the shared values'
+        ``compiled.engine_arrays`` where the caller has them (the trials of one objective
+        evaluation share one set)."""
+        values = self.trial_values(trial)
+        contact, wob = self.compiled.engine_arrays(shared) if arrays is None else arrays
+        k = substeps or self._substeps(wob)
         y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
                                 values.initial_trunk_angular_velocity)
-        release = _release(values)
-        nc = contact.shape[0]
-        out_y = np.empty((self.n_out, y0.size))
-        out_dy = np.empty_like(out_y)
-        out_f = np.empty((self.n_out, self.compiled.state.n_forces))
-        out_touched = np.zeros((self.n_out, nc), dtype=np.bool_)
-        touch_x = np.empty(nc)
-        touch_time = np.empty(nc)
-        starts = np.zeros(nc, dtype=np.int64)
-        laws = self.compiled
-        status, written = engine.integrate(table, h, k * (self.n_out - 1), k, y0, contact, wob, laws.wobbling_laws,
-                                           self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
-                                           laws.implement_law, release - self.t_start, self.model.gravity_m_per_s2,
-                                           out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts)
-        return self._result(out_y, out_dy, out_f, out_touched, touch_x, touch_time, starts, status, written, k, release,
-                            contact[:, L0])
+        return k, y0, _release(values), contact, wob
 
     def run_many(self, shared_sets: Sequence[Mapping[str, float]],
                  trials: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
-        """Simulate many parameter sets in parallel (numba threads); one result each.
+        """Simulate many parameter sets at once, spread over threads (:class:`SimulatorGroup`);
+        each result is bit for bit the one :meth:`run` gives.
 
-        ``trials`` holds each set's per-trial values (as :meth:`run`'s ``trial``). All
-        sets run at the step the stiffest of them needs.
+        ``trials`` holds each set's per-trial values (as :meth:`run`'s ``trial``).
         """
-        arrays = self.run_many_arrays(shared_sets, trials)
-        return [self.result_from_arrays(arrays, i) for i in range(len(shared_sets))]
-
-    def run_many_arrays(self, shared_sets: Sequence[Mapping[str, float]],
-                        trials: Sequence[Mapping[str, float] | None]) -> dict:
-        """:meth:`run_many` as raw arrays, for throughput: ``state``, ``state_rate``,
-        ``forces``, ``status``... with the parameter set as the leading axis;
-        :meth:`result_from_arrays` turns one of them into a result."""
         if len(shared_sets) != len(trials):
             raise ValueError("one per-trial mapping is needed for each parameter set")
-        checked = [self.compiled.parameters.check(s) for s in shared_sets]
-        values = [self.trial_values(t) for t in trials]
-        arrays = [self.compiled.engine_arrays(s) for s in checked]
-        k = max(self._substeps(a[1]) for a in arrays)
-        table, _ = self._table(k)
-        h = self.output_interval_s / k
-        contact = np.ascontiguousarray(np.stack([a[0] for a in arrays]))
-        wob = np.ascontiguousarray(np.stack([a[1] for a in arrays]))
-        y0s = np.stack([self.initial_state((v.initial_com_velocity_x, v.initial_com_velocity_y),
-                                           v.initial_trunk_angular_velocity) for v in values])
-        release = np.array([_release(v) for v in values]) - self.t_start
-        n_sets, ny = y0s.shape
-        nc = contact.shape[1]
-        out = {
-            "state": np.empty((n_sets, self.n_out, ny)),
-            "state_rate": np.empty((n_sets, self.n_out, ny)),
-            "forces": np.empty((n_sets, self.n_out, self.compiled.state.n_forces)),
-            "in_contact": np.zeros((n_sets, self.n_out, nc), dtype=np.bool_),
-            "touch_x": np.empty((n_sets, nc)),
-            "touch_time": np.empty((n_sets, nc)),
-            "contact_starts": np.zeros((n_sets, nc), dtype=np.int64),
-            "status": np.zeros(n_sets, dtype=np.int64),
-        }
-        engine.integrate_many(table, h, k * (self.n_out - 1), k, y0s, contact, wob, self.compiled.wobbling_laws,
-                              self.wobbling_mass, self.rigid_mass, self.ball_mass, self.s7, self.d8,
-                              self.compiled.implement_law, release, self.model.gravity_m_per_s2, out["state"], out["state_rate"], out["forces"],
-                              out["in_contact"], out["touch_x"], out["touch_time"], out["contact_starts"],
-                              out["status"])
-        out["substeps"] = k
-        out["natural_length"] = contact[:, :, L0]
-        out["release_time"] = release + self.t_start
-        return out
-
-    def result_from_arrays(self, arrays: dict, index: int) -> SimulationResult:
-        """The :class:`SimulationResult` of parameter set ``index`` of :meth:`run_many`."""
-        st = int(arrays["status"][index])
-        written = self.n_out if st == engine.COMPLETED else int(np.isfinite(arrays["state"][index][:, 0]).sum())
-        return self._result(arrays["state"][index], arrays["state_rate"][index], arrays["forces"][index],
-                            arrays["in_contact"][index], arrays["touch_x"][index], arrays["touch_time"][index],
-                            arrays["contact_starts"][index], st, written, arrays["substeps"],
-                            float(arrays["release_time"][index]), arrays["natural_length"][index])
+        if self._group is None:
+            self._group = SimulatorGroup([self])
+        return self._group.run([(0, s, t) for s, t in zip(shared_sets, trials)])
 
     # -- output -----------------------------------------------------------------------
 
-    def _result(self, y, dy, forces, touched, touch_x, touch_time, starts, status, written, k, release,
-                natural_length):
+    def _result(self, o: dict[str, np.ndarray], touch_x, touch_time, starts, status, written, k, release,
+                natural_length) -> SimulationResult:
         model = self.model
         at = self.compiled.state
         t = self.output_times
-        nc = len(model.contact_points)
-        total = self.rigid_mass + self.wobbling_mass.sum()
-        G, Gv = y[:, at.root_position], y[:, at.root_velocity]
-        com = self.rigid_mass * G
-        com_v = self.rigid_mass * Gv
-        com_a = self.rigid_mass * dy[:, at.root_velocity]
-        wob_disp = {}
-        th = y[:, at.root_orientation]
-        cos, sin = np.cos(th), np.sin(th)
-        sh = self.output_shape
-        for j, (wm, m) in enumerate(zip(model.wobbling_masses, self.wobbling_mass)):
-            z = y[:, at.wobbling_position(j)]
-            com = com + m * z
-            com_v = com_v + m * y[:, at.wobbling_velocity(j)]
-            com_a = com_a + m * dy[:, at.wobbling_velocity(j)]
-            p = sh.points[f"attachment:{wm.name}"][0]
-            attach = G + np.stack([cos * p[:, 0] - sin * p[:, 1], sin * p[:, 0] + cos * p[:, 1]], -1)
-            wob_disp[wm.name] = z - attach
+        y, dy, forces, com = o["y"], o["dy"], o["forces"], o["com"]
+        touched = o["touched"]
         if model.implement is not None:
-            seat, seat_v = _global_point(y, sh.points["implement"], at)
+            seat, seat_v = o["seat"][:, 0:2], o["seat"][:, 2:4]
         else:
             seat = seat_v = np.full((t.size, 2), np.nan)
         contact_grf = {c.name: forces[:, at.contact_force(i)] for i, c in enumerate(model.contact_points)}
-        displacement = {}
-        for i, c in enumerate(model.contact_points):
-            p = sh.points[f"contact:{c.name}"][0]
-            X = G[:, 0] + cos * p[:, 0] - sin * p[:, 1]
-            Y = G[:, 1] + sin * p[:, 0] + cos * p[:, 1]
-            # from where it first touched: there its compression coordinate was zero
-            displacement[c.name] = np.stack([X - touch_x[i], Y - natural_length[i]], -1)
-        grf = sum(contact_grf.values()) if nc else np.zeros((t.size, 2))
+        displacement = {c.name: o["contact_disp"][:, i] for i, c in enumerate(model.contact_points)}
+        grf = o["grf"]
         ball_v = y[:, at.ball_velocity]
         release_v = np.full(2, np.nan)
         after = np.nonzero((t >= release) & np.isfinite(ball_v[:, 0]))[0]
@@ -431,22 +368,23 @@ class Simulator:
             message = "completed; the ball was held throughout (release after the phase)"
         else:
             message = "completed"
-        notes = self._start_notes(grf, displacement, touched, total * model.gravity_m_per_s2)
+        notes = self._start_notes(grf, displacement, touched, self.total_mass * model.gravity_m_per_s2)
         if notes:
             message = "; ".join([message] + notes)
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
-            trunk_orientation_rad=th, trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity], com_position_m=com / total,
-            com_velocity_m_per_s=com_v / total, com_acceleration_m_per_s2=com_a / total, grf_N=grf, contact_grf_N=contact_grf,
-            contact_displacement_m=displacement,
-            in_contact={c.name: touched[:, i].copy() for i, c in enumerate(model.contact_points)},
+            trunk_orientation_rad=y[:, at.root_orientation], trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity],
+            com_position_m=com[:, 0:2], com_velocity_m_per_s=com[:, 2:4], com_acceleration_m_per_s2=com[:, 4:6],
+            grf_N=grf, contact_grf_N=contact_grf, contact_displacement_m=displacement,
+            in_contact={c.name: touched[:, i] for i, c in enumerate(model.contact_points)},
             touch_down_time_s={c.name: float(self.t_start + touch_time[i]) for i, c in enumerate(model.contact_points)},
             contact_starts={c.name: int(starts[i]) for i, c in enumerate(model.contact_points)},
-            wobbling_displacement_m=wob_disp, ball_position_m=y[:, at.ball_position], ball_velocity_m_per_s=ball_v,
+            wobbling_displacement_m={w.name: o["wob_disp"][:, j] for j, w in enumerate(model.wobbling_masses)},
+            ball_position_m=y[:, at.ball_position], ball_velocity_m_per_s=ball_v,
             ball_force_N=forces[:, at.ball_force], ball_seat_position_m=seat, ball_seat_velocity_m_per_s=seat_v,
             ball_release_time_s=release,
-            ball_release_velocity_m_per_s=release_v, athlete_mass_kg=total, ball_mass_kg=self.ball_mass,
+            ball_release_velocity_m_per_s=release_v, athlete_mass_kg=self.total_mass, ball_mass_kg=self.ball_mass,
             state=y, state_rate=dy, notes=notes,
         )
 
@@ -462,3 +400,101 @@ class Simulator:
         return [f"starts compressed ({', '.join(deep)}): {grf[0, 1] / body_weight_N:.2f} BW at the first sample "
                 f"against {self.recorded_start_force_N / body_weight_N:.2f} BW recorded (a natural length above the "
                 "contact point's height at contact)"]
+
+
+def _outputs(rows: int, ny: int, at) -> dict[str, np.ndarray]:
+    """The engine's output arrays for ``rows`` samples (state layout ``at``)."""
+    nc, nw = at.n_contacts, at.n_wobbling
+    return {"y": np.empty((rows, ny)), "dy": np.empty((rows, ny)), "forces": np.empty((rows, at.n_forces)),
+            "touched": np.zeros((rows, nc), dtype=np.bool_), "com": np.empty((rows, 6)),
+            "wob_disp": np.empty((rows, nw, 2)), "contact_disp": np.empty((rows, nc, 2)),
+            "seat": np.empty((rows, 4)), "grf": np.empty((rows, 2))}
+
+
+def kernel_threads() -> int:
+    """The threads a :class:`SimulatorGroup` runs its tasks on: numba's thread count for
+    the calling thread (``NUMBA_NUM_THREADS``, or ``numba.set_num_threads``)."""
+    return numba.get_num_threads()
+
+
+class SimulatorGroup:
+    """Simulators of one model variant (a fit's trials) run together: any number of
+    (trial, parameter set) tasks, spread over :func:`kernel_threads` threads.
+
+    Each task is the very compiled call of :meth:`Simulator.run` (which releases the
+    GIL while it integrates), so a result is bit for bit what a serial run gives,
+    whatever the number of threads. Python prepares the next tasks and turns finished
+    ones into results while the threads integrate.
+    """
+
+    def __init__(self, simulators: Sequence[Simulator]):
+        self.simulators = list(simulators)
+        if not self.simulators:
+            raise ValueError("a simulator group needs at least one simulator")
+        first = self.simulators[0]
+        for sim in self.simulators[1:]:
+            if sim.variant != first.variant or sim.model != first.model:
+                raise ValueError("the simulators of a group must share one model and variant")
+        self._pool: ThreadPoolExecutor | None = None
+        self._pool_threads = 0
+
+    def _executor(self, threads: int) -> ThreadPoolExecutor:
+        if self._pool is None or self._pool_threads != threads:
+            self.close()
+            self._pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="anglesim-kernel")
+            self._pool_threads = threads
+        return self._pool
+
+    def close(self) -> None:
+        """Stop the group's threads (a later run starts them again)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def prepare(self, tasks: Sequence[tuple[int, Mapping[str, float], Mapping[str, float] | None]]) -> list[tuple]:
+        """Each task's engine inputs (:meth:`Simulator.prepare`); tasks that share one
+        ``shared`` mapping have it checked once.
+
+        Raises
+        ------
+        ParameterError
+            A task's values are refused (as :meth:`Simulator.run` would).
+        """
+        first = self.simulators[0]
+        checked: dict[int, tuple] = {}
+        prepared = []
+        for index, shared, trial in tasks:
+            if id(shared) not in checked:
+                values = first.compiled.parameters.check(shared)
+                checked[id(shared)] = (values, first.compiled.engine_arrays(values))
+            values, arrays = checked[id(shared)]
+            prepared.append((index, self.simulators[index].prepare(values, trial, arrays=arrays)))
+        return prepared
+
+    def results(self, prepared: Sequence[tuple], threads: int | None = None) -> Iterator[SimulationResult]:
+        """The results of prepared tasks (:meth:`prepare`), in order, as they are ready;
+        ``threads``: default :func:`kernel_threads`."""
+        threads = kernel_threads() if threads is None else threads
+        sims = self.simulators
+        if threads <= 1 or len(prepared) <= 1:
+            for index, p in prepared:
+                yield self._finish(index, p, sims[index]._simulate(*p))
+            return
+        pool = self._executor(threads)
+        futures = [pool.submit(sims[index]._simulate, *p) for index, p in prepared]
+        try:
+            for (index, p), future in zip(prepared, futures):
+                yield self._finish(index, p, future.result())
+        finally:
+            for future in futures:
+                future.cancel()
+
+    def _finish(self, index: int, p: tuple, simulated: tuple) -> SimulationResult:
+        k, _, release, contact, _ = p
+        return self.simulators[index]._result(*simulated, k, release, contact[:, L0])
+
+    def run(self, tasks: Sequence[tuple[int, Mapping[str, float], Mapping[str, float] | None]],
+            threads: int | None = None) -> list[SimulationResult]:
+        """Simulate ``tasks``, each ``(simulator index, shared, per-trial)``; one result each,
+        bit for bit what that simulator's :meth:`Simulator.run` gives."""
+        return list(self.results(self.prepare(tasks), threads))
