@@ -330,8 +330,16 @@ def test_simulation_completes(trial):
     assert result.time_s.size == trial.times_s.size
     np.testing.assert_allclose(result.time_s, trial.times_s, atol=1e-9)
     assert result.success, result.message
-    # The simulation starts where the recording does.
-    np.testing.assert_allclose(result.com_position_m[0], trial.initial.com_position_m, atol=1e-6)
+    # The simulation starts where the recording does: the mass centre's horizontal position,
+    # and its front foot on the recorded landmarks (the height moved by the start offset);
+    # placed by its mass centre, at the recorded mass centre.
+    np.testing.assert_allclose(result.com_position_m[0],
+                               np.add(trial.initial.com_position_m, (0.0, sim.start_offset_m)), atol=1e-6)
+    assert abs(sim.start_offset_m) < 0.03  # the planar leg's length against its projection
+    by_com = Simulator(model, "TM", trial.drive, trial.t_start, trial.t_end, trial.initial, trial.frame_interval_s,
+                       placement="mass_centre")
+    com0 = by_com.run(paper_parameters("TM"), {"ball_release_time": trial.ball_release_time_s}).com_position_m[0]
+    np.testing.assert_allclose(com0, trial.initial.com_position_m, atol=1e-6)
     assert result.trunk_orientation_rad[0] == pytest.approx(trial.initial.trunk_orientation_rad)
 
 

@@ -22,14 +22,10 @@ def study_model(bowler, reference_recordings):
 
 
 def test_the_first_sample_with_table_2_values_against_the_recorded(study_model, reference_recordings):
-    """With the contact points at the recording's landmarks and Table 2's values, the first
-    sample's vertical force is within 0.5 BW of the recorded (the issue's tolerance) for PM,
-    whose heel spring (5.1 cm) is the heel landmark's height at contact. HM's and TM's
-    (6.1 and 5.9 cm) are longer than the model's heel is high at contact (4.4-4.9 cm: the
-    foot lands toe-up, which lowers a landmark above the heel's contact point, and the
-    model's leg, with its Yeadon lengths, puts the foot 5-7 mm below the recorded one):
-    they start 0.5-1.3 BW above the recording, and the simulation says so, every time it
-    is more than 0.5 BW and only then."""
+    """With the contact points at the recording's landmarks, the foot started on them and
+    Table 2's values, the first sample's vertical force is within 0.5 BW of the recorded
+    (the issue's tolerance) in every variant; and the simulation says "starts compressed"
+    every time it is more than 0.5 BW above, and only then."""
     if not all(t.metadata["landmarks_m"].get("left_rearfoot.heel") for t in reference_recordings):
         pytest.skip("the bundled recordings carry no heel landmark (LHEE): the heel is the model's own rule")
     bw = study_model.athlete_mass_kg * study_model.gravity_m_per_s2
@@ -39,10 +35,42 @@ def test_the_first_sample_with_table_2_values_against_the_recorded(study_model, 
             assert result.success, (trial.name, variant, result.message)
             simulated, recorded = result.grf_N[0, 1] / bw, trial.grf_N[0, 1] / bw
             print(f"{trial.name} {variant}: first sample {simulated:.2f} BW, recorded {recorded:.2f} BW")
-            if variant == "PM":
-                assert abs(simulated - recorded) <= 0.5, (trial.name, variant, simulated, recorded)
+            assert abs(simulated - recorded) <= 0.5, (trial.name, variant, simulated, recorded)
             said = any("starts compressed" in n for n in result.notes)
             assert said == (simulated - recorded > START_FORCE_TOLERANCE_BW), (trial.name, variant, result.notes)
+
+
+def _contact_heights(simulator):
+    """The model's contact-point heights (m) at the first instant, from its initial state."""
+    y0 = simulator.initial_state()
+    c, s = np.cos(y0[2]), np.sin(y0[2])
+    return {p.name: y0[1] + s * rho[0] + c * rho[1]
+            for p in simulator.model.contact_points
+            for rho in [simulator.output_shape.points[f"contact:{p.name}"][0][0]]}
+
+
+def test_the_foot_starts_on_its_recorded_landmarks_and_the_mass_centre_start_is_kept(study_model,
+                                                                                     reference_recordings):
+    """``front_foot`` placement puts the model's contact points on their recorded heights
+    (least squares: the mean miss is zero, each within 5 mm: the model's foot is rigid, its
+    points are the trials' median landmarks); ``mass_centre`` puts the athlete's mass centre
+    at its recorded height, and its foot then starts 1-2.5 cm low (the model's limbs keep
+    their Yeadon lengths, the recording's are projections)."""
+    for trial in reference_recordings:
+        recorded = trial.initial.contact_point_heights_m
+        for variant in VARIANTS:
+            on_foot = Simulator.for_trial(study_model, variant, trial)
+            misses = {k: v - recorded[k] for k, v in _contact_heights(on_foot).items()}
+            assert np.mean(list(misses.values())) == pytest.approx(0.0, abs=1e-9), (trial.name, variant)
+            assert max(abs(v) for v in misses.values()) < 0.005, (trial.name, variant, misses)
+            by_com = Simulator.for_trial(study_model, variant, trial, placement="mass_centre")
+            assert by_com.start_offset_m == 0.0
+            com0 = by_com.run(paper_parameters(variant)).com_position_m[0]
+            assert com0 == pytest.approx(trial.initial.com_position_m, abs=1e-9)
+            assert 0.01 < on_foot.start_offset_m < 0.025, (trial.name, variant, on_foot.start_offset_m)
+            lifted = on_foot.run(paper_parameters(variant)).com_position_m[0]
+            assert lifted[1] - com0[1] == pytest.approx(on_foot.start_offset_m, abs=1e-12)
+            assert lifted[0] == pytest.approx(com0[0], abs=1e-12)
 
 
 def test_a_start_deeper_than_the_recorded_force_explains_is_reported(study_model, reference_recordings):

@@ -29,12 +29,18 @@ class InitialConditions:
     com_velocity_m_per_s : (2,) its velocity, m/s
     trunk_orientation_rad : float
     trunk_angular_velocity_rad_per_s : float
+    contact_point_heights_m : mapping, optional
+        The recorded height over the ground of each contact point (by the model's contact
+        names) at the first instant, m. Where given, a simulation places the model
+        vertically by its front foot rather than by ``com_position_m``'s height (see
+        ``anglesim.simulation.simulate.Simulator``).
     """
 
     com_position_m: tuple[float, float]
     com_velocity_m_per_s: tuple[float, float]
     trunk_orientation_rad: float
     trunk_angular_velocity_rad_per_s: float
+    contact_point_heights_m: Mapping[str, float] | None = None
 
 
 @dataclass(frozen=True)

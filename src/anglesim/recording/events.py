@@ -263,7 +263,8 @@ def ball_release(
     """
     times = np.asarray(times, dtype=float)
     n = times.size
-    distance = np.linalg.norm(_as_points(ball, n, "ball") - _as_points(wrist, n, "wrist"), axis=1)
+    with np.errstate(invalid="ignore"):  # inf - inf in a damaged marker: NaN, treated as a gap below
+        distance = np.linalg.norm(_as_points(ball, n, "ball") - _as_points(wrist, n, "wrist"), axis=1)
     beyond = np.flatnonzero(np.nan_to_num(distance, nan=-np.inf) > hand_length_m)
     last_searched = int(beyond[0]) if beyond.size else n - 1
     gaps = find_gaps(distance[: last_searched + 1])

@@ -546,6 +546,7 @@ def prepare_trial(
         com_velocity_m_per_s=tuple(float(v) for v in com_velocity(t_start)),
         trunk_orientation_rad=float(extra["trunk_orientation"].value(t_start)),
         trunk_angular_velocity_rad_per_s=float(extra["trunk_orientation"].velocity(t_start)),
+        contact_point_heights_m=dict(at_contact) or None,
     )
     projected_points = {name: values[in_phase] for name, values in projected.items()}
     if has_ball:

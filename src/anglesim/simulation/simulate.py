@@ -29,6 +29,8 @@ DEFAULT_MAX_STEP_S = 1.0e-4
 #: than this (body weights) says so: a natural length or a start that puts a contact
 #: point deeper into the ground than the recorded force explains (issue 9).
 START_FORCE_TOLERANCE_BW = 0.5
+#: How a simulation places the model vertically at its first instant (:class:`Simulator`).
+PLACEMENTS = ("front_foot", "mass_centre")
 # RK4 is stable for a real eigenvalue down to h*lambda = -2.79; keep a margin.
 _STABLE_H_LAMBDA = 1.5
 
@@ -145,12 +147,30 @@ class Simulator:
         The recorded vertical ground reaction force at the first sample, N (:meth:`for_trial`
         passes it): a run whose first-sample force exceeds it by more than
         ``START_FORCE_TOLERANCE_BW`` says which points start compressed and by how much.
+    placement : {"front_foot", "mass_centre"}
+        How the model is placed vertically at ``t_start``. ``"front_foot"`` (where
+        ``initial`` carries the recorded contact-point heights): the front foot's contact
+        points start on their recorded heights (the least-squares vertical fit of all of
+        them), so a natural length is compressed by what the recording says at the first
+        sample. ``"mass_centre"``: the
+        athlete's mass centre starts at its recorded height (the paper's input, taken
+        literally). They differ because the model's limbs keep their Yeadon lengths while
+        the recorded ones are projections, shorter by the out-of-plane part: on the
+        bundled trials the front leg is 1.8 cm longer than its projection at contact and a
+        mass-centre start puts the heel 1.3-1.7 cm below its recorded height, starting
+        Table 2's heel springs 1-2 BW above the recorded force. The horizontal placement
+        is by the mass centre either way (a contact's horizontal spring starts at its
+        touch-down point). :attr:`start_offset_m` is the vertical shift from the mass-centre
+        start.
     """
 
     def __init__(self, model: ModelDescription, variant: str, drive: Drive, t_start: float, t_end: float,
                  initial: InitialConditions, output_interval_s: float, max_step_s: float = DEFAULT_MAX_STEP_S,
-                 defaults: TrialValues | None = None, recorded_start_force_N: float | None = None):
+                 defaults: TrialValues | None = None, recorded_start_force_N: float | None = None,
+                 placement: str = "front_foot"):
         check_variant(variant)
+        if placement not in PLACEMENTS:
+            raise ValueError(f"placement must be one of {', '.join(PLACEMENTS)}, not {placement!r}")
         if not t_end > t_start:
             raise ValueError(f"the phase must end after it starts ({t_start} to {t_end} s)")
         if not output_interval_s > 0:
@@ -162,6 +182,7 @@ class Simulator:
         self.initial = initial
         self.defaults = defaults if defaults is not None else TrialValues.starting_from(initial, math.nan)
         self.recorded_start_force_N = None if recorded_start_force_N is None else float(recorded_start_force_N)
+        self.placement = placement
         self.t_start = float(t_start)
         self.n_out = int(round((t_end - t_start) / output_interval_s)) + 1
         self.output_interval_s = float(output_interval_s)
@@ -182,13 +203,15 @@ class Simulator:
 
     @classmethod
     def for_trial(cls, model: ModelDescription, variant: str, trial: RecordedTrial,
-                  output_interval_s: float | None = None, max_step_s: float = DEFAULT_MAX_STEP_S) -> "Simulator":
+                  output_interval_s: float | None = None, max_step_s: float = DEFAULT_MAX_STEP_S,
+                  placement: str = "front_foot") -> "Simulator":
         """The simulator of a recorded trial: its drive, phase and initial conditions,
         output at its frames (or every ``output_interval_s``), and its recorded per-trial
         values (release time included) as the defaults of a run."""
         return cls(model, variant, trial.drive, trial.t_start, trial.t_end, trial.initial,
                    trial.frame_interval_s if output_interval_s is None else output_interval_s,
-                   max_step_s=max_step_s, defaults=trial.values, recorded_start_force_N=float(trial.grf_N[0, 1]))
+                   max_step_s=max_step_s, defaults=trial.values, recorded_start_force_N=float(trial.grf_N[0, 1]),
+                   placement=placement)
 
     # -- tabulation -------------------------------------------------------------------
 
@@ -228,12 +251,31 @@ class Simulator:
         th = ic.trunk_orientation_rad
         rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
         p, dp, d, dd = self._start_points
-        G = np.asarray(ic.com_position_m, dtype=float) - rot @ d
+        G = np.asarray(ic.com_position_m, dtype=float) - rot @ d + (0.0, self.start_offset_m)
         Gv = vc - rot @ (dd + w * perp(d))
         # every moving point (wobbling attachments, then the implement's) at once
         pos = G + p @ rot.T
         vel = Gv + (dp + w * perp(p)) @ rot.T
         return np.concatenate([[G[0], G[1], th, Gv[0], Gv[1], w], np.hstack([pos, vel]).ravel()])
+
+    @property
+    def start_offset_m(self) -> float:
+        """How far the model starts above its mass-centre start, m (``placement``): zero
+        for ``"mass_centre"`` or where the trial carries no contact-point heights."""
+        heights = self.initial.contact_point_heights_m or {}
+        names = [c.name for c in self.model.contact_points if c.name in heights]
+        if self.placement == "mass_centre" or not names:
+            return 0.0
+        ic = self.initial
+        th = ic.trunk_orientation_rad
+        d = self._start_points[2]
+        misses = []
+        for name in names:
+            rho = self.output_shape.points[f"contact:{name}"][0][0]
+            # the point's height with the mass centre at its recorded height
+            placed = ic.com_position_m[1] + math.sin(th) * (rho[0] - d[0]) + math.cos(th) * (rho[1] - d[1])
+            misses.append(heights[name] - placed)
+        return float(np.mean(misses))  # the least-squares vertical fit of the foot's points
 
     @property
     def _start_points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

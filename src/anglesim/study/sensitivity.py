@@ -14,7 +14,11 @@ evaluation is tabulated, per variant:
   frames) instead of to release;
 - the quintic splines' error estimates halved and doubled (the recording prepared again);
 - the plane of the movement turned by -5 and +5 degrees about the vertical (the
-  recording prepared again).
+  recording prepared again);
+- the model started with its mass centre at the recorded height (the paper's input
+  taken literally) instead of its front foot on the recorded landmarks (which, with the
+  model's Yeadon limb lengths against the recording's projected ones, is 1-2 cm higher:
+  ``anglesim.simulation.simulate.Simulator``'s ``placement``).
 
 Each run is a search of the same optimiser, budget and seed as the study's evaluation,
 so a change smaller than the search's own spread (the spread over independent searches
@@ -106,6 +110,12 @@ def _window(model, trial):
     return model, trial, "phase"
 
 
+def _mass_centre_start(model, trial):
+    if not trial.initial.contact_point_heights_m:
+        raise NotApplicable("the trial carries no contact-point heights: it starts by its mass centre already")
+    return model, replace(trial, initial=replace(trial.initial, contact_point_heights_m=None)), "release"
+
+
 def _prepared_again(trial: RecordedTrial, model: ModelDescription, options, **changes) -> RecordedTrial:
     """The trial's recording prepared again (with the study's recording ``options``) with
     one of prepare_trial's settings changed."""
@@ -159,6 +169,8 @@ def changes(options=None) -> tuple[Change, ...]:
     out += [Change(f"spline_error_x{f:g}", f"spline error estimate x{f:g}", spline(f)) for f in SPLINE_ERROR_FACTORS]
     out += [Change(f"plane_{'minus' if s < 0 else 'plus'}", f"plane direction {s:+g}°", plane(s))
             for s in (-PLANE_TURN_DEG, PLANE_TURN_DEG)]
+    out.append(Change("mass_centre_start", "start: mass centre at its recorded height (not the foot on its landmarks)",
+                      _mass_centre_start))
     return tuple(out)
 
 
