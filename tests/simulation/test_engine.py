@@ -77,16 +77,114 @@ def test_the_step_follows_the_stiffest_damper(bowler, drive):
     assert sim.run(stiff, {"ball_release_time": RELEASE_S}).success
 
 
-def test_many_parameter_sets_at_once_equal_one_at_a_time(bowler, drive):
+def _same(a, b) -> None:
+    """Two results equal to the bit in every series and value."""
+    for name, x in vars(a).items():
+        y = getattr(b, name)
+        if isinstance(x, dict):
+            assert x.keys() == y.keys(), name
+            for key in x:
+                assert np.array_equal(x[key], y[key], equal_nan=True), f"{name}[{key}]"
+        elif isinstance(x, np.ndarray):
+            assert np.array_equal(x, y, equal_nan=True), name
+        else:
+            assert x == y or (x != x and y != y), name
+
+
+@pytest.fixture
+def threads():
+    """Runs the test body at 1 and at every available thread (restores numba's count)."""
+    import numba
+
+    before = numba.get_num_threads()
+    yield sorted({1, numba.config.NUMBA_NUM_THREADS})
+    numba.set_num_threads(before)
+
+
+def test_many_parameter_sets_at_once_equal_one_at_a_time_bit_for_bit(bowler, drive, threads):
+    """The threads share out whole simulations, each the serial compiled call: no tolerance,
+    whatever the number of threads, with sets that need different steps in one batch."""
+    import numba
+
     sim = _sim(bowler, drive)
     base = paper_parameters("TM")
-    sets = [dict(base, **{"toe.vertical_stiffness": base["toe.vertical_stiffness"] * f}) for f in (0.8, 1.0, 1.3)]
-    trials = [{"ball_release_time": RELEASE_S + dt, "initial_com_velocity_x": 4.5 + dt * 10} for dt in (0, .002, .004)]
-    batch = sim.run_many(sets, trials)
-    for s, t, many in zip(sets, trials, batch, strict=True):
-        one = sim.run(s, t)
-        np.testing.assert_allclose(many.grf_N, one.grf_N, rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(many.ball_release_velocity_m_per_s, one.ball_release_velocity_m_per_s, rtol=1e-12)
+    sets = [dict(base, **{"toe.vertical_stiffness": base["toe.vertical_stiffness"] * f,
+                          "shank.wobbling_damping": base["shank.wobbling_damping"] * f ** 3})
+            for f in (0.8, 1.0, 1.3, 4.0)]
+    trials = [{"ball_release_time": RELEASE_S + dt, "initial_com_velocity_x": 4.5 + dt * 10}
+              for dt in (0, .002, .004, .006)]
+    assert len({sim.substeps_for(s) for s in sets}) > 1
+    for n in threads:
+        numba.set_num_threads(n)
+        for s, t, many in zip(sets, trials, sim.run_many(sets, trials), strict=True):
+            _same(many, sim.run(s, t))
+
+
+def test_a_group_runs_several_trials_bit_for_bit(bowler, drive, threads):
+    """Tasks of trials with different phases and output rates in one group: each is its
+    trial's own serial run, in the order asked."""
+    import numba
+
+    from anglesim.simulation.simulate import SimulatorGroup
+
+    sims = [_sim(bowler, drive), _sim(bowler, drive, rate_hz=250.0, t_end=0.12)]
+    group = SimulatorGroup(sims)
+    base = paper_parameters("TM")
+    stiff = dict(base, **{"heel.vertical_stiffness": 2 * base["heel.vertical_stiffness"]})
+    tasks = [(i, s, {"ball_release_time": RELEASE_S - 0.01 * i}) for s in (base, stiff) for i in (1, 0)]
+    try:
+        for n in threads:
+            numba.set_num_threads(n)
+            for (i, s, t), r in zip(tasks, group.run(tasks), strict=True):
+                _same(r, sims[i].run(s, t))
+    finally:
+        group.close()
+
+
+def test_a_group_refuses_simulators_of_different_variants(bowler, drive):
+    from anglesim.simulation.simulate import SimulatorGroup
+
+    with pytest.raises(ValueError, match="one model and variant"):
+        SimulatorGroup([_sim(bowler, drive), _sim(bowler, drive, variant="PM")])
+
+
+def test_the_compiled_derived_outputs_are_the_numpy_formulas(bowler, drive):
+    """The mass centre, the displacements, the seat and the total force the compiled code
+    derives from the state equal, to the bit, the numpy expressions of the model (one
+    operation after another, in the same order)."""
+    sim = _sim(bowler, drive)
+    shared, trial = paper_parameters("TM"), {"ball_release_time": RELEASE_S}
+    r = sim.run(shared, trial)
+    touch_x = sim._simulate(*sim.prepare(shared, trial))[1]  # where each point first touched
+    y, dy, at, sh = r.state, r.state_rate, sim.compiled.state, sim.output_shape
+    G, Gv = y[:, at.root_position], y[:, at.root_velocity]
+    th, w = y[:, at.root_orientation], y[:, at.root_angular_velocity]
+    cos, sin = np.cos(th), np.sin(th)
+    com, com_v, com_a = sim.rigid_mass * G, sim.rigid_mass * Gv, sim.rigid_mass * dy[:, at.root_velocity]
+    for j, (wm, m) in enumerate(zip(bowler.wobbling_masses, sim.wobbling_mass)):
+        z = y[:, at.wobbling_position(j)]
+        com, com_v = com + m * z, com_v + m * y[:, at.wobbling_velocity(j)]
+        com_a = com_a + m * dy[:, at.wobbling_velocity(j)]
+        p = sh.points[f"attachment:{wm.name}"][0]
+        attach = G + np.stack([cos * p[:, 0] - sin * p[:, 1], sin * p[:, 0] + cos * p[:, 1]], -1)
+        assert np.array_equal(r.wobbling_displacement_m[wm.name], z - attach), wm.name
+    total = sim.rigid_mass + sim.wobbling_mass.sum()
+    assert np.array_equal(r.com_position_m, com / total)
+    assert np.array_equal(r.com_velocity_m_per_s, com_v / total)
+    assert np.array_equal(r.com_acceleration_m_per_s2, com_a / total)
+    for i, c in enumerate(bowler.contact_points):
+        p = sh.points[f"contact:{c.name}"][0]
+        X = G[:, 0] + cos * p[:, 0] - sin * p[:, 1]
+        Y = G[:, 1] + sin * p[:, 0] + cos * p[:, 1]
+        natural = paper_parameters("TM")[f"{c.name}.natural_length"]
+        assert np.array_equal(r.contact_displacement_m[c.name][:, 0], X - touch_x[i])
+        assert np.array_equal(r.contact_displacement_m[c.name][:, 1], Y - natural)
+    assert np.array_equal(r.grf_N, sum(r.contact_grf_N.values()))
+    rho, drho, _ = sh.points["implement"]
+    p = np.stack([cos * rho[:, 0] - sin * rho[:, 1], sin * rho[:, 0] + cos * rho[:, 1]], -1)
+    dp = np.stack([cos * drho[:, 0] - sin * drho[:, 1], sin * drho[:, 0] + cos * drho[:, 1]], -1)
+    assert np.array_equal(r.ball_seat_position_m, G + p)
+    assert np.array_equal(r.ball_seat_velocity_m_per_s, Gv + dp + w[:, None] * np.stack([-p[:, 1], p[:, 0]], -1))
 
 
 def test_initial_conditions_are_the_athletes(bowler, drive):

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 from anglesim.model.compiled import PenaltyLimits
 from anglesim.model.trial import RecordedTrial
@@ -110,41 +111,79 @@ def velocity_difference_percent(simulated: np.ndarray, recorded: np.ndarray) -> 
     return float((abs(simulated[0] - recorded[0]) + abs(simulated[1] - recorded[1])) / math.hypot(*recorded) * 100.0)
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _displacement_measures(d: np.ndarray, on: np.ndarray, time_s: np.ndarray, w: np.ndarray,
+                           grip_speed: float) -> tuple[float, float, bool, np.ndarray]:
+    """What the displacement penalties look at, in one pass over the samples (a search
+    asks at every evaluation).
+
+    ``d`` (point, sample, x/y): each contact point's displacement from where it first
+    touched (x) and its compression coordinate (y), m; ``on`` (point, sample): whether it
+    is in contact; ``w`` (mass, sample, x/y): each wobbling mass from its attachment, m.
+    Returns the largest compression in contact (m; a sample out of contact counts as
+    zero), the largest slide in contact (m, zero if none), whether the foot slid
+    throughout (three or more samples in contact, none of the intervals a point spent
+    wholly in contact slower than ``grip_speed``, m/s) and each wobbling mass's largest
+    distance from its attachment (m). Operation for operation the numpy expressions
+    this replaced (no fast-math licence), so the values are the same to the bit.
+    """
+    n = time_s.shape[0]
+    compression = 0.0
+    slide = 0.0
+    in_contact = np.zeros(n, dtype=np.bool_)
+    gripping = False
+    for c in range(d.shape[0]):
+        deepest = -np.inf
+        count = 0
+        for k in range(n):
+            x = -d[c, k, 1] if on[c, k] else 0.0
+            if x > deepest or x != x:
+                deepest = x
+            if on[c, k]:
+                count += 1
+                slide = max(slide, abs(d[c, k, 0]))
+        if c == 0 or deepest > compression:
+            compression = deepest
+        if count >= 3:
+            for k in range(n):
+                in_contact[k] = in_contact[k] or on[c, k]
+                if k > 0 and on[c, k] and on[c, k - 1]:
+                    if abs(d[c, k, 0] - d[c, k - 1, 0]) / (time_s[k] - time_s[k - 1]) < grip_speed:
+                        gripping = True
+    worst = np.zeros(w.shape[0])
+    for j in range(w.shape[0]):
+        largest = -np.inf
+        for k in range(n):
+            r = math.sqrt(w[j, k, 0] * w[j, k, 0] + w[j, k, 1] * w[j, k, 1])
+            if r > largest or r != r:
+                largest = r
+        worst[j] = largest
+    return compression, slide, in_contact.sum() >= 3 and not gripping, worst
+
+
+def _stacked(series: dict[str, np.ndarray], n: int, shape: tuple[int, ...], dtype=float) -> np.ndarray:
+    return np.stack(list(series.values())) if series else np.zeros((0, n, *shape), dtype=dtype)
+
+
 def _penalties(result: SimulationResult, limits: PenaltyLimits) -> dict[str, float]:
     out: dict[str, float] = {}
-    compression = max((float(np.max(np.where(result.in_contact[c], -d[:, 1], 0.0)))
-                       for c, d in result.contact_displacement_m.items()), default=0.0)
+    n = result.time_s.size
+    compression, slide, sliding, worst = _displacement_measures(
+        _stacked(result.contact_displacement_m, n, (2,)), _stacked(result.in_contact, n, (), bool), result.time_s,
+        _stacked(result.wobbling_displacement_m, n, (2,)), GRIP_SPEED_M_PER_S)
     if compression > limits.foot_vertical_m:
         out["foot_vertical_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (compression - limits.foot_vertical_m) * 1e3
-    slide = 0.0
-    for c, d in result.contact_displacement_m.items():
-        on = result.in_contact[c]  # after lift-off the foot is free to move
-        if on.any():
-            slide = max(slide, float(np.max(np.abs(d[on, 0]))))
-    if slide > limits.foot_horizontal_m:
+    if slide > limits.foot_horizontal_m:  # after lift-off the foot is free to move
         out["foot_horizontal_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (slide - limits.foot_horizontal_m) * 1e3
-    if any(n > 1 for n in result.contact_starts.values()):
+    if any(k > 1 for k in result.contact_starts.values()):
         out["bounce"] = PENALTY_BASE
-    in_contact = np.zeros(result.time_s.size, dtype=bool)
-    gripping = np.zeros(result.time_s.size, dtype=bool)
-    dt = np.diff(result.time_s)
-    for c, d in result.contact_displacement_m.items():
-        on = result.in_contact[c]
-        if on.sum() >= 3:
-            # the slide speed over each interval the point spends wholly in contact
-            both = on[1:] & on[:-1]
-            speed = np.abs(np.diff(d[:, 0])) / dt
-            grip = both & (speed < GRIP_SPEED_M_PER_S)
-            in_contact |= on
-            gripping[1:] |= grip
-    if in_contact.sum() >= 3 and not gripping.any():
+    if sliding:
         out["continuous_slide"] = PENALTY_BASE
-    for name, disp in result.wobbling_displacement_m.items():
+    for name, distance in zip(result.wobbling_displacement_m, worst.tolist()):
         group, limit = limits.wobbling[name]  # every mass has its group's limit (the compiled model's)
-        worst = float(np.max(np.linalg.norm(disp, axis=1)))
-        if worst > limit:
+        if distance > limit:
             key = f"wobbling_{group}"
-            out[key] = max(out.get(key, 0.0), PENALTY_BASE + PENALTY_PER_MM * (worst - limit) * 1e3)
+            out[key] = max(out.get(key, 0.0), PENALTY_BASE + PENALTY_PER_MM * (distance - limit) * 1e3)
     return out
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Iterator, Mapping, Sequence
 
 import numba
@@ -244,15 +245,24 @@ class Simulator:
         ic = self.initial
         vc = np.asarray(ic.com_velocity_m_per_s if com_velocity is None else com_velocity, dtype=float)
         w = ic.trunk_angular_velocity_rad_per_s if trunk_angular_velocity is None else float(trunk_angular_velocity)
+        _, dp, _, dd = self._start_points
+        G, rot, pos, perp_p, perp_d = self._start_placement
+        Gv = vc - rot @ (dd + w * perp_d)
+        vel = Gv + (dp + w * perp_p) @ rot.T
+        return np.concatenate([[G[0], G[1], ic.trunk_orientation_rad, Gv[0], Gv[1], w], np.hstack([pos, vel]).ravel()])
+
+    @cached_property
+    def _start_placement(self) -> tuple[np.ndarray, ...]:
+        """What of :meth:`initial_state` no velocity changes (a fit asks for it at every
+        evaluation): the rigid part's mass centre, the root's rotation, every moving point
+        (wobbling attachments, then the implement's) and the perpendiculars of the points
+        and of the athlete's mass centre."""
+        ic = self.initial
         th = ic.trunk_orientation_rad
         rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
-        p, dp, d, dd = self._start_points
+        p, _, d, _ = self._start_points
         G = np.asarray(ic.com_position_m, dtype=float) - rot @ d + (0.0, self.start_offset_m)
-        Gv = vc - rot @ (dd + w * perp(d))
-        # every moving point (wobbling attachments, then the implement's) at once
-        pos = G + p @ rot.T
-        vel = Gv + (dp + w * perp(p)) @ rot.T
-        return np.concatenate([[G[0], G[1], th, Gv[0], Gv[1], w], np.hstack([pos, vel]).ravel()])
+        return G, rot, G + p @ rot.T, perp(p), perp(d)
 
     @property
     def start_offset_m(self) -> float:
@@ -416,7 +426,8 @@ class Simulator:
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
-            trunk_orientation_rad=y[:, at.root_orientation], trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity],
+            trunk_orientation_rad=y[:, at.root_orientation],
+            trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity],
             com_position_m=com[:, 0:2], com_velocity_m_per_s=com[:, 2:4], com_acceleration_m_per_s2=com[:, 4:6],
             grf_N=grf, contact_grf_N=contact_grf, contact_displacement_m=displacement,
             in_contact={c.name: touched[:, i] for i, c in enumerate(model.contact_points)},
