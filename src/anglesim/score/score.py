@@ -95,9 +95,9 @@ COMPONENTS = ("F1", "F2", "F3", "F4")
 def omitted_components(recorded: RecordedTrial) -> tuple[str, ...]:
     """The components a recording cannot give: F1 without forces, F4 without a ball release velocity."""
     out = []
-    if not np.all(np.isfinite(np.asarray(recorded.grf_N, dtype=float))):
+    if not np.isfinite(np.asarray(recorded.grf_N, dtype=float)).all():
         out.append("F1")
-    if not np.all(np.isfinite(np.asarray(recorded.ball_release_velocity_m_per_s, dtype=float))):
+    if not np.isfinite(np.asarray(recorded.ball_release_velocity_m_per_s, dtype=float)).all():
         out.append("F4")
     return tuple(out)
 
@@ -194,14 +194,23 @@ def _at(times: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
     n = times.size
     if n < 4:
         return np.array([np.interp(t, times, values[:, k]) for k in range(values.shape[1])])
-    i = int(np.clip(np.searchsorted(times, t) - 2, 0, n - 4))
+    return _lagrange4(times, values, float(t))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _lagrange4(times: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
+    """:func:`_at`'s interpolation on four samples (compiled: a search asks at every
+    evaluation; no fast-math licence, so the arithmetic is Python's, to the bit)."""
+    n = times.size
+    i = min(max(np.searchsorted(times, t) - 2, 0), n - 4)
     out = np.zeros(values.shape[1])
     for a in range(i, i + 4):
         w = 1.0
         for b in range(i, i + 4):
             if b != a:
                 w *= (t - times[b]) / (times[a] - times[b])
-        out += w * values[a]
+        for k in range(values.shape[1]):
+            out[k] += w * values[a, k]
     return out
 
 

@@ -12,6 +12,7 @@ histories of SPEC §4).
 from __future__ import annotations
 
 import math
+import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -83,13 +84,13 @@ class SimulationResult:
         """The athlete's mass-centre velocity at time ``t`` (s), m/s: cubic Hermite
         interpolation between output samples, where velocity and acceleration are known."""
         times = self.time_s
-        i = int(np.clip(np.searchsorted(times, t) - 1, 0, times.size - 2))
+        i = min(max(int(np.searchsorted(times, t)) - 1, 0), times.size - 2)
         h = times[i + 1] - times[i]
         s = (t - times[i]) / h
-        v0, v1 = self.com_velocity_m_per_s[i], self.com_velocity_m_per_s[i + 1]
-        a0, a1 = self.com_acceleration_m_per_s2[i], self.com_acceleration_m_per_s2[i + 1]
+        v, a = self.com_velocity_m_per_s, self.com_acceleration_m_per_s2
         h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-        return h00 * v0 + h10 * h * a0 + h01 * v1 + h11 * h * a1
+        # per component, on scalars (a search asks at every evaluation)
+        return np.array([h00 * v[i, k] + h10 * h * a[i, k] + h01 * v[i + 1, k] + h11 * h * a[i + 1, k] for k in (0, 1)])
 
 
 def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
@@ -464,6 +465,10 @@ def _outputs(rows: int, ny: int, at) -> dict[str, np.ndarray]:
             "seat": np.empty((rows, 4)), "grf": np.empty((rows, 2))}
 
 
+#: The interpreter's thread switch interval while a group's threads run, s.
+_SWITCH_INTERVAL_S = 1.0e-4
+
+
 def kernel_threads() -> int:
     """The threads a :class:`SimulatorGroup` runs its tasks on: numba's thread count for
     the calling thread (``NUMBA_NUM_THREADS``, or ``numba.set_num_threads``)."""
@@ -534,6 +539,11 @@ class SimulatorGroup:
                 yield self._finish(index, p, sims[index]._simulate(*p))
             return
         pool = self._executor(threads)
+        # A thread whose compiled call has ended waits for the GIL while this one turns
+        # results into Python: by default up to 5 ms, six integrations' time. Hand the
+        # GIL over sooner while the tasks run.
+        interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(interval, _SWITCH_INTERVAL_S))
         futures = [pool.submit(sims[index]._simulate, *p) for index, p in prepared]
         try:
             for (index, p), future in zip(prepared, futures):
@@ -541,6 +551,7 @@ class SimulatorGroup:
         finally:
             for future in futures:
                 future.cancel()
+            sys.setswitchinterval(interval)
 
     def _finish(self, index: int, p: tuple, simulated: tuple) -> SimulationResult:
         k, _, release, contact, _ = p
