@@ -3,7 +3,11 @@
 Prints, for the 3-trial TM objective on the bundled reference bowler's first three
 trials:
 
-- objective_evaluations_per_second_1_core: one search in one process;
+- objective_evaluations_per_second_1_core: one search in one process, on one thread;
+- objective_evaluations_per_second_2_threads: the same search, each evaluation's trials on
+  two threads (annealing asks for one point at a time: 3 tasks on 2 threads), and
+  cma_es_evaluations_per_second_1_thread / _2_threads: a CMA-ES search, whose
+  generations' 16 points x 3 trials share the threads;
 - objective_evaluations_per_second_2_cores_pool: one search, each evaluation's trials
   spread over two worker processes;
 - objective_evaluations_per_second_2_searches: two independent searches side by side
@@ -16,6 +20,8 @@ from __future__ import annotations
 
 import sys
 import time
+
+import numba
 
 from anglesim.model.description import load_model
 from anglesim.search.annealing import AnnealingSettings
@@ -34,9 +40,19 @@ def main(budget: int = 4000) -> int:
     model = load_model()
     trials = load_trials(TRIALS, model=model)
     determine(model, "TM", trials, budget=5)  # loads the compiled kernel
-    t0 = time.perf_counter()
-    fit = determine(model, "TM", trials, budget=1500, seed=0)
-    print(f"objective_evaluations_per_second_1_core: {_rate(fit, time.perf_counter() - t0):.0f}")
+    for threads, label in ((1, "objective_evaluations_per_second_1_core"),
+                           (2, "objective_evaluations_per_second_2_threads")):
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        t0 = time.perf_counter()
+        fit = determine(model, "TM", trials, budget=1500, seed=0)
+        print(f"{label}: {_rate(fit, time.perf_counter() - t0):.0f}")
+    for threads in (1, 2):
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        t0 = time.perf_counter()
+        fit = determine(model, "TM", trials, budget=1500, seed=0, optimiser="cma-es")
+        print(f"cma_es_evaluations_per_second_{threads}_thread{'s' if threads > 1 else ''}: "
+              f"{_rate(fit, time.perf_counter() - t0):.0f}")
+    numba.set_num_threads(1)
     t0 = time.perf_counter()
     fit = determine(model, "TM", trials, budget=1500, seed=0, parallel=Parallelism(workers=2))
     print(f"objective_evaluations_per_second_2_cores_pool: {_rate(fit, time.perf_counter() - t0):.0f}")

@@ -10,11 +10,14 @@ front-foot-contact phase at 300 Hz) with the paper's Table 2 TM parameters:
   time (equal to it on a quiet machine);
 - objective_overhead_ratio: one evaluation of the 3-trial TM objective (simulations,
   scores, penalties) over the sum of its 3 trials' ``Simulator.run`` (CPU time, one
-  thread);
-- two_core_speedup: the wall-clock throughput of ``Objective.evaluate_many`` on 2 numba
-  threads over 1 thread, for what a CMA-ES generation asks (16 points x 3 trials);
-  two_core_speedup_one_evaluation: the same for a single evaluation. Wall-clock: rerun
-  on a quiet machine.
+  thread; the median of 60 of each, taken alternately, five times);
+- two_core_speedup: the wall-clock throughput of ``Objective.evaluate_many`` with its
+  (trial, point) tasks on 2 threads over 1 thread (``numba.set_num_threads``, which
+  ``anglesim.simulation.simulate.kernel_threads`` follows), for what a CMA-ES generation
+  asks (16 points x 3 trials); two_core_speedup_one_evaluation: the same for a single
+  evaluation (3 tasks on 2 threads: at most 1.5). Wall-clock, so it needs both cores
+  free: rerun on a quiet machine. ``two_core_cpu_use`` says how many cores the 2-thread
+  runs kept busy (process CPU time over wall time): below 2 the machine was shared;
 - simulations_per_second with 1 and 2 threads for 256 parameter sets of one trial.
 """
 
@@ -78,10 +81,13 @@ def main() -> int:
     shared_x, values_x = space.split(x)
     ratios = []
     for _ in range(5):
-        whole = _median_ms(lambda: objective.evaluate(x), 60, time.thread_time)
-        parts = sum(_median_ms(lambda s=s, v=v: s.run(shared_x, v), 60, time.thread_time)
-                    for s, v in zip(sims, values_x))
-        ratios.append(whole / parts)
+        # evaluation and simulations alternate, so that a change of load meets both alike
+        whole, parts = [], []
+        for _ in range(60):
+            whole.append(_median_ms(lambda: objective.evaluate(x), 1, time.thread_time))
+            parts.append(sum(_median_ms(lambda s=s, v=v: s.run(shared_x, v), 1, time.thread_time)
+                             for s, v in zip(sims, values_x)))
+        ratios.append(statistics.median(whole) / statistics.median(parts))
     print(f"objective_overhead_ratio: {statistics.median(ratios):.3f} (3-trial evaluation over its 3 simulations; "
           f"repeats {', '.join(f'{r:.3f}' for r in ratios)})")
 
@@ -90,6 +96,7 @@ def main() -> int:
     points = [x + 0.05 * (upper - lower) * rng.uniform(-1, 1, x.size) for _ in range(16)]
     points = [np.clip(p, lower, upper) for p in points]
     objective.evaluate_many(points)
+    cpu_use = []
     for label, work, repeats in (("two_core_speedup", lambda: objective.evaluate_many(points), 7),
                                  ("two_core_speedup_one_evaluation", lambda: objective.evaluate(x), 40)):
         speedups = []
@@ -97,11 +104,17 @@ def main() -> int:
             timed = {}
             for threads in (1, 2):
                 numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+                cpu0, wall0 = time.process_time(), time.perf_counter()
                 timed[threads] = _median_ms(work, repeats)
+                if threads == 2 and label == "two_core_speedup":
+                    cpu_use.append((time.process_time() - cpu0) / (time.perf_counter() - wall0))
             speedups.append(timed[1] / timed[2])
         numba.set_num_threads(1)
         print(f"{label}: {statistics.median(speedups):.2f} (wall clock, 2 threads over 1; repeats "
               f"{', '.join(f'{s:.2f}' for s in speedups)})")
+    print(f"two_core_cpu_use: {statistics.median(cpu_use):.2f} cores busy on 2 threads (repeats "
+          f"{', '.join(f'{c:.2f}' for c in cpu_use)}; load average now "
+          f"{' '.join(f'{x:.1f}' for x in os.getloadavg())})")
 
     n_sets = 256
     sets = [{k: v * rng.uniform(0.8, 1.2) for k, v in shared.items()} for _ in range(n_sets)]
@@ -113,7 +126,7 @@ def main() -> int:
         numba.set_num_threads(threads)
         ms_batch = _median_ms(lambda: sim.run_many(sets, values), 5)
         print(f"simulations_per_second_{threads}_thread{'s' if threads > 1 else ''}: {n_sets / ms_batch * 1000:.0f}")
-    print(f"numba threading layer: {numba.threading_layer()}")
+    print("threads: Python threads, each entering the compiled integration (which releases the GIL)")
     return 0
 
 

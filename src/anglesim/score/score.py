@@ -103,7 +103,8 @@ def omitted_components(recorded: RecordedTrial) -> tuple[str, ...]:
 
 
 def rms(a: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.square(a))))
+    # np.mean's own arithmetic (the sum by np.add.reduce, over the count) without its wrappers
+    return math.sqrt(np.add.reduce(np.square(a)) / a.size)
 
 
 def velocity_difference_percent(simulated: np.ndarray, recorded: np.ndarray) -> float:
