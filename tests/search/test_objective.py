@@ -64,3 +64,15 @@ def test_a_refused_point_does_not_stop_the_others(problem):
         evaluator.close()
     assert all(s.score == DIVERGED_SCORE and "refused" in next(iter(s.penalties)) for s in mixed[1])
     assert [[s.as_dict() for s in row] for row in (mixed[0], mixed[2])] == [[s.as_dict() for s in row] for row in good]
+
+
+def test_the_compiled_rms_is_numpys_to_the_bit():
+    """F1's and F3's root mean square, compiled in numpy's own summation order, against
+    numpy for every length to 300 and a few longer (numpy's own above 128)."""
+    from anglesim.score.score import rms, rms_difference
+
+    rng = np.random.default_rng(5)
+    for n in [*range(1, 300), 511, 1000, 1027, 4099]:
+        a = rng.normal(0.0, rng.uniform(0.01, 3000.0), (n + 3, 2))[:, 0]  # strided, longer than n
+        b = rng.normal(0.0, 100.0, n + 1)
+        assert rms_difference(a, b, n) == rms(a[:n] - b[:n]), n

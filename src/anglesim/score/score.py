@@ -103,8 +103,51 @@ def omitted_components(recorded: RecordedTrial) -> tuple[str, ...]:
 
 
 def rms(a: np.ndarray) -> float:
-    # np.mean's own arithmetic (the sum by np.add.reduce, over the count) without its wrappers
-    return math.sqrt(np.add.reduce(np.square(a)) / a.size)
+    return float(np.sqrt(np.mean(np.square(a))))
+
+
+#: numpy sums blocks of up to this many elements with eight running sums (pairwise above).
+_NUMPY_SUM_BLOCK = 128
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rms_difference_block(a: np.ndarray, b: np.ndarray, n: int) -> float:
+    """``rms(a[:n] - b[:n])`` for ``n <= 128``, with the sum in numpy's own order (eight
+    running sums, combined pairwise, then the rest), so that it is numpy's to the bit."""
+    sq = np.empty(n)
+    for k in range(n):
+        d = a[k] - b[k]
+        sq[k] = d * d
+    if n < 8:
+        total = 0.0
+        for k in range(n):
+            total += sq[k]
+        return math.sqrt(total / n)
+    r0, r1, r2, r3, r4, r5, r6, r7 = sq[0], sq[1], sq[2], sq[3], sq[4], sq[5], sq[6], sq[7]
+    i = 8
+    while i < n - n % 8:
+        r0 += sq[i]
+        r1 += sq[i + 1]
+        r2 += sq[i + 2]
+        r3 += sq[i + 3]
+        r4 += sq[i + 4]
+        r5 += sq[i + 5]
+        r6 += sq[i + 6]
+        r7 += sq[i + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        total += sq[i]
+        i += 1
+    return math.sqrt(total / n)
+
+
+def rms_difference(a: np.ndarray, b: np.ndarray, n: int) -> float:
+    """``rms(a[:n] - b[:n])``: compiled for the windows of motion capture (a search asks
+    at every evaluation), numpy's own arithmetic to the bit; numpy itself above 128 samples."""
+    if 0 < n <= _NUMPY_SUM_BLOCK:
+        return _rms_difference_block(a, b, n)
+    return rms(a[:n] - b[:n])
 
 
 def velocity_difference_percent(simulated: np.ndarray, recorded: np.ndarray) -> float:
@@ -271,7 +314,8 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, limits: Penal
     F1 = math.nan
     if "F1" not in omitted:
         peak = float(np.max(recorded.grf_N[:n, 1]))
-        f1 = 0.5 * (rms(result.grf_N[:n, 0] - recorded.grf_N[:n, 0]) + rms(result.grf_N[:n, 1] - recorded.grf_N[:n, 1]))
+        f1 = 0.5 * (rms_difference(result.grf_N[:, 0], recorded.grf_N[:, 0], n)
+                    + rms_difference(result.grf_N[:, 1], recorded.grf_N[:, 1], n))
         F1 = f1 / peak * 100.0
     t_r = result.ball_release_time_s
     if math.isfinite(t_r) and result.time_s[0] <= t_r <= result.time_s[-1]:
@@ -281,7 +325,7 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, limits: Penal
     else:
         F2 = velocity_difference_percent(result.com_velocity_at(recorded.ball_release_time_s),
                                          recorded.com_velocity_at_release_m_per_s)
-    F3 = math.degrees(rms(result.trunk_orientation_rad[:n] - recorded.trunk_orientation_rad[:n]))
+    F3 = math.degrees(rms_difference(result.trunk_orientation_rad, recorded.trunk_orientation_rad, n))
     F4 = math.nan
     if "F4" not in omitted:
         t_ball = float(recorded.events.get("ball_release_velocity", recorded.ball_release_time_s))
