@@ -205,16 +205,21 @@ def _displacement_measures(d: np.ndarray, on: np.ndarray, time_s: np.ndarray, w:
     return compression, slide, in_contact.sum() >= 3 and not gripping, worst
 
 
-def _stacked(series: dict[str, np.ndarray], n: int, shape: tuple[int, ...], dtype=float) -> np.ndarray:
-    return np.stack(list(series.values())) if series else np.zeros((0, n, *shape), dtype=dtype)
+def _stacked(result: SimulationResult, name: str, shape: tuple[int, ...], dtype=float) -> np.ndarray:
+    """A result's series ``name`` (point, sample, ...): the engine's own array where the
+    result carries it, else the dict's values stacked."""
+    if result.stacked is not None:
+        a = result.stacked[name]
+        return a.transpose(1, 0, *range(2, a.ndim))
+    series = getattr(result, name)
+    return np.stack(list(series.values())) if series else np.zeros((0, result.time_s.size, *shape), dtype=dtype)
 
 
 def _penalties(result: SimulationResult, limits: PenaltyLimits) -> dict[str, float]:
     out: dict[str, float] = {}
-    n = result.time_s.size
     compression, slide, sliding, worst = _displacement_measures(
-        _stacked(result.contact_displacement_m, n, (2,)), _stacked(result.in_contact, n, (), bool), result.time_s,
-        _stacked(result.wobbling_displacement_m, n, (2,)), GRIP_SPEED_M_PER_S)
+        _stacked(result, "contact_displacement_m", (2,)), _stacked(result, "in_contact", (), bool), result.time_s,
+        _stacked(result, "wobbling_displacement_m", (2,)), GRIP_SPEED_M_PER_S)
     if compression > limits.foot_vertical_m:
         out["foot_vertical_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (compression - limits.foot_vertical_m) * 1e3
     if slide > limits.foot_horizontal_m:  # after lift-off the foot is free to move
@@ -270,7 +275,7 @@ def simulated_ball_velocity_at(result: SimulationResult, t: float) -> np.ndarray
     times, v = result.time_s, result.ball_velocity_m_per_s
     t_r = result.ball_release_time_s
     v_r = result.ball_release_velocity_m_per_s
-    if not np.all(np.isfinite(v_r)):
+    if not np.isfinite(v_r).all():
         return np.full(2, np.nan)
     i = int(np.searchsorted(times, t_r))
     if i + 1 < times.size:
@@ -330,7 +335,7 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, limits: Penal
     if "F4" not in omitted:
         t_ball = float(recorded.events.get("ball_release_velocity", recorded.ball_release_time_s))
         ball_v = simulated_ball_velocity_at(result, t_ball)
-        if np.all(np.isfinite(ball_v)):
+        if np.isfinite(ball_v).all():
             F4 = velocity_difference_percent(ball_v, recorded.ball_release_velocity_m_per_s)
         else:
             F4 = 100.0  # never released within the phase: the whole release velocity is missed

@@ -79,6 +79,10 @@ class SimulationResult:
     state: np.ndarray = field(repr=False)
     state_rate: np.ndarray = field(repr=False)
     notes: list[str] = field(default_factory=list)  # what the run says about itself (also in message)
+    #: The series of ``contact_displacement_m``, ``in_contact`` and ``wobbling_displacement_m``
+    #: as arrays (sample, point, ...), in the dicts' order, where the engine made them (the
+    #: dicts' values are views of them): for code that reads them all at once.
+    stacked: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     def com_velocity_at(self, t: float) -> np.ndarray:
         """The athlete's mass-centre velocity at time ``t`` (s), m/s: cubic Hermite
@@ -440,6 +444,8 @@ class Simulator:
             ball_release_time_s=release,
             ball_release_velocity_m_per_s=release_v, athlete_mass_kg=self.total_mass, ball_mass_kg=self.ball_mass,
             state=y, state_rate=dy, notes=notes,
+            stacked={"contact_displacement_m": o["contact_disp"], "in_contact": touched,
+                     "wobbling_displacement_m": o["wob_disp"]},
         )
 
     def _start_notes(self, grf: np.ndarray, displacement: dict, touched: np.ndarray, body_weight_N: float) -> list[str]:
