@@ -297,7 +297,7 @@ def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_
     return status, written
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")  # a few microseconds: keeping the GIL spares a wait for it
 def derive(out_table, y, dy, forces, nc, natural_length, touch_x, wob_mass, rigid_mass, total_mass, com, wob_disp,
            contact_disp, seat, grf):
     """What the output samples say beside the state, from the state, its rate and the

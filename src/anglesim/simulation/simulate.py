@@ -472,7 +472,7 @@ def _outputs(rows: int, ny: int, at) -> dict[str, np.ndarray]:
 
 
 #: The interpreter's thread switch interval while a group's threads run, s.
-_SWITCH_INTERVAL_S = 1.0e-4
+_SWITCH_INTERVAL_S = 2.0e-5
 
 
 def kernel_threads() -> int:
@@ -547,7 +547,8 @@ class SimulatorGroup:
         pool = self._executor(threads)
         # A thread whose compiled call has ended waits for the GIL while this one turns
         # results into Python: by default up to 5 ms, six integrations' time. Hand the
-        # GIL over sooner while the tasks run.
+        # GIL over within 20 us while the tasks run (measured: at 0.1 ms the two threads
+        # kept 1.5 cores busy).
         interval = sys.getswitchinterval()
         sys.setswitchinterval(min(interval, _SWITCH_INTERVAL_S))
         futures = [pool.submit(sims[index]._simulate, *p) for index, p in prepared]
