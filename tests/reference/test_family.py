@@ -1,7 +1,10 @@
-"""The known-answer family: ``--separation-scale K`` scales the projected hip and shoulder
-separations of the same deliveries by K.
+"""The known-answer family: ``--separation-scale K`` turns the pelvis and shoulder girdle so
+that the projected hip and shoulder separations of the same deliveries are K times the
+bundled ones (issue 13 item 2).
 
-Two of the bundled deliveries are rebuilt at K = 0 and K = 1.5 (about 10 s on one core).
+The first bundled delivery is rebuilt at K = 0, 0.5 and 1.5 (each some 10 corrections of
+the turns, one simulation each: about 35 s on one core) and the figures are read back
+from the written truth and C3D files.
 """
 
 from __future__ import annotations
@@ -18,23 +21,34 @@ pytest.importorskip("mujoco", reason="install anglesim[reference] to rebuild the
 
 DATA = Path(str(resources.files("anglesim.data") / "reference"))
 MANIFEST = json.loads((DATA / "manifest.json").read_text())
-FIRST = MANIFEST["trials"][:2]
+FIRST = MANIFEST["trials"][:1]
+SCALES = (0.0, 0.5, 1.5)
+
+
+def _plane_vectors(truth_path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Hip and shoulder separations (left minus right joint centre, m) of the truth markers
+    projected onto the plane of the delivery (the vertical plane of the mass centre's
+    horizontal path from the true contact to the true release, the study's rule): shape
+    (2, frames, 2), forward and up; and the true contact-to-release mask."""
+    tr = np.load(truth_path)
+    labels, mk, t, com = list(tr["marker_labels"]), tr["markers"], tr["t_points"], tr["com"]
+    ph = (t >= float(tr["ffc_time"]) - 1e-9) & (t <= float(tr["release_time"]) - 1e-9)
+    i, j = np.flatnonzero(ph)[[0, -1]]
+    j += 1  # the first frame at or after the true release
+    forward = (com[j] - com[i])[:2] / np.linalg.norm((com[j] - com[i])[:2])
+    out = []
+    for a, b in (("LHJC", "RHJC"), ("LSJC", "RSJC")):
+        d = mk[:, labels.index(a)] - mk[:, labels.index(b)]
+        out.append(np.column_stack([d[:, :2] @ forward, d[:, 2]]))
+    return np.stack(out), ph
 
 
 def _separations(truth_path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Projected (lab x-z) hip and shoulder separations (m) of the truth markers, all frames,
-    and the contact-to-release mask."""
-    tr = np.load(truth_path)
-    labels = list(tr["marker_labels"])
-    mk = tr["markers"]
-    t = tr["t_points"]
-    ph = (t >= float(tr["ffc_time"])) & (t <= float(tr["release_time"]))
-
-    def sep(a: str, b: str) -> np.ndarray:
-        d = mk[:, labels.index(a)] - mk[:, labels.index(b)]
-        return np.hypot(d[:, 0], d[:, 2])
-
-    return sep("LHJC", "RHJC"), sep("LSJC", "RSJC"), ph
+    """Projected hip and shoulder separations (m, plane of the delivery), all frames, and
+    the true contact-to-release mask."""
+    v, ph = _plane_vectors(truth_path)
+    sep = np.linalg.norm(v, axis=-1)
+    return sep[0], sep[1], ph
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +56,7 @@ def family(tmp_path_factory: pytest.TempPathFactory) -> dict[float, Path]:
     from anglesim.reference import build_reference
 
     out = {}
-    for k in (0.0, 1.5):
+    for k in SCALES:
         d = tmp_path_factory.mktemp(f"k{k}")
         build_reference(d, seed=MANIFEST["seed"], draws=[t["delivery"] for t in FIRST], separation_scale=k)
         out[k] = d
@@ -51,25 +65,52 @@ def family(tmp_path_factory: pytest.TempPathFactory) -> dict[float, Path]:
 
 @pytest.mark.parametrize("row", FIRST, ids=[t["name"] for t in FIRST])
 def test_scale_zero_makes_the_centres_coincide_in_projection(family: dict[float, Path], row: dict) -> None:
+    """Issue 13: at K = 0 the projected hip and shoulder separations are under 1 cm throughout
+    (the truth at every frame, and the C3D with its 1 mm marker noise, both projected onto
+    the plane of the delivery)."""
     hip, sho, _ = _separations(family[0.0] / row["truth"])
-    assert hip.max() < 0.01 and sho.max() < 0.01  # truth, every frame
+    assert hip.max() < 0.01 and sho.max() < 0.01
+    tr = np.load(family[0.0] / row["truth"])
+    i, j = np.searchsorted(tr["t_points"], [float(tr["ffc_time"]) - 1e-9, float(tr["release_time"]) - 1e-9])
+    forward = (tr["com"][j] - tr["com"][i])[:2] / np.linalg.norm((tr["com"][j] - tr["com"][i])[:2])
     c = ezc3d.c3d(str(family[0.0] / row["c3d"]))
     labels = list(c["parameters"]["POINT"]["LABELS"]["value"])
     pts = c["data"]["points"][:3] / 1000.0
     for a, b in (("LHJC", "RHJC"), ("LSJC", "RSJC")):
         d = pts[:, labels.index(a), :] - pts[:, labels.index(b), :]
-        assert np.hypot(d[0], d[2]).max() < 0.01  # the recording, with its 1 mm noise
+        assert np.hypot(forward @ d[:2], d[2]).max() < 0.01
 
 
+@pytest.mark.parametrize("k", [0.5, 1.5])
 @pytest.mark.parametrize("row", FIRST, ids=[t["name"] for t in FIRST])
-def test_scale_one_and_a_half_gives_one_and_a_half_times_the_ranges(family: dict[float, Path], row: dict) -> None:
-    """Ranges over the whole recording (the frames the K = 0 test covers). Over contact to
-    release alone the ratios are 1.38-1.58 (bowl_02, bowl_09): the wider body turns a
-    little differently, and a range that ends near front-on is sensitive to it."""
-    hip1, sho1, _ = _separations(DATA / row["truth"])
-    hip, sho, _ = _separations(family[1.5] / row["truth"])
-    assert np.ptp(hip) / np.ptp(hip1) == pytest.approx(1.5, abs=0.1)
-    assert np.ptp(sho) / np.ptp(sho1) == pytest.approx(1.5, abs=0.1)
+def test_scale_k_gives_k_times_the_ranges_from_contact_to_release(family: dict[float, Path], row: dict,
+                                                                  k: float) -> None:
+    """Issue 13: K gives K +- 0.1 times the K = 1 (bundled) ranges of the projected hip and
+    shoulder separations, over the true contact to the true release."""
+    hip1, sho1, ph1 = _separations(DATA / row["truth"])
+    hip, sho, ph = _separations(family[k] / row["truth"])
+    assert np.ptp(hip[ph]) / np.ptp(hip1[ph1]) == pytest.approx(k, abs=0.1)
+    assert np.ptp(sho[ph]) / np.ptp(sho1[ph1]) == pytest.approx(k, abs=0.1)
+
+
+@pytest.mark.parametrize("k", SCALES)
+@pytest.mark.parametrize("row", FIRST, ids=[t["name"] for t in FIRST])
+def test_every_frame_is_k_times_the_bundled_separation(family: dict[float, Path], row: dict, k: float) -> None:
+    """Not only the ranges: the projected separation vectors (forward, up; each delivery in
+    its own plane) are K times the bundled ones at every frame within the family's
+    tolerance (2 mm) and 1 mm more for the corrections that stop short of it (at most 14),
+    and the manifest's ``separation_error_m`` is the largest error at any frame."""
+    from anglesim.reference.family import TOLERANCE_M
+
+    (v1, ph), (vk, _) = _plane_vectors(DATA / row["truth"]), _plane_vectors(family[k] / row["truth"])
+    assert vk.shape == v1.shape
+    err = np.linalg.norm(vk - k * v1, axis=-1)
+    assert err.max() <= TOLERANCE_M + 0.001
+    info = json.loads((family[k] / "manifest.json").read_text())["trials"][0]["family"]
+    assert info["separation_error_m"] == pytest.approx(err.max(), abs=1e-5)  # unit lines x width
+    # the girdles keep the athlete's widths but where K times the projection exceeds them
+    assert (info["hip_width_scale"] == 1.0) == (k <= 1.0)
+    assert (info["shoulder_width_scale"] == 1.0) == (k <= 1.0)
 
 
 def test_a_family_member_is_built_from_a_sets_manifest(tmp_path: Path) -> None:

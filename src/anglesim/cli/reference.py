@@ -40,8 +40,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     b.add_argument("--out", required=True, help="output directory")
     b.add_argument("--trials", type=positive_int, default=DEFAULT_TRIALS, help=f"number of trials ({DEFAULT_TRIALS})")
     b.add_argument("--separation-scale", type=float, default=None, metavar="K",
-                   help="rebuild the bundled deliveries with the hip and shoulder widths, and so the "
-                        "projected hip and shoulder separations, scaled by K (e.g. 0, 0.5, 1, 1.5)")
+                   help="rebuild the bundled deliveries with the pelvis and shoulder-girdle rotations turned "
+                        "so that the projected hip and shoulder separations are K times the bundled "
+                        "ones (e.g. 0, 0.5, 1, 1.5)")
     add_quiet_option(b)
     b.set_defaults(func=run_build)
     return ref

@@ -21,7 +21,8 @@ def build_reference(out_dir, seed=None, n_trials=None, draws=None, separation_sc
 
 
 def build_family_member(out_dir, separation_scale, reference_dir=None):  # noqa: ANN001, ANN201
-    """The bundled deliveries with the hip and shoulder widths scaled by K, written to ``out_dir``
+    """The bundled deliveries with the separating pelvis and shoulder-girdle rotations scaled so
+    that the projected separations are K times the bundled ones, written to ``out_dir``
     (see :func:`anglesim.reference.build.build_family_member`)."""
     from .build import build_family_member as _member
 

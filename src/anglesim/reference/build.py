@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .defaults import DEFAULT_SEED, DEFAULT_TRIALS
+from .family import simulate_member_trial
 from .metrics import trial_metrics
 from .recording import PLATE_CENTRE_M, measure, write_trial
 from .simulate import simulate_trial
@@ -76,9 +77,9 @@ def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int
         Rebuild only these delivery numbers (1-based), kept or not, without screening
         (quick checks, family members); the manifest then lists only them.
     separation_scale : float
-        K: the athlete's hip and shoulder widths scaled by K, so that the projected
-        hip and shoulder separations scale by K (1: the bundled bowler; see
-        :func:`anglesim.reference.model.build_mjcf`).
+        K: the pelvis and shoulder-girdle rotations turned so that the projected hip
+        and shoulder separations are K times those of the same delivery at K = 1, at
+        every frame (1: the bundled bowler; see :mod:`anglesim.reference.family`).
     screen : dict, optional
         Figure name to (low, high) that a kept delivery lies within (default :data:`SCREEN`).
 
@@ -96,7 +97,11 @@ def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int
     for num in todo:
         p = replace(params[num - 1], separation_scale=float(separation_scale))
         target = PLATE_CENTRE_M[:2] + HEEL_AIM_M + np.array([p.plate_target_dx, p.plate_target_dy])
-        r = simulate_trial(p, target)
+        family = None
+        if p.separation_scale == 1.0:
+            r = simulate_trial(p, target)
+        else:
+            r, family = simulate_member_trial(p, target, p.separation_scale)
         meas = measure(r, np.random.default_rng(seeds[num - 1]))
         m = trial_metrics(r)
         m["ffc_event_lag"] = meas.ffc - r.ffc_time
@@ -107,8 +112,11 @@ def build_reference(out_dir: str | Path, seed: int = DEFAULT_SEED, n_trials: int
             continue
         name = f"bowl_{num:02d}"
         truth = write_trial(r, meas, out / f"{name}.c3d", out / f"{name}_truth.npz", name, m)
-        rows.append({"name": name, "delivery": num, "c3d": f"{name}.c3d", "truth": f"{name}_truth.npz",
-                     "truth_summary": truth, "metrics": m, "screen_failures": failures})
+        row = {"name": name, "delivery": num, "c3d": f"{name}.c3d", "truth": f"{name}_truth.npz",
+               "truth_summary": truth, "metrics": m, "screen_failures": failures}
+        if family is not None:
+            row["family"] = family
+        rows.append(row)
         if draws is None and len(rows) == n_trials:
             break
     manifest = {"seed": seed, "separation_scale": float(separation_scale),
@@ -124,16 +132,19 @@ def build_family_member(out_dir: str | Path, separation_scale: float,
 
     The known-answer family: the same deliveries (delivery numbers and seed of the
     manifest in ``reference_dir``, the bundled set by default), each simulated with
-    :func:`anglesim.reference.technique.design`'s ``separation_scale`` K, written to
-    ``out_dir`` like the bundled set (kept whether or not it passes the screen; the
-    manifest lists each one's ``screen_failures``). K = 1 rebuilds the set itself.
+    its pelvis and shoulder-girdle rotations turned so that the projected hip and
+    shoulder separations are K times those at K = 1 (:mod:`anglesim.reference.family`),
+    written to ``out_dir`` like the bundled set (kept whether or not it passes the
+    screen; the manifest lists each one's ``screen_failures`` and, under ``family``, its
+    girdle widths and how close its separations came to their targets). K = 1 rebuilds
+    the set itself.
 
     Parameters
     ----------
     out_dir : path
         Where to write ``bowl_NN.c3d``, ``bowl_NN_truth.npz`` and ``manifest.json``.
     separation_scale : float
-        K (0: hip and shoulder lines stay along the lab y axis; 1: the bundled bowler).
+        K (0: the hip and shoulder lines stay along the lab y axis, front-on; 1: the bundled bowler).
     reference_dir : path, optional
         Set whose manifest names the deliveries and seed.
 

@@ -48,6 +48,20 @@ LANDMARK_HEIGHT_M = {"HEE": 0.056, "MT1": 0.060, "HLX": 0.026}
 _AXIS = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
 
 
+@dataclass(frozen=True)
+class BodyVariant:
+    """How a family member's model differs from the athlete's (the default: not at all).
+
+    Attributes: ``hip_scale`` and ``shoulder_scale``, factors (-) on the distances of the
+    hip centres and of the shoulder centres from the mid-line (masses and inertias kept;
+    above 1 only where a member at K > 1 needs a girdle wider than the athlete's, see
+    :mod:`anglesim.reference.family`).
+    """
+
+    hip_scale: float = 1.0
+    shoulder_scale: float = 1.0
+
+
 @dataclass
 class Geometry:
     """Joint-centre offsets and named points of the generated model (SI, body frames)."""
@@ -100,7 +114,7 @@ def _wobble(host: str, b: Body, kind: str, com: np.ndarray, geo: Geometry) -> tu
     return _inertial(b, (1 - f) * b.mass, com, "z", 1 - f), child
 
 
-def build_mjcf(ath: Athlete, timestep: float, separation_scale: float = 1.0) -> tuple[str, Geometry]:
+def build_mjcf(ath: Athlete, timestep: float, body: BodyVariant = BodyVariant()) -> tuple[str, Geometry]:
     """Generate the MJCF text of the reference bowler.
 
     Parameters
@@ -109,11 +123,8 @@ def build_mjcf(ath: Athlete, timestep: float, separation_scale: float = 1.0) -> 
         Segment parameters (from :func:`anglesim.reference.athlete.load_athlete`).
     timestep : float
         Integration step (s).
-    separation_scale : float
-        K of the known-answer family: the distances of the hip centres and of the
-        shoulder centres from the mid-line are scaled by K (masses and inertias kept),
-        so that the hip and shoulder centres' separations, in 3D and in any
-        projection, are K times those of the same pose at K = 1 (0: coincident).
+    body : BodyVariant
+        A family member's girdle widths (default: the athlete's).
 
     Returns
     -------
@@ -126,7 +137,7 @@ def build_mjcf(ath: Athlete, timestep: float, separation_scale: float = 1.0) -> 
     meas = ath.meas
     geo = Geometry()
     scale = ath.height / 1.94
-    hw, sw = separation_scale * ath.hip_half_width, separation_scale * ath.shoulder_half_width
+    hw, sw = body.hip_scale * ath.hip_half_width, body.shoulder_scale * ath.shoulder_half_width
     l_pelvis = B["pelvis"].length  # hip centres to lowest rib: the lumbar joint
     shoulder_z = meas["Ls4L"]  # hip centres to shoulder centres
     head_top_z = meas["Ls5L"] + meas["Ls8L"]

@@ -31,8 +31,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation as Rot
 
 from .athlete import Athlete, load_athlete
-from .model import Geometry, build_mjcf
-from .technique import Technique, TrialParameters, design
+from .model import BodyVariant, Geometry, build_mjcf
+from .technique import GirdleTurns, Technique, TrialParameters, design
 
 POINT_RATE_HZ = 300
 ANALOG_PER_POINT = 4  # 1200 Hz plate
@@ -113,21 +113,21 @@ def _wrap(a: float) -> float:
 
 
 @lru_cache(maxsize=4)
-def _compiled(measurements: str | None, separation_scale: float = 1.0) -> tuple[mujoco.MjModel, Geometry, Athlete]:
+def _compiled(measurements: str | None, body: BodyVariant = BodyVariant()) -> tuple[mujoco.MjModel, Geometry, Athlete]:
     ath = load_athlete(measurements)
-    xml, geo = build_mjcf(ath, 1.0 / SIM_RATE_HZ, separation_scale)
+    xml, geo = build_mjcf(ath, 1.0 / SIM_RATE_HZ, body)
     return mujoco.MjModel.from_xml_string(xml), geo, ath
 
 
-def _same_foot_placement(p: TrialParameters, ath: Athlete) -> TrialParameters:
-    """The technique with the front leg turned across (``front_leg_across``) so that, at a
-    separation scale K != 1, the front foot lands where it does at K = 1 relative to the
-    pelvis centre (the hip centre moved by (K - 1) times the hip half-width)."""
-    k = float(p.separation_scale)
-    if k == 1.0:
+def _same_foot_placement(p: TrialParameters, ath: Athlete, hip_scale: float) -> TrialParameters:
+    """The technique with the front leg turned across (``front_leg_across``) so that, with
+    the hip half-width scaled by ``hip_scale`` != 1, the front foot lands where it does
+    with the athlete's own relative to the pelvis centre (the hip centre moved by
+    (hip_scale - 1) times the hip half-width)."""
+    if hip_scale == 1.0:
         return p
     leg = ath.bodies["thigh_l"].length + ath.bodies["shank_l"].length
-    lateral = leg * np.sin(np.radians(p.front_leg_across)) - (k - 1.0) * ath.hip_half_width
+    lateral = leg * np.sin(np.radians(p.front_leg_across)) - (hip_scale - 1.0) * ath.hip_half_width
     return replace(p, front_leg_across=float(np.degrees(np.arcsin(lateral / leg))))
 
 
@@ -189,8 +189,9 @@ class _Runner:
     """One trial's integration loop (state kept here, nothing global)."""
 
     def __init__(self, p: TrialParameters, law: ContactLaw, servo: ServoSettings,
-                 measurements: str | None) -> None:
-        self.m, self.geo, self.ath = _compiled(measurements, float(p.separation_scale))
+                 measurements: str | None, turns: GirdleTurns | None = None,
+                 body: BodyVariant = BodyVariant()) -> None:
+        self.m, self.geo, self.ath = _compiled(measurements, body)
         self.p, self.law, self.servo = p, law, servo
         m = self.m
         self.dt = 1.0 / SIM_RATE_HZ
@@ -199,7 +200,8 @@ class _Runner:
         self.t_end = p.t_release + 0.095
         self.n_steps = int(round((self.t_end - p.t_start) * SIM_RATE_HZ))
         self.n_steps -= self.n_steps % (STEPS_PER_ANALOG * ANALOG_PER_POINT)
-        self.tech: Technique = design(_same_foot_placement(p, self.ath), self.t_end + 0.01)
+        self.tech: Technique = design(_same_foot_placement(p, self.ath, body.hip_scale), self.t_end + 0.01,
+                                     turns=turns)
         t = p.t_start + np.arange(self.n_steps + 1) * self.dt
         self.joints = list(self.geo.joints)
         spl = self.tech.splines()
@@ -408,7 +410,9 @@ class _Runner:
 
 def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
                    law: ContactLaw = ContactLaw(), servo: ServoSettings = ServoSettings(),
-                   measurements: str | None = None, stop_after_release: float | None = None) -> TrialResult:
+                   measurements: str | None = None, stop_after_release: float | None = None,
+                   turns: GirdleTurns | None = None, body: BodyVariant = BodyVariant(),
+                   sink_m: float = 0.0) -> TrialResult:
     """Simulate one trial so that the front heel lands at ``plate_target_xy`` at t = 0.
 
     Parameters
@@ -424,6 +428,14 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
     stop_after_release : float, optional
         End this long (s) after the release instead of at the recording's end (a
         search's quick look; the ten-frame release velocity is then NaN).
+    turns : GirdleTurns, optional
+        Lab rotations of the designed pelvis and thorax (a family member's).
+    body : BodyVariant
+        A family member's girdle widths (default: the athlete's).
+    sink_m : float
+        How far (m) below the ground the lowest foot point would be at t = 0 without
+        contact (0: it just reaches it; a family member's landing, see
+        :mod:`anglesim.reference.family`).
 
     Returns
     -------
@@ -433,7 +445,7 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
         raise ValueError(f"t_start {p.t_start} s: the recording starts between {SIM_START_S} s and contact")
     # Every delivery is simulated from SIM_START_S (the mean technique was searched from
     # there: the flight before contact changes the landing) and recorded from p.t_start.
-    run = _Runner(replace(p, t_start=SIM_START_S), law, servo, measurements)
+    run = _Runner(replace(p, t_start=SIM_START_S), law, servo, measurements, turns, body)
     # Flight before contact is translation invariant: a contact-free run to the
     # nominal FFC tells where the foot would be, and the start is shifted so that
     # the lowest foot point reaches the ground at t = 0 above the target.
@@ -441,7 +453,7 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
     last = pre["P"][-1]
     low = int(np.argmin(last[:, 2]))
     heel = last[0]
-    shift = np.array([plate_target_xy[0] - heel[0], plate_target_xy[1] - heel[1], -last[low, 2]])
+    shift = np.array([plate_target_xy[0] - heel[0], plate_target_xy[1] - heel[1], -last[low, 2] - sink_m])
     stop = None if stop_after_release is None else p.t_release + stop_after_release
     rec = run.run(shift, contact=True, stop_time=stop)
     k0 = int(np.searchsorted(rec["t"], p.t_start - 1e-9))  # the first recorded frame

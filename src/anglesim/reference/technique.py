@@ -85,9 +85,10 @@ class TrialParameters:
     back_knee_mid: float = 104.07
     plate_target_dx: float = 0.0
     plate_target_dy: float = 0.0
-    #: K of the known-answer family: the athlete's hip and shoulder widths (the
-    #: pelvis and shoulder-girdle lengths) are scaled by K, so the projected hip and
-    #: shoulder separations scale by K (see ``anglesim.reference.model.build_mjcf``).
+    #: K of the known-answer family: the pelvis and shoulder-girdle rotations are
+    #: turned so that the projected hip and shoulder separations are K times those of
+    #: the delivery at K = 1 (see :mod:`anglesim.reference.family`); recorded here so
+    #: that a truth file names its member.
     separation_scale: float = 1.0
 
     def as_dict(self) -> dict[str, float]:
@@ -161,6 +162,31 @@ def _relative(parent: Rot, child: Rot, seq: str) -> np.ndarray:
     return np.unwrap(ang, axis=0)
 
 
+@dataclass(frozen=True)
+class GirdleTurns:
+    """Lab-frame rotations applied to the designed pelvis and thorax (the family's turns).
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Times (s after the nominal front-foot contact), increasing.
+    pelvis, thorax : ndarray, shape (n, 3)
+        Rotation vectors (rad, lab frame) pre-multiplying the designed lab orientation
+        of the pelvis and of the thorax at ``t``; held at the end values outside ``t``.
+    """
+
+    t: np.ndarray
+    pelvis: np.ndarray
+    thorax: np.ndarray
+
+    def at(self, t: np.ndarray) -> tuple[Rot, Rot]:
+        """The pelvis and thorax turns at times ``t`` (s), cubic in each rotation-vector
+        component between the samples."""
+        tc = np.clip(t, self.t[0], self.t[-1])
+        return (Rot.from_rotvec(CubicSpline(self.t, self.pelvis)(tc)),
+                Rot.from_rotvec(CubicSpline(self.t, self.thorax)(tc)))
+
+
 @dataclass
 class Technique:
     """Designed joint-angle histories of one trial on a time grid.
@@ -185,7 +211,7 @@ class Technique:
         return {k: CubicSpline(self.t, v) for k, v in self.angles.items()}
 
 
-def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
+def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTurns | None = None) -> Technique:
     """Joint-angle histories of one trial from its parameters.
 
     Parameters
@@ -196,6 +222,10 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
         Last time (s after nominal FFC) to cover.
     dt : float
         Grid step (s).
+    turns : GirdleTurns, optional
+        Lab rotations of the designed pelvis and thorax (the known-answer family); the
+        legs' lab orientations and the arms' lab directions are designed as without
+        them, so only the hip, lumbar and shoulder angles change.
     """
     t0 = p.t_start - 0.02
     t = np.arange(t0, t_end + 0.02 + dt / 2, dt)
@@ -224,6 +254,9 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001) -> Technique:
                key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
                    [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
                     p.trunk_lat_release, p.trunk_lat_release]))
+    if turns is not None:
+        turn_p, turn_t = turns.at(t)
+        pel, tho = turn_p * pel, turn_t * tho
     angles: dict[str, np.ndarray] = {}
     lum = _relative(pel, tho, SEQ_DEFAULT)
     for i, ax in enumerate(SEQ_DEFAULT):

@@ -1,0 +1,215 @@
+"""The known-answer family: the same deliveries with the separating rotations scaled.
+
+The projected (lab x-z: the plane of the delivery) hip separation is the hip line
+``LHJC - RHJC`` seen from the side: the pelvis width times the sine of the hip line's
+angle from the lab y axis, which the pelvis's rotation about the vertical (front-on to
+side-on) and its obliquity make; the shoulder separation is the same of the shoulder
+line, turned by the thorax's rotation and lateral flexion. Front-on (the girdle line
+along lab y) is the neutral orientation where the projected separation is zero.
+
+A member of separation scale K turns, at every frame, each girdle line of the delivery
+recorded at K = 1 (``u``) to the line ``u_K`` whose x and z components are K times
+``u``'s, on the front-on side (``u_K`` has a non-negative y component, so the line moves
+continuously from front-on at K = 0): the projected separations are then K times the
+recorded ones at every frame, in size and direction. The turn is the smallest rotation
+taking ``u`` to ``u_K`` (about an axis perpendicular to both: the pelvis's forward tilt and
+the trunk's flexion, rotations about the girdle lines, are kept). A girdle whose K times
+projection would exceed its width (K > 1 where the recorded line is near side-on) is
+widened by the least factor that lets the rotation reach it (``width_scale``); no girdle
+is widened for K <= 1.
+
+The turns are applied to the designed pelvis and thorax (:class:`GirdleTurns`), legs
+and arms keeping their designed lab orientations and directions; because the pelvis is
+the free root and every joint a servo, the recorded lines do not follow the design
+exactly, so the turns are corrected from each simulation's recorded lines
+(``u_K`` against what was recorded, the same smallest rotation) until the recorded
+projected separations are within :data:`TOLERANCE_M` of their targets at every frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.spatial.transform import Rotation as Rot
+
+from .model import SEQ_DEFAULT, BodyVariant
+from .simulate import SIM_START_S, ContactLaw, ServoSettings, TrialResult, simulate_trial
+from .technique import GirdleTurns, TrialParameters
+
+#: Corrections of the turns at most (each one simulation of the delivery).
+MAX_CORRECTIONS = 14
+#: Each correction turns the design by this times the recorded error (-): the recorded
+#: lines follow a turn of the design by about 0.6 of it (the free pelvis and the servos
+#: give), so the full error would be corrected too slowly.
+CORRECTION_GAIN = 1.6
+#: A member's recorded projected hip and shoulder separations lie within this of their
+#: targets (K times the delivery's at K = 1) at every frame (m): a fifth of the 1 cm the
+#: issue allows at K = 0, twice the marker noise.
+TOLERANCE_M = 0.002
+GIRDLES = (("LHJC", "RHJC"), ("LSJC", "RSJC"))
+
+
+def girdle_lines(markers: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Unit hip and shoulder lines (left minus right joint centre), lab frame, rows: frames."""
+    out = []
+    for a, b in GIRDLES:
+        d = markers[a] - markers[b]
+        out.append(d / np.linalg.norm(d, axis=1, keepdims=True))
+    return out[0], out[1]
+
+
+def width_scale(k: float) -> float:
+    """The factor on both girdles' widths of the member of separation scale ``k``: 1 for
+    K <= 1 (rotation alone), K above (a girdle cannot project longer than it is)."""
+    return max(1.0, float(k))
+
+
+def scaled_line(line: np.ndarray, k: float) -> np.ndarray:
+    """The girdle line of the member of separation scale ``k`` from the recorded ``line``
+    at K = 1 (unit rows, lab): for K <= 1 the unit line whose lab x and z components are K
+    times ``line``'s, with a non-negative y component (the front-on side, so that it
+    moves continuously from front-on at K = 0); for K > 1 ``line`` itself (the girdle is
+    widened by K instead)."""
+    if k > 1.0:
+        return np.array(line, dtype=float)
+    xz = k * line[:, [0, 2]]
+    y = np.sqrt(np.clip(1.0 - np.sum(xz**2, axis=1), 0.0, 1.0))
+    return np.column_stack([xz[:, 0], y, xz[:, 1]])
+
+
+def turn_between(a: np.ndarray, b: np.ndarray) -> Rot:
+    """The smallest rotations taking unit vectors ``a`` to ``b`` (rows)."""
+    axis = np.cross(a, b)
+    s = np.linalg.norm(axis, axis=1)
+    c = np.sum(a * b, axis=1)
+    angle = np.arctan2(s, c)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rv = np.where(s[:, None] > 1e-12, axis / s[:, None] * angle[:, None], 0.0)
+    return Rot.from_rotvec(rv)
+
+
+def girdle_orientations(r: TrialResult) -> tuple[Rot, Rot]:
+    """Recorded lab orientations of the pelvis (the free root) and of the thorax (the pelvis
+    turned by the lumbar hinges) at ``r``'s frames."""
+    lab = r.qpos_labels
+    q = r.qpos[:, [lab.index(f"root_q{c}") for c in "xyzw"]]
+    pelvis = Rot.from_quat(q)
+    lumbar = r.qpos[:, [lab.index(f"lumbar_{a}") for a in SEQ_DEFAULT]]
+    return pelvis, pelvis * Rot.from_euler(SEQ_DEFAULT.upper(), lumbar)
+
+
+def scaled_orientation(orientation: Rot, line: np.ndarray) -> Rot:
+    """The orientation whose y axis (the girdle line) is ``line`` (unit rows) and whose
+    long (z) axis, seen in the lab x-z plane, points as ``orientation``'s does: the girdle
+    turned to its scaled line with its lean in the plane of the delivery kept."""
+    z0 = orientation.apply([0.0, 0.0, 1.0])
+    e1 = z0 - np.sum(z0 * line, axis=1, keepdims=True) * line
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(line, e1)
+    alpha = np.arctan2(z0[:, 0], z0[:, 2])  # the long axis's angle in x-z, from vertical
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    a = e1[:, 0] * ca - e1[:, 2] * sa  # z = cos(phi) e1 + sin(phi) e2 has x cos(alpha) = z sin(alpha)
+    b = e2[:, 0] * ca - e2[:, 2] * sa
+    phi = np.arctan2(-a, b)
+    z = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+    wrong = z[:, 0] * sa + z[:, 2] * ca < 0.0  # the other root points the long axis backwards
+    z[wrong] *= -1.0
+    x = np.cross(line, z)
+    return Rot.from_matrix(np.stack([x, line, z], axis=2))
+
+
+def design_times(r: TrialResult) -> np.ndarray:
+    """Times of ``r``'s frames (s after the nominal front-foot contact, the design's clock)."""
+    assert r.design_t is not None
+    return r.t_points + (SIM_START_S - 0.02) - r.design_t[0]
+
+
+def delivery_heading(r: TrialResult) -> float:
+    """Direction (rad, from lab +x towards +y) of the plane of the delivery: the vertical
+    plane of the whole-body mass centre's horizontal displacement from the true contact to
+    the true release (the rule the study's recording uses, applied to the truth)."""
+    i = int(np.searchsorted(r.t_points, r.ffc_time - 1e-9))
+    j = int(np.searchsorted(r.t_points, r.release_time - 1e-9))
+    d = r.com[j] - r.com[i]
+    return float(np.arctan2(d[1], d[0]))
+
+
+def _yaw(angle: float) -> Rot:
+    return Rot.from_euler("z", angle)
+
+
+def separation_error(lines: tuple[np.ndarray, np.ndarray], targets: tuple[np.ndarray, np.ndarray],
+                     widths: tuple[float, float], half_widths: tuple[float, float]) -> float:
+    """Largest distance (m), any frame, hips or shoulders, between the projected separations
+    (x-z components of the unit girdle ``lines`` times the girdle's width, rows: frames) and
+    those of the ``targets``, both in the plane's coordinates."""
+    worst = 0.0
+    for line, target, c, hw in zip(lines, targets, widths, half_widths):
+        d = 2.0 * c * hw * (line - target)[:, [0, 2]]
+        worst = max(worst, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
+    return worst
+
+
+def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: float,
+                          law: ContactLaw = ContactLaw(), servo: ServoSettings = ServoSettings(),
+                          ) -> tuple[TrialResult, dict[str, float]]:
+    """Simulate one delivery of the family member of separation scale ``k``.
+
+    Parameters
+    ----------
+    p : TrialParameters
+        The delivery (its ``separation_scale`` is ignored: ``k`` is used).
+    plate_target_xy : ndarray, shape (2,)
+        Lab position (m) where the left heel first touches.
+    k : float
+        K (>= 0).
+    law, servo : ContactLaw, ServoSettings
+        As :func:`anglesim.reference.simulate.simulate_trial`.
+
+    Returns
+    -------
+    result : TrialResult
+        The member's delivery (``params.separation_scale`` is ``k``).
+    info : dict
+        ``hip_width_scale`` and ``shoulder_width_scale`` (-); ``separation_error_m``, the
+        largest distance, any frame, hips or shoulders, of a projected separation from its
+        target (m); ``heading_deg`` and ``reference_heading_deg``, the planes of the
+        member's and of the K = 1 delivery (:func:`delivery_heading`, deg); and
+        ``corrections`` (simulations after the first). The corrections stop at
+        :data:`TOLERANCE_M` or after :data:`MAX_CORRECTIONS`, keeping the closest.
+    """
+    if not (np.isfinite(k) and k >= 0.0):
+        raise ValueError(f"separation scale {k!r}: must be a finite number of at least 0")
+    from .athlete import load_athlete
+
+    ref = simulate_trial(replace(p, separation_scale=1.0), plate_target_xy, law, servo)
+    pk = replace(p, separation_scale=float(k))
+    body = BodyVariant(hip_scale=width_scale(k), shoulder_scale=width_scale(k))
+    widths = (body.hip_scale, body.shoulder_scale)
+    ath = load_athlete(None)
+    half = (ath.hip_half_width, ath.shoulder_half_width)
+    # the K = 1 delivery in the coordinates of its plane (x forward, y lateral, z up)
+    psi1 = delivery_heading(ref)
+    to_plane = _yaw(-psi1)
+    targets = tuple(scaled_line(to_plane.apply(line), k) for line in girdle_lines(ref.markers))
+    goal = [scaled_orientation(to_plane * o, line) for o, line in zip(girdle_orientations(ref), targets)]
+    t = design_times(ref)
+    turn = [_yaw(psi1) * g * o.inv() for g, o in zip(goal, girdle_orientations(ref))]
+    best: tuple[float, TrialResult, int, float] | None = None
+    for n in range(MAX_CORRECTIONS + 1):
+        turns = GirdleTurns(t=t, pelvis=turn[0].as_rotvec(), thorax=turn[1].as_rotvec())
+        r = simulate_trial(pk, plate_target_xy, law, servo, turns=turns, body=body)
+        psi = delivery_heading(r)  # the member's own plane of the delivery
+        now = tuple(_yaw(-psi).apply(line) for line in girdle_lines(r.markers))
+        err = separation_error(now, targets, widths, half)
+        if best is None or err < best[0]:
+            best = (err, r, n, psi)
+        if err <= TOLERANCE_M:
+            break
+        turn = [_yaw(psi) * Rot.from_rotvec(CORRECTION_GAIN * turn_between(now[i], targets[i]).as_rotvec())
+                * _yaw(-psi) * turn[i] for i in (0, 1)]
+    assert best is not None
+    return best[1], {"hip_width_scale": widths[0], "shoulder_width_scale": widths[1],
+                     "separation_error_m": best[0], "heading_deg": float(np.degrees(best[3])),
+                     "reference_heading_deg": float(np.degrees(psi1)), "corrections": best[2]}
