@@ -175,6 +175,19 @@ def test_cli_registers_reference_build() -> None:
     assert args.separation_scale == 0.5
 
 
+@pytest.mark.parametrize("bad", ["-0.5", "nan", "inf", "half"])
+def test_a_bad_separation_scale_is_refused_with_exit_2(bad: str, tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture) -> None:
+    """K is a finite number of at least 0; anything else is refused before any simulation."""
+    from anglesim.cli import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["reference", "build", "--out", str(tmp_path / "o"), "--separation-scale", bad])
+    assert stop.value.code == 2
+    assert "--separation-scale" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
 def test_technique_search_coordinates_and_objective() -> None:
     """The search's coordinates map the defaults back to themselves, and its objective is
     zero inside every target and grows with the square of a violation."""

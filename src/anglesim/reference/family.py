@@ -177,7 +177,8 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
         target (m); ``heading_deg`` and ``reference_heading_deg``, the planes of the
         member's and of the K = 1 delivery (:func:`delivery_heading`, deg); and
         ``corrections`` (simulations after the first). The corrections stop at
-        :data:`TOLERANCE_M` or after :data:`MAX_CORRECTIONS`, keeping the closest.
+        :data:`TOLERANCE_M`, after :data:`MAX_CORRECTIONS` or at a simulation that
+        diverges, keeping the closest.
     """
     if not (np.isfinite(k) and k >= 0.0):
         raise ValueError(f"separation scale {k!r}: must be a finite number of at least 0")
@@ -199,7 +200,12 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
     best: tuple[float, TrialResult, int, float] | None = None
     for n in range(MAX_CORRECTIONS + 1):
         turns = GirdleTurns(t=t, pelvis=turn[0].as_rotvec(), thorax=turn[1].as_rotvec())
-        r = simulate_trial(pk, plate_target_xy, law, servo, turns=turns, body=body)
+        try:
+            r = simulate_trial(pk, plate_target_xy, law, servo, turns=turns, body=body)
+        except FloatingPointError:
+            if best is None:
+                raise
+            break  # a correction that makes the servos diverge: keep the closest so far
         psi = delivery_heading(r)  # the member's own plane of the delivery
         now = tuple(_yaw(-psi).apply(line) for line in girdle_lines(r.markers))
         err = separation_error(now, targets, widths, half)
