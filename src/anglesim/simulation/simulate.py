@@ -544,6 +544,8 @@ class SimulatorGroup:
             for index, p in prepared:
                 yield self._finish(index, p, sims[index]._simulate(*p))
             return
+        for index, p in prepared:
+            sims[index]._table(p[0])  # tabulated here: the threads only read the tables
         pool = self._executor(threads)
         # A thread whose compiled call has ended waits for the GIL while this one turns
         # results into Python: by default up to 5 ms, six integrations' time. Hand the
