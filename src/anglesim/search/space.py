@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -94,9 +95,14 @@ class ParameterSpace:
     def free_start(self) -> np.ndarray:
         return self._internal(self.start)[~self.fixed]
 
+    @cached_property
+    def _start_internal(self) -> np.ndarray:
+        """The start in search coordinates (a search asks for it at every evaluation)."""
+        return self._internal(self.start)
+
     def full(self, free: np.ndarray) -> np.ndarray:
         """All parameter values (SI) from a vector of the free ones (search coordinates)."""
-        u = self._internal(self.start)
+        u = self._start_internal.copy()
         u[~self.fixed] = free
         x = self._external(u)
         # exp(log(x)) need not give x back to the last bit: keep bounds and fixed values exact
