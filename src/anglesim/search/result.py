@@ -60,6 +60,7 @@ class _Bar:
         self.count = initial
         self.t0 = time.monotonic()
         self.done_here = 0
+        self.before_t0 = 0
         if enabled:
             from tqdm import tqdm
 
@@ -68,15 +69,19 @@ class _Bar:
 
     def update(self, n: int, **postfix: float) -> None:
         if self.done_here == 0:
-            self.t0 = time.monotonic()  # the rate counts from the first evaluation, not the workers' start-up
+            # the rate counts from the first report, not the workers' start-up, and not the
+            # evaluations that report brings (they were done before it)
+            self.t0 = time.monotonic()
+            self.before_t0 = n
         self.done_here += n
         self.count += n
         if self.report is not None and (self.done_here % 50 < n):
             self.report(self.count, postfix.get("best", float("nan")))
         if self.enabled:
             self.bar.update(n)
-            if self.done_here % 25 == 0:
-                rate = self.done_here / max(time.monotonic() - self.t0, 1e-9)
+            elapsed = time.monotonic() - self.t0
+            if self.done_here % 25 == 0 and elapsed > 0.2:
+                rate = (self.done_here - self.before_t0) / elapsed
                 self.bar.set_postfix({k: f"{v:.3g}" for k, v in postfix.items()} | {"eval/s": f"{rate:.0f}"},
                                      refresh=False)
 
