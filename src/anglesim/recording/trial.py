@@ -68,6 +68,7 @@ from anglesim.recording.inertia import model_mass_centre
 from anglesim.recording.landmarks import contact_landmark, measured_points
 from anglesim.recording.mapping import Mapping as JointCentreMapping
 from anglesim.recording.mapping import apply_mapping, load_mapping
+from anglesim.recording.newton import impulse_report
 from anglesim.recording.plane import (
     Layout,
     MovementPlane,
@@ -580,6 +581,8 @@ def prepare_trial(
         "mid_hip_plane_angle_deg": None if mid_hip_plane is None else float(np.degrees(np.arccos(np.clip(
             abs(float(mid_hip_plane.forward @ plane.forward)), -1.0, 1.0)))),
         "ground": _ground_report(recording, model, phase, ground, ground_from, at_contact, grf),
+        "mass_centre_against_plate": impulse_report(phase_times, com_velocity(phase_times), grf, model.athlete_mass_kg,
+                                                    model.gravity_m_per_s2, t_release),
         "vertical_axis": "xyz"[recording.vertical_axis],
         "vertical_axis_source": recording.vertical_axis_source,
         "body": body.report(),
@@ -850,7 +853,8 @@ def recording_report(trial: RecordedTrial) -> dict[str, Any]:
         return {}
     return {"trial": trial.name, "source": trial.source, "body": meta["body"], "events_from": meta["events_from"],
             "ball_release_velocity_from": meta["ball_release_velocity_from"], "plane": meta["plane"],
-            "ground": meta["ground"], "score_components_omitted": meta["score_components_omitted"],
+            "ground": meta["ground"], "mass_centre_against_plate": meta.get("mass_centre_against_plate"),
+            "score_components_omitted": meta["score_components_omitted"],
             "options": meta["options"]}
 
 
@@ -865,6 +869,13 @@ def recording_notes(trial: RecordedTrial) -> list[str]:
                      f"{', '.join(report['score_components_omitted'])}")
     if report.get("ground", {}).get("warning"):
         notes.append(f"{trial.name}: {report['ground']['warning']}")
+    newton = report.get("mass_centre_against_plate")
+    if newton and newton["max_m_per_s"] > newton["note_above_m_per_s"]:
+        vx, vy = newton["at_release_m_per_s"]
+        notes.append(f"{trial.name}: the landmarks' mass-centre velocity departs from the plate's impulse by up to "
+                     f"{newton['max_m_per_s']:.2f} m/s ({1e3 * newton['max_at_s_after_contact']:.0f} ms after contact; "
+                     f"{vx:+.2f}, {vy:+.2f} m/s at release): more than the fit's initial-velocity bounds "
+                     f"(±{newton['note_above_m_per_s']:g} m/s) can absorb")
     return notes
 
 
