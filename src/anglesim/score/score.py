@@ -95,15 +95,59 @@ COMPONENTS = ("F1", "F2", "F3", "F4")
 def omitted_components(recorded: RecordedTrial) -> tuple[str, ...]:
     """The components a recording cannot give: F1 without forces, F4 without a ball release velocity."""
     out = []
-    if not np.all(np.isfinite(np.asarray(recorded.grf_N, dtype=float))):
+    if not np.isfinite(np.asarray(recorded.grf_N, dtype=float)).all():
         out.append("F1")
-    if not np.all(np.isfinite(np.asarray(recorded.ball_release_velocity_m_per_s, dtype=float))):
+    if not np.isfinite(np.asarray(recorded.ball_release_velocity_m_per_s, dtype=float)).all():
         out.append("F4")
     return tuple(out)
 
 
 def rms(a: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(a))))
+
+
+#: numpy sums blocks of up to this many elements with eight running sums (pairwise above).
+_NUMPY_SUM_BLOCK = 128
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rms_difference_block(a: np.ndarray, b: np.ndarray, n: int) -> float:
+    """``rms(a[:n] - b[:n])`` for ``n <= 128``, with the sum in numpy's own order (eight
+    running sums, combined pairwise, then the rest), so that it is numpy's to the bit."""
+    sq = np.empty(n)
+    for k in range(n):
+        d = a[k] - b[k]
+        sq[k] = d * d
+    if n < 8:
+        total = 0.0
+        for k in range(n):
+            total += sq[k]
+        return math.sqrt(total / n)
+    r0, r1, r2, r3, r4, r5, r6, r7 = sq[0], sq[1], sq[2], sq[3], sq[4], sq[5], sq[6], sq[7]
+    i = 8
+    while i < n - n % 8:
+        r0 += sq[i]
+        r1 += sq[i + 1]
+        r2 += sq[i + 2]
+        r3 += sq[i + 3]
+        r4 += sq[i + 4]
+        r5 += sq[i + 5]
+        r6 += sq[i + 6]
+        r7 += sq[i + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        total += sq[i]
+        i += 1
+    return math.sqrt(total / n)
+
+
+def rms_difference(a: np.ndarray, b: np.ndarray, n: int) -> float:
+    """``rms(a[:n] - b[:n])``: compiled for the windows of motion capture (a search asks
+    at every evaluation), numpy's own arithmetic to the bit; numpy itself above 128 samples."""
+    if 0 < n <= _NUMPY_SUM_BLOCK:
+        return _rms_difference_block(a, b, n)
+    return rms(a[:n] - b[:n])
 
 
 def velocity_difference_percent(simulated: np.ndarray, recorded: np.ndarray) -> float:
@@ -161,16 +205,21 @@ def _displacement_measures(d: np.ndarray, on: np.ndarray, time_s: np.ndarray, w:
     return compression, slide, in_contact.sum() >= 3 and not gripping, worst
 
 
-def _stacked(series: dict[str, np.ndarray], n: int, shape: tuple[int, ...], dtype=float) -> np.ndarray:
-    return np.stack(list(series.values())) if series else np.zeros((0, n, *shape), dtype=dtype)
+def _stacked(result: SimulationResult, name: str, shape: tuple[int, ...], dtype=float) -> np.ndarray:
+    """A result's series ``name`` (point, sample, ...): the engine's own array where the
+    result carries it, else the dict's values stacked."""
+    if result.stacked is not None:
+        a = result.stacked[name]
+        return a.transpose(1, 0, *range(2, a.ndim))
+    series = getattr(result, name)
+    return np.stack(list(series.values())) if series else np.zeros((0, result.time_s.size, *shape), dtype=dtype)
 
 
 def _penalties(result: SimulationResult, limits: PenaltyLimits) -> dict[str, float]:
     out: dict[str, float] = {}
-    n = result.time_s.size
     compression, slide, sliding, worst = _displacement_measures(
-        _stacked(result.contact_displacement_m, n, (2,)), _stacked(result.in_contact, n, (), bool), result.time_s,
-        _stacked(result.wobbling_displacement_m, n, (2,)), GRIP_SPEED_M_PER_S)
+        _stacked(result, "contact_displacement_m", (2,)), _stacked(result, "in_contact", (), bool), result.time_s,
+        _stacked(result, "wobbling_displacement_m", (2,)), GRIP_SPEED_M_PER_S)
     if compression > limits.foot_vertical_m:
         out["foot_vertical_displacement"] = PENALTY_BASE + PENALTY_PER_MM * (compression - limits.foot_vertical_m) * 1e3
     if slide > limits.foot_horizontal_m:  # after lift-off the foot is free to move
@@ -194,14 +243,23 @@ def _at(times: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
     n = times.size
     if n < 4:
         return np.array([np.interp(t, times, values[:, k]) for k in range(values.shape[1])])
-    i = int(np.clip(np.searchsorted(times, t) - 2, 0, n - 4))
+    return _lagrange4(times, values, float(t))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _lagrange4(times: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
+    """:func:`_at`'s interpolation on four samples (compiled: a search asks at every
+    evaluation; no fast-math licence, so the arithmetic is Python's, to the bit)."""
+    n = times.size
+    i = min(max(np.searchsorted(times, t) - 2, 0), n - 4)
     out = np.zeros(values.shape[1])
     for a in range(i, i + 4):
         w = 1.0
         for b in range(i, i + 4):
             if b != a:
                 w *= (t - times[b]) / (times[a] - times[b])
-        out += w * values[a]
+        for k in range(values.shape[1]):
+            out[k] += w * values[a, k]
     return out
 
 
@@ -217,7 +275,7 @@ def simulated_ball_velocity_at(result: SimulationResult, t: float) -> np.ndarray
     times, v = result.time_s, result.ball_velocity_m_per_s
     t_r = result.ball_release_time_s
     v_r = result.ball_release_velocity_m_per_s
-    if not np.all(np.isfinite(v_r)):
+    if not np.isfinite(v_r).all():
         return np.full(2, np.nan)
     i = int(np.searchsorted(times, t_r))
     if i + 1 < times.size:
@@ -261,7 +319,8 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, limits: Penal
     F1 = math.nan
     if "F1" not in omitted:
         peak = float(np.max(recorded.grf_N[:n, 1]))
-        f1 = 0.5 * (rms(result.grf_N[:n, 0] - recorded.grf_N[:n, 0]) + rms(result.grf_N[:n, 1] - recorded.grf_N[:n, 1]))
+        f1 = 0.5 * (rms_difference(result.grf_N[:, 0], recorded.grf_N[:, 0], n)
+                    + rms_difference(result.grf_N[:, 1], recorded.grf_N[:, 1], n))
         F1 = f1 / peak * 100.0
     t_r = result.ball_release_time_s
     if math.isfinite(t_r) and result.time_s[0] <= t_r <= result.time_s[-1]:
@@ -271,12 +330,12 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, limits: Penal
     else:
         F2 = velocity_difference_percent(result.com_velocity_at(recorded.ball_release_time_s),
                                          recorded.com_velocity_at_release_m_per_s)
-    F3 = math.degrees(rms(result.trunk_orientation_rad[:n] - recorded.trunk_orientation_rad[:n]))
+    F3 = math.degrees(rms_difference(result.trunk_orientation_rad, recorded.trunk_orientation_rad, n))
     F4 = math.nan
     if "F4" not in omitted:
         t_ball = float(recorded.events.get("ball_release_velocity", recorded.ball_release_time_s))
         ball_v = simulated_ball_velocity_at(result, t_ball)
-        if np.all(np.isfinite(ball_v)):
+        if np.isfinite(ball_v).all():
             F4 = velocity_difference_percent(ball_v, recorded.ball_release_velocity_m_per_s)
         else:
             F4 = 100.0  # never released within the phase: the whole release velocity is missed

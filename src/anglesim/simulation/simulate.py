@@ -12,6 +12,7 @@ histories of SPEC §4).
 from __future__ import annotations
 
 import math
+import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -78,18 +79,22 @@ class SimulationResult:
     state: np.ndarray = field(repr=False)
     state_rate: np.ndarray = field(repr=False)
     notes: list[str] = field(default_factory=list)  # what the run says about itself (also in message)
+    #: The series of ``contact_displacement_m``, ``in_contact`` and ``wobbling_displacement_m``
+    #: as arrays (sample, point, ...), in the dicts' order, where the engine made them (the
+    #: dicts' values are views of them): for code that reads them all at once.
+    stacked: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     def com_velocity_at(self, t: float) -> np.ndarray:
         """The athlete's mass-centre velocity at time ``t`` (s), m/s: cubic Hermite
         interpolation between output samples, where velocity and acceleration are known."""
         times = self.time_s
-        i = int(np.clip(np.searchsorted(times, t) - 1, 0, times.size - 2))
+        i = min(max(int(np.searchsorted(times, t)) - 1, 0), times.size - 2)
         h = times[i + 1] - times[i]
         s = (t - times[i]) / h
-        v0, v1 = self.com_velocity_m_per_s[i], self.com_velocity_m_per_s[i + 1]
-        a0, a1 = self.com_acceleration_m_per_s2[i], self.com_acceleration_m_per_s2[i + 1]
+        v, a = self.com_velocity_m_per_s, self.com_acceleration_m_per_s2
         h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-        return h00 * v0 + h10 * h * a0 + h01 * v1 + h11 * h * a1
+        # per component, on scalars (a search asks at every evaluation)
+        return np.array([h00 * v[i, k] + h10 * h * a[i, k] + h01 * v[i + 1, k] + h11 * h * a[i + 1, k] for k in (0, 1)])
 
 
 def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
@@ -439,6 +444,8 @@ class Simulator:
             ball_release_time_s=release,
             ball_release_velocity_m_per_s=release_v, athlete_mass_kg=self.total_mass, ball_mass_kg=self.ball_mass,
             state=y, state_rate=dy, notes=notes,
+            stacked={"contact_displacement_m": o["contact_disp"], "in_contact": touched,
+                     "wobbling_displacement_m": o["wob_disp"]},
         )
 
     def _start_notes(self, grf: np.ndarray, displacement: dict, touched: np.ndarray, body_weight_N: float) -> list[str]:
@@ -462,6 +469,10 @@ def _outputs(rows: int, ny: int, at) -> dict[str, np.ndarray]:
             "touched": np.zeros((rows, nc), dtype=np.bool_), "com": np.empty((rows, 6)),
             "wob_disp": np.empty((rows, nw, 2)), "contact_disp": np.empty((rows, nc, 2)),
             "seat": np.empty((rows, 4)), "grf": np.empty((rows, 2))}
+
+
+#: The interpreter's thread switch interval while a group's threads run, s.
+_SWITCH_INTERVAL_S = 2.0e-5
 
 
 def kernel_threads() -> int:
@@ -534,6 +545,12 @@ class SimulatorGroup:
                 yield self._finish(index, p, sims[index]._simulate(*p))
             return
         pool = self._executor(threads)
+        # A thread whose compiled call has ended waits for the GIL while this one turns
+        # results into Python: by default up to 5 ms, six integrations' time. Hand the
+        # GIL over within 20 us while the tasks run (measured: at 0.1 ms the two threads
+        # kept 1.5 cores busy).
+        interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(interval, _SWITCH_INTERVAL_S))
         futures = [pool.submit(sims[index]._simulate, *p) for index, p in prepared]
         try:
             for (index, p), future in zip(prepared, futures):
@@ -541,6 +558,7 @@ class SimulatorGroup:
         finally:
             for future in futures:
                 future.cancel()
+            sys.setswitchinterval(interval)
 
     def _finish(self, index: int, p: tuple, simulated: tuple) -> SimulationResult:
         k, _, release, contact, _ = p
