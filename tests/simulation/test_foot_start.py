@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from anglesim.model.parameters import paper_parameters
+from anglesim.model.trial import contact_point_heights
 from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.search.space import load_bounds
 from anglesim.simulation.simulate import START_FORCE_TOLERANCE_BW, Simulator
@@ -57,7 +58,11 @@ def test_the_foot_starts_on_its_recorded_landmarks_and_the_mass_centre_start_is_
     at its recorded height, and its foot then starts 1-2.5 cm low (the model's limbs keep
     their Yeadon lengths, the recording's are projections)."""
     for trial in reference_recordings:
-        recorded = trial.initial.contact_point_heights_m
+        # the study model's own contact points on the trial's landmarks at contact (its
+        # points are its trials' medians, not those the trial was prepared with)
+        recorded = contact_point_heights(study_model, trial.metadata["landmark_layout"]["segments"],
+                                         trial.projected_points, 0)
+        assert recorded.keys() == trial.initial.contact_point_heights_m.keys()
         for variant in VARIANTS:
             on_foot = Simulator.for_trial(study_model, variant, trial)
             misses = {k: v - recorded[k] for k, v in _contact_heights(on_foot).items()}

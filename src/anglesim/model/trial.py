@@ -10,7 +10,7 @@ the file).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
@@ -41,6 +41,29 @@ class InitialConditions:
     trunk_orientation_rad: float
     trunk_angular_velocity_rad_per_s: float
     contact_point_heights_m: Mapping[str, float] | None = None
+
+
+def contact_point_heights(model: Any, segment_landmarks: Mapping[str, Sequence[str]],
+                          points: Mapping[str, np.ndarray], frame: int) -> dict[str, float] | None:
+    """Height (m, the plane's Y) of each of ``model``'s contact points at a frame of the
+    landmark histories ``points`` (name -> (n, 2)); None if a landmark is missing.
+
+    A point ``[along, across]`` of a segment is ``P + along e + across n``, with ``e`` the
+    unit vector from its proximal to its distal landmark (``segment_landmarks``) and ``n``
+    the anticlockwise normal. The recording places the ground and the simulation starts
+    the foot with this one rule.
+    """
+    heights = {}
+    for contact in model.contact_points:
+        proximal, distal = segment_landmarks.get(contact.segment, (None, None))
+        if proximal not in points or distal not in points:
+            return None
+        p, d = np.asarray(points[proximal][frame], dtype=float), np.asarray(points[distal][frame], dtype=float)
+        e = (d - p) / np.linalg.norm(d - p)
+        n = np.array([-e[1], e[0]])
+        along, across = model.segments[contact.segment].points[contact.point]
+        heights[contact.name] = float((p + along * e + across * n)[1])
+    return heights
 
 
 @dataclass(frozen=True)

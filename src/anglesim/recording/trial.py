@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from anglesim.model.description import ModelDescription
-from anglesim.model.trial import InitialConditions, RecordedTrial
+from anglesim.model.trial import InitialConditions, RecordedTrial, contact_point_heights
 from anglesim.recording.athlete import model_for
 from anglesim.recording.body import body_for
 from anglesim.recording.checks import (
@@ -364,21 +364,9 @@ def _hand_length(body_file: Path | None, model: ModelDescription, bowling_arm: s
 
 def _contact_points_height(model: ModelDescription, layout: Layout, projected: Mapping[str, np.ndarray],
                            frame: int) -> dict[str, float]:
-    """Height (m, plane Y) of each model contact point at a frame, from the projected landmarks.
-
-    A point ``[along, across]`` of a segment is ``P + along e + across n`` with ``e`` the
-    unit vector from the proximal to the distal landmark and ``n`` its anticlockwise normal.
-    """
-    points = add_mid_points(projected)
-    heights = {}
-    for contact in model.contact_points:
-        proximal, distal = layout.segments[contact.segment]
-        p, d = points[proximal][frame], points[distal][frame]
-        e = (d - p) / np.linalg.norm(d - p)
-        n = np.array([-e[1], e[0]])
-        along, across = model.segments[contact.segment].points[contact.point]
-        heights[contact.name] = float((p + along * e + across * n)[1])
-    return heights
+    """Height (m, plane Y) of each model contact point at a frame, from the projected
+    landmarks (:func:`anglesim.model.trial.contact_point_heights`)."""
+    return contact_point_heights(model, layout.segments, add_mid_points(projected), frame) or {}
 
 
 def _horizontal_direction(direction: tuple[float, ...], up: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import sys
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Iterator, Mapping, Sequence
 
@@ -25,7 +25,7 @@ from anglesim.model.compiled import compile_model
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.drive import Drive
 from anglesim.model.parameters import D6, L0, ParameterError
-from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues
+from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues, contact_point_heights
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
 
@@ -209,8 +209,17 @@ class Simulator:
                   placement: str = "front_foot") -> "Simulator":
         """The simulator of a recorded trial: its drive, phase and initial conditions,
         output at its frames (or every ``output_interval_s``), and its recorded per-trial
-        values (release time included) as the defaults of a run."""
-        return cls(model, variant, trial.drive, trial.t_start, trial.t_end, trial.initial,
+        values (release time included) as the defaults of a run.
+
+        The front foot's recorded heights are those of ``model``'s own contact points on
+        the trial's landmarks at contact (a study's model places its points from its
+        trials after they were prepared), where the trial has the landmarks."""
+        initial = trial.initial
+        layout = trial.metadata.get("landmark_layout", {}).get("segments") if trial.metadata else None
+        heights = contact_point_heights(model, layout, trial.projected_points, 0) if layout else None
+        if heights:
+            initial = replace(initial, contact_point_heights_m=heights)
+        return cls(model, variant, trial.drive, trial.t_start, trial.t_end, initial,
                    trial.frame_interval_s if output_interval_s is None else output_interval_s,
                    max_step_s=max_step_s, defaults=trial.values, recorded_start_force_N=float(trial.grf_N[0, 1]),
                    placement=placement)
