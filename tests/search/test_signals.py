@@ -105,6 +105,20 @@ def test_a_signal_stops_every_search_which_then_resumes_exactly(how, tmp_path, u
     assert _without_wall_time(json.loads((out / "fit.json").read_text())) == _without_wall_time(whole)
 
 
+def _children_cpu_s() -> float:
+    """CPU time (user and system, s) of this process's living child processes."""
+    import psutil
+
+    total = 0.0
+    for child in psutil.Process().children(recursive=True):
+        try:
+            t = child.cpu_times()
+        except psutil.Error:  # gone meanwhile
+            continue
+        total += t.user + t.system
+    return total
+
+
 def test_sigterm_stops_every_search_on_a_dask_cluster_which_then_resume_exactly(bowler, synthetic_recording, fixed,
                                                                                    tmp_path):
     """The same on a real Dask cluster (scheduler and two worker processes on loopback),
@@ -129,8 +143,14 @@ def test_sigterm_stops_every_search_on_a_dask_cluster_which_then_resume_exactly(
         while signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None) and time.monotonic() < deadline:
             time.sleep(0.05)
         if signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, None):  # never kill pytest itself
-            time.sleep(3.0)
-            os.kill(os.getpid(), signal.SIGTERM)
+            # under way: the workers have spent 3 s of CPU since, however loaded the machine
+            # is (a fixed 3 s wait found both searches not yet started beside a running study)
+            start = _children_cpu_s()
+            while (_children_cpu_s() - start < 3.0 and time.monotonic() < deadline
+                   and signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, None)):
+                time.sleep(0.05)
+            if signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, None):  # the fit may have ended
+                os.kill(os.getpid(), signal.SIGTERM)
 
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None, silence_logs=40) as cluster:

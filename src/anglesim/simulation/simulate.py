@@ -213,10 +213,13 @@ class Simulator:
 
         The front foot's recorded heights are those of ``model``'s own contact points on
         the trial's landmarks at contact (a study's model places its points from its
-        trials after they were prepared), where the trial has the landmarks."""
+        trials after they were prepared), where the trial has the landmarks and carries
+        recorded heights (a trial without them starts by its mass centre)."""
         initial = trial.initial
         layout = trial.metadata.get("landmark_layout", {}).get("segments") if trial.metadata else None
-        heights = contact_point_heights(model, layout, trial.projected_points, 0) if layout else None
+        heights = None
+        if layout and initial.contact_point_heights_m is not None:
+            heights = contact_point_heights(model, layout, trial.projected_points, 0)
         if heights:
             initial = replace(initial, contact_point_heights_m=heights)
         return cls(model, variant, trial.drive, trial.t_start, trial.t_end, initial,
