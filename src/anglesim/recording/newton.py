@@ -10,7 +10,7 @@ bones (the wobbling masses) and what the planar segments place differently from 
 athlete's own. The residual is what the per-trial initial-velocity bounds of a fit
 must absorb; a residual larger than those bounds is noted (``recording_notes``).
 
-On the bundled reference bowler, whose 3D truth obeys the plate's impulse to 0.03 m/s,
+On the bundled reference bowler, whose 3D truth obeys the plate's impulse to 0.08 m/s over the phase (bowl_02),
 the landmark estimate is 0.33 m/s off the truth's at contact and up to 1.3 m/s off 50-60
 ms later (bowl_02); the truth's wobbling masses move the mass centre by at most 0.4 m/s
 against the bones then, so most of it is where the planar segments put the mass. From
