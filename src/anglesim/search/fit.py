@@ -442,7 +442,8 @@ def _problem(model: ModelDescription, variant: str, trials: Sequence[RecordedTri
     bounds = settings.bounds if isinstance(settings.bounds, Mapping) else load_bounds(settings.bounds)
     space = build_space(model, trials, bounds, shared_fixed=shared_fixed, evaluation=evaluation)
     step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
-    return Problem(model, variant, tuple(trials), space, scoring_window=settings.scoring_window, **step)
+    return Problem(model, variant, tuple(trials), space, scoring_window=settings.scoring_window,
+                   placement=settings.placement, **step)
 
 
 def determine(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], *,

@@ -37,6 +37,7 @@ class Problem:
     space: ParameterSpace
     max_step_s: float = DEFAULT_MAX_STEP_S
     scoring_window: str = "release"  # F1 and F3 over contact to release (anglesim.score.score)
+    placement: str = "front_foot"  # the model's start (anglesim.simulation.simulate.Simulator)
 
     @cached_property
     def key(self) -> str:
@@ -44,7 +45,8 @@ class Problem:
 
         Cached: a Dask worker asks for it with every task."""
         return hashlib.sha1(pickle.dumps((self.model, self.variant, [t.name for t in self.trials],
-                                          self.space.names, self.max_step_s, self.scoring_window))).hexdigest()[:16]
+                                          self.space.names, self.max_step_s, self.scoring_window,
+                                          self.placement))).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,8 @@ class TrialScorer:
     def __init__(self, problem: Problem, threads: int | None = None):
         self.problem = problem
         self.simulators = [
-            Simulator.for_trial(problem.model, problem.variant, t, max_step_s=problem.max_step_s)
+            Simulator.for_trial(problem.model, problem.variant, t, max_step_s=problem.max_step_s,
+                                placement=problem.placement)
             for t in problem.trials
         ]
         self.limits = self.simulators[0].compiled.penalty_limits if self.simulators else None

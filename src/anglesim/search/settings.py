@@ -39,12 +39,16 @@ class ProblemSettings:
     scoring_window : {"release", "phase"}
         The frames of F1 and F3 (:func:`anglesim.score.score.score_trial`): contact to
         the recorded release (the paper), or the whole simulated phase.
+    placement : {"front_foot", "mass_centre"}
+        How each simulation places the model at its first instant
+        (:class:`anglesim.simulation.simulate.Simulator`).
     """
 
     bounds: Mapping[str, Any] | str | Path | None = None
     fixed: Mapping[str, float] | None = None
     max_step_s: float | None = None
     scoring_window: str = "release"
+    placement: str = "front_foot"
 
 
 @dataclass(frozen=True)

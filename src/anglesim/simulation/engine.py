@@ -26,7 +26,16 @@ from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_forc
 COMPLETED, DIVERGED = 0, 1
 # Beyond these the run is called diverged (a body 1 km away, or spinning at 160 rev/s).
 _POSITION_LIMIT_M = 1.0e3
+# The shape table's layout (module docstring): A, Adot, Bdot, then four columns a force point.
+_FIRST_POINT_COLUMN = 3
+_POINT_COLUMNS = 4
 _ANGULAR_VELOCITY_LIMIT = 1.0e3
+
+
+@njit(cache=True, inline="always")
+def _point_column(k):
+    """The first shape-table column of force point ``k`` (contacts, attachments, implement)."""
+    return _FIRST_POINT_COLUMN + _POINT_COLUMNS * k
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always", error_model="numpy")
@@ -53,10 +62,10 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
     fx = 0.0
     fy = -rigid_mass * g
     tau = 0.0
-    col = 3
+    col = _point_column(0)
     for i in range(nc):
         px, py, vx, vy = _moving_point(row, col, c, s, w)
-        col += 4
+        col += _POINT_COLUMNS
         X = gx + px
         yc = gy + py - contact_params[i, L0]
         Rx = 0.0
@@ -76,7 +85,7 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
         tau += px * Ry - py * Rx
     for j in range(nw):
         px, py, vx, vy = _moving_point(row, col, c, s, w)
-        col += 4
+        col += _POINT_COLUMNS
         k = ROOT_STATE + POINT_STATE * j
         Rx, Ry = wobbling_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy,
                                 wob_params[j, S5], wob_params[j, D6], wob_law[j])
@@ -178,7 +187,7 @@ def _rk4_step(r0, r_mid, r1, h, y, held, contact_params, touched, x_touch, x0, y
 def _contact_coordinates(row, y, contact_params, i, c, s):
     """Global X of contact point ``i`` and its compression coordinate, given the root's
     orientation (cos, sin)."""
-    col = 3 + 4 * i
+    col = _point_column(i)
     px = c * row[col] - s * row[col + 1]
     py = s * row[col] + c * row[col + 1]
     return y[0] + px, y[1] + py - contact_params[i, L0]
@@ -326,7 +335,7 @@ def derive(out_table, y, dy, forces, nc, natural_length, touch_x, wob_mass, rigi
             px, py = px + m * y[r, k], py + m * y[r, k + 1]
             vx, vy = vx + m * y[r, k + 2], vy + m * y[r, k + 3]
             ax, ay = ax + m * dy[r, k + 2], ay + m * dy[r, k + 3]
-            col = 3 + 4 * (nc + j)
+            col = _point_column(nc + j)
             wob_disp[r, j, 0] = y[r, k] - (gx + (c * row[col] - s * row[col + 1]))
             wob_disp[r, j, 1] = y[r, k + 1] - (gy + (s * row[col] + c * row[col + 1]))
         com[r, 0], com[r, 1] = px / total_mass, py / total_mass
@@ -335,13 +344,13 @@ def derive(out_table, y, dy, forces, nc, natural_length, touch_x, wob_mass, rigi
         fx = 0.0
         fy = 0.0
         for i in range(nc):
-            col = 3 + 4 * i
+            col = _point_column(i)
             contact_disp[r, i, 0] = gx + c * row[col] - s * row[col + 1] - touch_x[i]
             contact_disp[r, i, 1] = gy + s * row[col] + c * row[col + 1] - natural_length[i]
             fx = fx + forces[r, FORCE * i]
             fy = fy + forces[r, FORCE * i + 1]
         grf[r, 0], grf[r, 1] = fx, fy
-        col = 3 + 4 * (nc + nw)
+        col = _point_column(nc + nw)
         qx = c * row[col] - s * row[col + 1]
         qy = s * row[col] + c * row[col + 1]
         dqx = c * row[col + 2] - s * row[col + 3]

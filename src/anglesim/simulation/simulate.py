@@ -213,13 +213,10 @@ class Simulator:
 
         The front foot's recorded heights are those of ``model``'s own contact points on
         the trial's landmarks at contact (a study's model places its points from its
-        trials after they were prepared), where the trial has the landmarks and carries
-        recorded heights (a trial without them starts by its mass centre)."""
+        trials after they were prepared), where the trial has the landmarks."""
         initial = trial.initial
         layout = trial.metadata.get("landmark_layout", {}).get("segments") if trial.metadata else None
-        heights = None
-        if layout and initial.contact_point_heights_m is not None:
-            heights = contact_point_heights(model, layout, trial.projected_points, 0)
+        heights = contact_point_heights(model, layout, trial.projected_points, 0) if layout else None
         if heights:
             initial = replace(initial, contact_point_heights_m=heights)
         return cls(model, variant, trial.drive, trial.t_start, trial.t_end, initial,
@@ -281,7 +278,7 @@ class Simulator:
         G = np.asarray(ic.com_position_m, dtype=float) - rot @ d + (0.0, self.start_offset_m)
         return G, rot, G + p @ rot.T, perp(p), perp(d)
 
-    @property
+    @cached_property
     def start_offset_m(self) -> float:
         """How far the model starts above its mass-centre start, m (``placement``): zero
         for ``"mass_centre"`` or where the trial carries no contact-point heights."""

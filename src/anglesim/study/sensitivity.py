@@ -43,6 +43,7 @@ from anglesim.search.fit import evaluate
 from anglesim.search.settings import ProblemSettings, SearchSettings
 
 COMPONENTS = ("F1", "F2", "F3", "F4", "F")
+_AS_STUDIED = ProblemSettings()  # the study's own evaluation problem
 
 RELEASE_SHIFT_S = 0.005
 SEAT_SHIFT_M = 0.02
@@ -53,9 +54,10 @@ PLANE_TURN_DEG = 5.0
 
 @dataclass(frozen=True)
 class Change:
-    """One change of the evaluation: what it is, and how it makes the model, trial and window.
+    """One change of the evaluation: what it is, and how it makes the model, trial and problem.
 
-    ``make(model, trial)`` returns ``(model, trial, scoring_window)``, or raises
+    ``make(model, trial)`` returns ``(model, trial, problem)`` (the ProblemSettings of
+    the changed evaluation), or raises
     ``NotApplicable`` saying why the change cannot be made.
     """
 
@@ -72,7 +74,7 @@ def _release(shift: float):
     def make(model, trial):
         t = trial.ball_release_time_s + shift
         events = dict(trial.events, ball_release=t)
-        return model, replace(trial, ball_release_time_s=t, events=events), "release"
+        return model, replace(trial, ball_release_time_s=t, events=events), _AS_STUDIED
     return make
 
 
@@ -82,7 +84,7 @@ def _seat(shift: float):
         if imp is None:
             raise NotApplicable("the model has no implement")
         along, across = model.segments[imp.segment].points[imp.point]
-        return with_point(model, imp.segment, imp.point, (along + shift, across)), trial, "release"
+        return with_point(model, imp.segment, imp.point, (along + shift, across)), trial, _AS_STUDIED
     return make
 
 
@@ -91,7 +93,7 @@ def _other_ball_law(model, trial):
     if imp is None:
         raise NotApplicable("the model has no implement")
     other = next(r for r in LAW_READINGS if r != imp.law)
-    return replace(model, implement=replace(imp, law=other)), trial, "release"
+    return replace(model, implement=replace(imp, law=other)), trial, _AS_STUDIED
 
 
 def _wobbling(shift: float):
@@ -102,18 +104,18 @@ def _wobbling(shift: float):
             if not 0.0 < f < 1.0:
                 raise NotApplicable(f"{w.name}: fraction {w.fraction} {shift:+g} leaves (0, 1)")
             masses.append(replace(w, fraction=f))
-        return replace(model, wobbling_masses=tuple(masses)), trial, "release"
+        return replace(model, wobbling_masses=tuple(masses)), trial, _AS_STUDIED
     return make
 
 
 def _window(model, trial):
-    return model, trial, "phase"
+    return model, trial, ProblemSettings(scoring_window="phase")
 
 
 def _mass_centre_start(model, trial):
     if not trial.initial.contact_point_heights_m:
         raise NotApplicable("the trial carries no contact-point heights: it starts by its mass centre already")
-    return model, replace(trial, initial=replace(trial.initial, contact_point_heights_m=None)), "release"
+    return model, trial, ProblemSettings(placement="mass_centre")
 
 
 def _prepared_again(trial: RecordedTrial, model: ModelDescription, options, **changes) -> RecordedTrial:
@@ -146,12 +148,12 @@ def changes(options=None) -> tuple[Change, ...]:
 
     def spline(factor):
         def make(model, trial):
-            return model, _prepared_again(trial, model, options, spline_error_scale=factor), "release"
+            return model, _prepared_again(trial, model, options, spline_error_scale=factor), _AS_STUDIED
         return make
 
     def plane(turn):
         def make(model, trial):
-            return model, _prepared_again(trial, model, options, plane_turn_deg=turn), "release"
+            return model, _prepared_again(trial, model, options, plane_turn_deg=turn), _AS_STUDIED
         return make
 
     ms = RELEASE_SHIFT_S * 1e3
@@ -199,7 +201,7 @@ def run_sensitivity(outcome, say: Callable[[str], None] = lambda s: None) -> lis
         for change in changes(config.options_for(config.evaluation)):
             row = {"variant": variant, "change": change.key, "description": change.description, "note": ""}
             try:
-                m, trial, window = change.make(model, outcome.trials[ev_name])
+                m, trial, problem = change.make(model, outcome.trials[ev_name])
             except NotApplicable as exc:
                 row.update({c: math.nan for c in COMPONENTS}, **{f"d{c}": math.nan for c in COMPONENTS},
                            note=str(exc), at_limits=[])
@@ -207,7 +209,7 @@ def run_sensitivity(outcome, say: Callable[[str], None] = lambda s: None) -> lis
                 continue
             fit = evaluate(m, variant, trial, o.determination.shared,
                            search=SearchSettings(config.chosen_optimiser, b.evaluation_evaluations, config.seed, b.annealing),
-                           problem=ProblemSettings(scoring_window=window))
+                           problem=problem)
             s = fit.scores[0]
             for c in COMPONENTS:
                 row[c] = float(getattr(s, c))
