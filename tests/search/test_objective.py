@@ -67,12 +67,30 @@ def test_a_refused_point_does_not_stop_the_others(problem):
 
 
 def test_the_compiled_rms_is_numpys_to_the_bit():
-    """F1's and F3's root mean square, compiled in numpy's own summation order, against
-    numpy for every length to 300 and a few longer (numpy's own above 128)."""
+    """F1's and F3's root mean square, compiled in numpy's own summation order (pairwise
+    above 128 samples), against numpy for every length to 700 and a few longer."""
     from anglesim.score.score import rms, rms_difference
 
     rng = np.random.default_rng(5)
-    for n in [*range(1, 300), 511, 1000, 1027, 4099]:
+    for n in [*range(1, 700), 1000, 1027, 4099, 65537]:
         a = rng.normal(0.0, rng.uniform(0.01, 3000.0), (n + 3, 2))[:, 0]  # strided, longer than n
         b = rng.normal(0.0, 100.0, n + 1)
         assert rms_difference(a, b, n) == rms(a[:n] - b[:n]), n
+
+
+def test_the_compiled_hermite_velocity_is_the_numpy_formula_to_the_bit():
+    """F2's simulated mass-centre velocity at an instant, compiled, against the cubic
+    Hermite formula on numpy scalars that it replaced (``s**2`` and ``s**3`` are the C
+    library's ``pow``, which a compiler would turn into products), at 20,000 instants."""
+    from anglesim.simulation.simulate import HERMITE_POWERS, hermite_velocity
+
+    rng = np.random.default_rng(11)
+    times = np.cumsum(rng.uniform(0.002, 0.004, 60))
+    v, a = rng.normal(0.0, 5.0, (60, 2)), rng.normal(0.0, 200.0, (60, 2))
+    for t in rng.uniform(times[0] - 0.01, times[-1] + 0.01, 20_000):
+        i = min(max(int(np.searchsorted(times, t)) - 1, 0), times.size - 2)
+        h = times[i + 1] - times[i]
+        s = (t - times[i]) / h
+        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+        expected = [h00 * v[i, k] + h10 * h * a[i, k] + h01 * v[i + 1, k] + h11 * h * a[i + 1, k] for k in (0, 1)]
+        assert hermite_velocity(times, v, a, float(t), HERMITE_POWERS).tolist() == expected, t

@@ -22,7 +22,7 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
-from anglesim.score.score import DIVERGED_SCORE, TrialScore, combine, score_trial
+from anglesim.score.score import DIVERGED_SCORE, ScoringTarget, TrialScore, combine, score_result
 from anglesim.search.space import ParameterSpace
 from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator, SimulatorGroup
 
@@ -69,6 +69,8 @@ class TrialScorer:
             for t in problem.trials
         ]
         self.limits = self.simulators[0].compiled.penalty_limits if self.simulators else None
+        self.targets = [ScoringTarget.of(t, sim.output_times, problem.scoring_window)
+                        for t, sim in zip(problem.trials, self.simulators)]
         self.group = SimulatorGroup(self.simulators) if self.simulators else None
         self.threads = threads
 
@@ -79,12 +81,12 @@ class TrialScorer:
             result = self.simulators[index].run(shared, per_trial[index])
         except (ValueError, FloatingPointError) as exc:  # a parameter set the engine refuses
             return _refused(trial, exc)
-        return score_trial(result, trial, self.limits, self.problem.scoring_window)
+        return score_result(result, self.targets[index], self.limits)
 
     def score_points(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
         """Every trial's score at each point: one task per (point, trial), the simulations
-        spread over ``threads`` threads (default ``anglesim.simulation.simulate.kernel_threads``)
-        while this thread scores the finished ones.
+        spread over ``threads`` threads (default ``anglesim.simulation.simulate.kernel_threads``),
+        each scoring the simulations it ran.
 
         The scores are those of :meth:`score` one by one, bit for bit; a point the engine
         refuses is scored alone, so that it does not stop the others."""
@@ -98,10 +100,11 @@ class TrialScorer:
             prepared = self.group.prepare(tasks)
         except (ValueError, FloatingPointError):
             return [[self.score(i, p) for i in range(n)] for p in points]
-        window = self.problem.scoring_window
-        scores = [score_trial(r, trials[i], self.limits, window)
-                  for (i, _), r in zip(prepared, self.group.results(prepared, self.threads))]
+        scores = list(self.group.results(prepared, self.threads, then=self._score))
         return [scores[k * n:(k + 1) * n] for k in range(len(points))]
+
+    def _score(self, index: int, result) -> TrialScore:
+        return score_result(result, self.targets[index], self.limits)
 
     def close(self) -> None:
         if self.group is not None:

@@ -16,10 +16,11 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numba
 import numpy as np
+from numba import njit
 
 from anglesim.model.compiled import compile_model
 from anglesim.model.description import ModelDescription, check_variant
@@ -87,14 +88,46 @@ class SimulationResult:
     def com_velocity_at(self, t: float) -> np.ndarray:
         """The athlete's mass-centre velocity at time ``t`` (s), m/s: cubic Hermite
         interpolation between output samples, where velocity and acceleration are known."""
-        times = self.time_s
-        i = min(max(int(np.searchsorted(times, t)) - 1, 0), times.size - 2)
-        h = times[i + 1] - times[i]
-        s = (t - times[i]) / h
-        v, a = self.com_velocity_m_per_s, self.com_acceleration_m_per_s2
-        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
-        # per component, on scalars (a search asks at every evaluation)
-        return np.array([h00 * v[i, k] + h10 * h * a[i, k] + h01 * v[i + 1, k] + h11 * h * a[i + 1, k] for k in (0, 1)])
+        return hermite_velocity(self.time_s, self.com_velocity_m_per_s, self.com_acceleration_m_per_s2, float(t),
+                                HERMITE_POWERS)
+
+
+#: The exponents of :func:`hermite_velocity`'s basis, passed at run time: numpy's ``s**2``
+#: is the C library's ``pow``, which the compiler would turn into ``s * s`` (a different
+#: last bit in about one case in a thousand) were the exponent a constant it can see.
+HERMITE_POWERS = np.array([2.0, 3.0])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def hermite_velocity(times: np.ndarray, v: np.ndarray, a: np.ndarray, t: float, powers: np.ndarray) -> np.ndarray:
+    """``v`` (n, 2) at time ``t`` by cubic Hermite interpolation with its rate ``a`` (n, 2),
+    on the samples ``times`` around ``t`` (extrapolated from the end intervals outside
+    them); ``powers``: :data:`HERMITE_POWERS`. The arithmetic of the numpy expressions it
+    replaced, operation for operation (a search asks at every evaluation)."""
+    n = times.size
+    i = min(max(np.searchsorted(times, t) - 1, 0), n - 2)
+    h = times[i + 1] - times[i]
+    s = (t - times[i]) / h
+    s2 = math.pow(s, powers[0])
+    s3 = math.pow(s, powers[1])
+    h00, h10, h01, h11 = 2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2
+    out = np.empty(2)
+    for k in range(2):
+        out[k] = h00 * v[i, k] + h10 * h * a[i, k] + h01 * v[i + 1, k] + h11 * h * a[i + 1, k]
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def release_velocity(times: np.ndarray, ball_v: np.ndarray, release: float, g: float) -> np.ndarray:
+    """The ball's velocity at ``release`` (s), m/s, from its first sample at or after it
+    in free flight (exact, whatever the output spacing); NaN if it has none."""
+    out = np.full(2, np.nan)
+    for i in range(times.size):
+        if times[i] >= release and math.isfinite(ball_v[i, 0]):
+            out[0] = ball_v[i, 0] + 0.0
+            out[1] = ball_v[i, 1] + g * (times[i] - release)
+            break
+    return out
 
 
 def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
@@ -358,13 +391,16 @@ class Simulator:
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
         """
-        k, y0, release, contact, wob = self.prepare(self.compiled.parameters.check(shared), trial, substeps)
-        return self._result(*self._simulate(k, y0, release, contact, wob), k, release, contact[:, L0])
+        k, values, release, contact, wob = self.prepare(self.compiled.parameters.check(shared), trial, substeps)
+        return self._result(*self._simulate(k, values, release, contact, wob), k, release, contact[:, L0])
 
-    def _simulate(self, k: int, y0: np.ndarray, release: float, contact: np.ndarray, wob: np.ndarray) -> tuple:
+    def _simulate(self, k: int, values: TrialValues, release: float, contact: np.ndarray, wob: np.ndarray) -> tuple:
         """The compiled integration and its derived outputs for prepared inputs (:meth:`prepare`):
         ``(outputs, touch_x, touch_time, contact_starts, status, rows_written)``. Holds
-        the GIL only to enter the compiled code, so that threads can run several at once."""
+        the GIL only to enter the compiled code, so that threads can run several at once
+        (and builds the initial state here, on the thread that integrates)."""
+        y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
+                                values.initial_trunk_angular_velocity)
         table, _ = self._table(k)
         o = _outputs(self.n_out, y0.size, self.compiled.state)
         nc = contact.shape[0]
@@ -382,15 +418,13 @@ class Simulator:
     def prepare(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
                 substeps: int | None = None, arrays: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
         """The engine's inputs for one run of checked shared values (``compiled.parameters.check``):
-        ``(substeps, y0, release_s, contact, wobbling)``. ``arrays``: the shared values'
+        ``(substeps, per-trial values, release_s, contact, wobbling)``. ``arrays``: the shared values'
         ``compiled.engine_arrays`` where the caller has them (the trials of one objective
         evaluation share one set)."""
         values = self.trial_values(trial)
         contact, wob = self.compiled.engine_arrays(shared) if arrays is None else arrays
         k = substeps or self._substeps(wob)
-        y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
-                                values.initial_trunk_angular_velocity)
-        return k, y0, _release(values), contact, wob
+        return k, values, _release(values), contact, wob
 
     def run_many(self, shared_sets: Sequence[Mapping[str, float]],
                  trials: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
@@ -422,12 +456,10 @@ class Simulator:
         displacement = {c.name: o["contact_disp"][:, i] for i, c in enumerate(model.contact_points)}
         grf = o["grf"]
         ball_v = y[:, at.ball_velocity]
-        release_v = np.full(2, np.nan)
-        after = np.nonzero((t >= release) & np.isfinite(ball_v[:, 0]))[0]
-        if after.size and model.implement is not None:
-            i = after[0]
-            # free flight from release: exact, whatever the output spacing
-            release_v = ball_v[i] + np.array([0.0, model.gravity_m_per_s2 * (t[i] - release)])
+        if model.implement is not None:
+            release_v = release_velocity(t, ball_v, release, model.gravity_m_per_s2)
+        else:
+            release_v = np.full(2, np.nan)
         if status == engine.DIVERGED:
             message = f"diverged at t = {t[max(written - 1, 0)]:.4f} s (state not finite or out of bounds)"
         elif not math.isfinite(release) or release > self.t_end:
@@ -544,32 +576,37 @@ class SimulatorGroup:
             prepared.append((index, self.simulators[index].prepare(values, trial, arrays=arrays)))
         return prepared
 
-    def results(self, prepared: Sequence[tuple], threads: int | None = None) -> Iterator[SimulationResult]:
+    def results(self, prepared: Sequence[tuple], threads: int | None = None,
+                then: Callable[[int, SimulationResult], Any] | None = None) -> Iterator[Any]:
         """The results of prepared tasks (:meth:`prepare`), in order, as they are ready;
-        ``threads``: default :func:`kernel_threads`."""
+        ``threads``: default :func:`kernel_threads`. ``then(simulator index, result)``, where
+        given, is applied to each result on the thread that simulated it, and its value is
+        yielded instead (a search's score: so that the scoring, too, runs on every core)."""
         threads = kernel_threads() if threads is None else threads
-        sims = self.simulators
         if threads <= 1 or len(prepared) <= 1:
             for index, p in prepared:
-                yield self._finish(index, p, sims[index]._simulate(*p))
+                yield self._task(index, p, then)
             return
         for index, p in prepared:
-            sims[index]._table(p[0])  # tabulated here: the threads only read the tables
+            self.simulators[index]._table(p[0])  # tabulated here: the threads only read the tables
         pool = self._executor(threads)
-        # A thread whose compiled call has ended waits for the GIL while this one turns
-        # results into Python: by default up to 5 ms, six integrations' time. Hand the
-        # GIL over within 20 us while the tasks run (measured: at 0.1 ms the two threads
-        # kept 1.5 cores busy).
+        # A thread whose compiled call has ended waits for the GIL while another one runs
+        # Python: by default up to 5 ms, six integrations' time. Hand the GIL over within
+        # 20 us while the tasks run (measured: at 0.1 ms the two threads kept 1.5 cores busy).
         interval = sys.getswitchinterval()
         sys.setswitchinterval(min(interval, _SWITCH_INTERVAL_S))
-        futures = [pool.submit(sims[index]._simulate, *p) for index, p in prepared]
+        futures = [pool.submit(self._task, index, p, then) for index, p in prepared]
         try:
-            for (index, p), future in zip(prepared, futures):
-                yield self._finish(index, p, future.result())
+            for future in futures:
+                yield future.result()
         finally:
             for future in futures:
                 future.cancel()
             sys.setswitchinterval(interval)
+
+    def _task(self, index: int, p: tuple, then: Callable[[int, SimulationResult], Any] | None) -> Any:
+        result = self._finish(index, p, self.simulators[index]._simulate(*p))
+        return result if then is None else then(index, result)
 
     def _finish(self, index: int, p: tuple, simulated: tuple) -> SimulationResult:
         k, _, release, contact, _ = p
