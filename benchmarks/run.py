@@ -18,7 +18,10 @@ front-foot-contact phase at 300 Hz) with the paper's Table 2 TM parameters:
   evaluation (3 tasks on 2 threads: at most 1.5). Wall-clock, so it needs both cores
   free: rerun on a quiet machine. ``two_core_cpu_use`` says how many cores the 2-thread
   runs kept busy (process CPU time over wall time): below 2 the machine was shared;
-- simulations_per_second with 1 and 2 threads for 256 parameter sets of one trial.
+- simulations_per_second with 1 and 2 threads for 256 parameter sets of one trial, and
+  two_core_speedup_simulations_only, their ratio: what two threads of simulations alone
+  get from the machine at that moment (a shared or throttled machine lowers it, and
+  two_core_speedup with it).
 """
 
 from __future__ import annotations
@@ -120,12 +123,17 @@ def main() -> int:
     sets = [{k: v * rng.uniform(0.8, 1.2) for k, v in shared.items()} for _ in range(n_sets)]
     values = [per_trial] * n_sets
     sim.run_many(sets[:2], values[:2])
+    rates = {}
     for threads in (1, 2):
         if threads > numba.config.NUMBA_NUM_THREADS:
             continue
         numba.set_num_threads(threads)
         ms_batch = _median_ms(lambda: sim.run_many(sets, values), 5)
-        print(f"simulations_per_second_{threads}_thread{'s' if threads > 1 else ''}: {n_sets / ms_batch * 1000:.0f}")
+        rates[threads] = n_sets / ms_batch * 1000
+        print(f"simulations_per_second_{threads}_thread{'s' if threads > 1 else ''}: {rates[threads]:.0f}")
+    if len(rates) == 2:
+        # what the machine gives two threads of simulations with no score: two_core_speedup's ceiling now
+        print(f"two_core_speedup_simulations_only: {rates[2] / rates[1]:.2f}")
     print("threads: Python threads, each entering the compiled integration (which releases the GIL)")
     return 0
 
