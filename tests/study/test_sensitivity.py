@@ -17,7 +17,8 @@ from tests.study.helpers import expected_exit_code
 TRIALS = "reference:1,reference:2,reference:3,reference:4"
 EXPECTED = ("release time -5 ms", "release time +5 ms", "ball seat -2 cm", "ball seat +2 cm", "ball law",
             "wobbling fraction -0.1", "wobbling fraction +0.1", "scoring window", "spline error estimate x0.5",
-            "spline error estimate x2", "plane direction -5°", "plane direction +5°", "start: mass centre")
+            "spline error estimate x2", "plane direction -5°", "plane direction +5°", "start: mass centre",
+            "front foot start -2 mm", "front foot start +2 mm")
 
 
 @pytest.fixture(scope="module")
@@ -67,3 +68,6 @@ def test_a_change_moves_what_it_should(study):
             assert abs(rows[(v, key)]["dF4"]) > 0.05, rows[(v, key)]
         # the start 1-2 cm lower compresses the heel by that much more: the forces move
         assert abs(rows[(v, "mass_centre_start")]["dF1"]) > 0.1, rows[(v, "mass_centre_start")]
+        # 2 mm of the foot's start moves the first samples' force, and with it F1, both ways
+        low, high = rows[(v, "start_height_minus")]["dF1"], rows[(v, "start_height_plus")]["dF1"]
+        assert low != 0.0 and high != 0.0 and low != high, (low, high)

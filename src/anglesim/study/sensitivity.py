@@ -18,7 +18,11 @@ evaluation is tabulated, per variant:
 - the model started with its mass centre at the recorded height (the paper's input
   taken literally) instead of its front foot on the recorded landmarks (which, with the
   model's Yeadon limb lengths against the recording's projected ones, is 1-2 cm higher:
-  ``anglesim.simulation.simulate.Simulator``'s ``placement``).
+  ``anglesim.simulation.simulate.Simulator``'s ``placement``);
+- the front foot started 2 mm lower and 2 mm higher: its landmarks' recorded heights
+  moved, as a marker's placement on the shoe or the ground's level could move them (the
+  start's compression of the foot springs moves by as much; an earlier round saw the
+  answer move with 1-3 mm of it).
 
 Each run is a search of the same optimiser, budget and seed as the study's evaluation,
 so a change smaller than the search's own spread (the spread over independent searches
@@ -50,6 +54,7 @@ SEAT_SHIFT_M = 0.02
 WOBBLING_FRACTION_SHIFT = 0.1
 SPLINE_ERROR_FACTORS = (0.5, 2.0)
 PLANE_TURN_DEG = 5.0
+START_HEIGHT_SHIFT_M = 0.002
 
 
 @dataclass(frozen=True)
@@ -118,6 +123,18 @@ def _mass_centre_start(model, trial):
     return model, trial, ProblemSettings(placement="mass_centre")
 
 
+def _start_height(shift: float):
+    def make(model, trial):
+        layout = (trial.metadata or {}).get("landmark_layout", {}).get("segments", {})
+        names = {name for c in model.contact_points for name in layout.get(c.segment, ())}
+        if not names or not trial.initial.contact_point_heights_m:
+            raise NotApplicable("the trial has no front-foot landmarks: it starts by its mass centre")
+        points = {k: (np.asarray(v, dtype=float) + (0.0, shift) if k in names else v)
+                  for k, v in trial.projected_points.items()}
+        return model, replace(trial, projected_points=points), _AS_STUDIED
+    return make
+
+
 def _prepared_again(trial: RecordedTrial, model: ModelDescription, options, **changes) -> RecordedTrial:
     """The trial's recording prepared again (with the study's recording ``options``) with
     one of prepare_trial's settings changed."""
@@ -173,6 +190,9 @@ def changes(options=None) -> tuple[Change, ...]:
             for s in (-PLANE_TURN_DEG, PLANE_TURN_DEG)]
     out.append(Change("mass_centre_start", "start: mass centre at its recorded height (not the foot on its landmarks)",
                       _mass_centre_start))
+    out += [Change(f"start_height_{'minus' if s < 0 else 'plus'}",
+                   f"front foot start {s * 1e3:+g} mm (its landmarks' heights at contact)", _start_height(s))
+            for s in (-START_HEIGHT_SHIFT_M, START_HEIGHT_SHIFT_M)]
     return tuple(out)
 
 
