@@ -16,6 +16,7 @@ of each (all optional); the search settings' fields may also be given as keyword
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, replace
+from numbers import Integral
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -102,6 +103,15 @@ class Parallelism:
     restarts: int = 1
     workers: int | None = None
     scheduler: str | None = None
+
+    def __post_init__(self) -> None:
+        # the command line's --restarts and --workers refuse these too; a script gets the same answer
+        for name, value, optional in (("restarts", self.restarts, False), ("workers", self.workers, True)):
+            if value is None and optional:
+                continue
+            if isinstance(value, bool) or not isinstance(value, Integral) or value < 1:
+                raise ValueError(f"Parallelism: {name} must be a whole number of at least 1"
+                                 f"{' (or None: one process per restart)' if optional else ''}, not {value!r}")
 
 
 @dataclass(frozen=True)
