@@ -36,20 +36,32 @@ def _save(fig, path: str | Path) -> Path:
     return path
 
 
+def _body_weight_N(mass_kg: float, gravity_m_per_s2: float) -> float:
+    """A body weight, N, under the model's gravity (a result does not carry it, so the
+    caller passes the model's ``gravity_m_per_s2``)."""
+    g = float(gravity_m_per_s2)
+    if not np.isfinite(g) or g <= 0:
+        raise ValueError(f"gravity_m_per_s2 must be a finite number greater than 0 (m/s^2), not {gravity_m_per_s2!r}")
+    return float(mass_kg) * g
+
+
 def plot_ground_reaction(results: Mapping[str, SimulationResult], path: str | Path,
-                         recorded: tuple[np.ndarray, np.ndarray] | None = None, title: str = "") -> Path:
+                         recorded: tuple[np.ndarray, np.ndarray] | None = None, title: str = "", *,
+                         gravity_m_per_s2: float) -> Path:
     """Horizontal and vertical ground reaction force, in body weights, per variant.
 
-    ``recorded`` is ``(time_s, force_N (n, 2))`` of the recording, drawn dashed.
+    ``recorded`` is ``(time_s, force_N (n, 2))`` of the recording, drawn dashed. A body
+    weight is the athlete's mass times ``gravity_m_per_s2``, the model's gravity (m/s^2:
+    ``model.gravity_m_per_s2``), the one the simulation ran under.
     """
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharex=True)
     for variant, r in results.items():
-        bw = r.athlete_mass_kg * 9.81
+        bw = _body_weight_N(r.athlete_mass_kg, gravity_m_per_s2)
         colour = VARIANT_COLOURS.get(variant)
         for k, ax in enumerate(axes):
             ax.plot(r.time_s * 1000, r.grf_N[:, k] / bw, color=colour, label=f"{variant} simulated")
     if recorded is not None:
-        bw = next(iter(results.values())).athlete_mass_kg * 9.81
+        bw = _body_weight_N(next(iter(results.values())).athlete_mass_kg, gravity_m_per_s2)
         for k, ax in enumerate(axes):
             ax.plot(recorded[0] * 1000, recorded[1][:, k] / bw, "k--", label="recorded")
     for ax, name in zip(axes, ("horizontal", "vertical")):
@@ -79,7 +91,12 @@ def ground_reaction(simulated: Simulation | Mapping[str, Simulation], trial: Rec
     runs = {simulated.result.variant: simulated} if isinstance(simulated, Simulation) else dict(simulated)
     recorded = None if trial is None else (trial.times_s, trial.grf_N)
     title = "" if trial is None else f"trial {trial.name}"
-    return plot_ground_reaction({v: s.result for v, s in runs.items()}, path, recorded=recorded, title=title)
+    gravity = {s.simulator.model.gravity_m_per_s2 for s in runs.values()}
+    if len(gravity) != 1:
+        raise ValueError(f"the simulations ran under different gravities ({sorted(gravity)} m/s^2): one figure "
+                         "in body weights needs one")
+    return plot_ground_reaction({v: s.result for v, s in runs.items()}, path, recorded=recorded, title=title,
+                                gravity_m_per_s2=gravity.pop())
 
 
 def plot_contact_forces(result: SimulationResult, path: str | Path) -> Path:
@@ -192,9 +209,11 @@ def animate_stick_figure(sim: Simulator, result: SimulationResult, path: str | P
     return path
 
 
-def plot_figure4(per_variant: Mapping[str, tuple[SimulationResult, object]], path: str | Path) -> Path:
+def plot_figure4(per_variant: Mapping[str, tuple[SimulationResult, object]], path: str | Path, *,
+                 gravity_m_per_s2: float) -> Path:
     """The paper's Figure 4: simulated (solid) and recorded (dashed) horizontal and vertical
-    ground reaction force, one row per variant, in body weights.
+    ground reaction force, one row per variant, in body weights (mass times the model's
+    ``gravity_m_per_s2``, m/s^2).
 
     ``per_variant`` maps a variant to ``(result, recorded trial)``; the recorded trial has
     ``times_s``, ``grf_N`` and ``name``.
@@ -202,7 +221,7 @@ def plot_figure4(per_variant: Mapping[str, tuple[SimulationResult, object]], pat
     n = len(per_variant)
     fig, axes = plt.subplots(n, 2, figsize=(11, 3.2 * n), sharex=True, squeeze=False)
     for row, (variant, (r, rec)) in enumerate(per_variant.items()):
-        bw = r.athlete_mass_kg * 9.81
+        bw = _body_weight_N(r.athlete_mass_kg, gravity_m_per_s2)
         colour = VARIANT_COLOURS.get(variant)
         for k, name in enumerate(("horizontal", "vertical")):
             ax = axes[row, k]
@@ -276,8 +295,9 @@ def plot_convergence(histories: Mapping[str, Mapping[str, Sequence[tuple[str, Se
 
 
 def plot_trial_forces(recorded, results: Mapping[str, SimulationResult], path: str | Path,
-                      marks: Mapping[str, float] | None = None) -> Path:
-    """One trial's horizontal and vertical ground reaction force (BW): recorded dashed,
+                      marks: Mapping[str, float] | None = None, *, gravity_m_per_s2: float) -> Path:
+    """One trial's horizontal and vertical ground reaction force (BW, under the model's
+    ``gravity_m_per_s2``, m/s^2): recorded dashed,
     each variant's simulation solid, each variant's release (its fitted value) dotted and
     foot-off (all contact points off the ground) dash-dotted in its colour; ``marks``
     (e.g. contact, the lab's release, the true release) as grey vertical lines.
@@ -285,7 +305,8 @@ def plot_trial_forces(recorded, results: Mapping[str, SimulationResult], path: s
     ``recorded`` has ``times_s``, ``grf_N`` and ``name``.
     """
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharex=True)
-    bw = next(iter(results.values())).athlete_mass_kg * 9.81 if results else recorded.athlete_mass_kg * 9.81
+    mass = next(iter(results.values())).athlete_mass_kg if results else recorded.athlete_mass_kg
+    bw = _body_weight_N(mass, gravity_m_per_s2)
     for k, (ax, name) in enumerate(zip(axes, ("horizontal", "vertical"))):
         ax.plot(recorded.times_s * 1000, recorded.grf_N[:, k] / bw, "k--", label="recorded")
         for variant, r in results.items():

@@ -71,8 +71,9 @@ def _plots(done: dict, trial, out: Path, args: argparse.Namespace) -> None:  # n
     from anglesim.simulation.mechanics import joint_loads
 
     results = {variant: s.result for variant, s in done.items()}
+    gravity = next(iter(done.values())).simulator.model.gravity_m_per_s2
     plots.plot_ground_reaction(results, out / "ground_reaction_force.png", recorded=(trial.times_s, trial.grf_N),
-                               title=f"trial {args.trial}")
+                               title=f"trial {args.trial}", gravity_m_per_s2=gravity)
     plots.plot_kinematics(results, out / "kinematics.png")
     for variant, s in done.items():
         folder = out / variant if len(done) > 1 else out

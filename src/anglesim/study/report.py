@@ -280,7 +280,8 @@ def write_figures(outcome: StudyOutcome, out: Path) -> dict[str, Path]:
         name = representative_trial(outcome, v)
         per_variant[v] = (name, o.simulations[name])
     figures["figure4"] = plots.plot_figure4(
-        {v: (r, outcome.trials[name]) for v, (name, r) in per_variant.items()}, out / "figure4_ground_reaction_force.png")
+        {v: (r, outcome.trials[name]) for v, (name, r) in per_variant.items()}, out / "figure4_ground_reaction_force.png",
+        gravity_m_per_s2=outcome.model.gravity_m_per_s2)
     for v, (name, r) in per_variant.items():
         t = outcome.trials[name]
         figures[f"kinematics_{v}"] = plots.plot_kinematics(
@@ -292,7 +293,8 @@ def write_figures(outcome: StudyOutcome, out: Path) -> dict[str, Path]:
     for name, trial in outcome.trials.items():
         sims = {v: o.simulations[name] for v, o in outcome.variants.items() if name in o.simulations}
         figures[f"forces_{name}"] = plots.plot_trial_forces(trial, sims, out / f"forces_{name}.png",
-                                                            marks=trial_marks(trial))
+                                                            marks=trial_marks(trial),
+                                                            gravity_m_per_s2=outcome.model.gravity_m_per_s2)
         release_vectors[name] = (trial.ball_release_velocity_m_per_s,
                                  {v: r.ball_release_velocity_m_per_s for v, r in sims.items()})
     figures["release_velocity"] = plots.plot_release_velocities(release_vectors, out / "release_velocity.png")
