@@ -165,7 +165,7 @@ def test_default_mapping_on_a_foreign_file_names_the_absent_label(running_path):
         read_c3d(running_path, default_mapping_path())
     message = str(caught.value)
     assert message.startswith("Running_0002.c3d: series 'LTOE' is absent")
-    assert "anglesim-default.toml" in message and "left_toe" in message and "at every frame" in message
+    assert "anglesim-default.toml" in message and "left_toe" in message and "frame" not in message
 
 
 # --- Qualisys: 2 type-2 plates and events ---------------------------------------------
@@ -347,7 +347,7 @@ def test_unknown_units(write_c3d):
     with pytest.raises(RecordingError) as caught:
         read_c3d(path)
     assert str(caught.value) == (
-        "furlongs.c3d: series 'POINT:UNITS' has unknown length units 'furlong' (known: mm, cm, m) at every frame"
+        "furlongs.c3d: series 'POINT:UNITS' has unknown length units 'furlong' (known: mm, cm, m)"
     )
     assert (caught.value.path, caught.value.series, caught.value.frame) == (path, "POINT:UNITS", None)
 
@@ -390,7 +390,7 @@ def test_absent_label_in_custom_mapping(write_c3d, tmp_path):
         read_c3d(path, mapping)
     assert str(caught.value) == (
         "trial.c3d: series 'LPSI' is absent from the file but mapping lab.toml uses it for 'left_hip' "
-        "(midpoint of 'LASI', 'LPSI') at every frame"
+        "(midpoint of 'LASI', 'LPSI')"
     )
     mapping.write_text('optional = ["left_hip"]\n[joint_centres]\nleft_hip = { midpoint = ["LASI", "LPSI"] }\n')
     assert read_c3d(path, mapping).points.names == []
@@ -426,7 +426,7 @@ def test_rates_that_do_not_divide(tmp_path):
         read_c3d(path)
     message = str(caught.value)
     assert message.startswith("rates.c3d: series 'ANALOG:RATE' is 300 Hz, not an integer multiple of POINT:RATE 200 Hz")
-    assert message.endswith("at every frame")
+    assert message.endswith("analog samples cannot be aligned with frames")
 
 
 def test_not_a_c3d(tmp_path):

@@ -108,7 +108,9 @@ def test_no_release_on_a_real_hand(tennis_path):
     assert str(caught.value).startswith(
         "kinematics_tennis_serve.c3d: series 'Derrick:RFIN' never gets farther than the hand length 0.250 m"
     )
-    assert str(caught.value).endswith("at every frame (no ball release)")
+    n = points.time_s.size
+    assert f"at frames 0-{n - 1} (t = {points.time_s[0]:.3f}-{points.time_s[-1]:.3f} s) (no ball release)" in str(caught.value)
+    assert "largest distance" in str(caught.value) and ", at frame " in str(caught.value)
 
 
 def test_front_foot_contact_on_total(running):
@@ -122,8 +124,12 @@ def test_front_foot_contact_after(bts):
     # finds nothing.
     onset = front_foot_contact(bts.plates[0])
     assert onset == contact_intervals(bts.plates[0])[0][0]
-    with pytest.raises(RecordingError, match="never exceeds 25 N"):
+    with pytest.raises(RecordingError, match="never exceeds 25 N") as caught:
         front_foot_contact(bts.plates[0], after_s=4.2)
+    plate = bts.plates[0]
+    first = plate.first_index + int(np.searchsorted(plate.time_s, 4.2 - 1e-9))
+    assert caught.value.frame == (first, plate.first_index + plate.time_s.size - 1)  # the samples searched
+    assert f"at frames {first}-" in str(caught.value)
 
 
 def test_front_foot_contact_gap_before_onset(running):
@@ -143,3 +149,15 @@ def test_contact_intervals_minimum_duration(qualisys):
     plate = qualisys.plates[0]
     assert len(contact_intervals(plate, min_duration_s=0.5)) == 1
     assert contact_intervals(plate, min_duration_s=0.6) == []
+
+
+def test_no_message_says_every_frame_where_no_frame_is_involved():
+    """A problem of no frame (a unit, a header, an option) says what is wrong and names no
+    frame; a problem in frames names them."""
+    from anglesim.recording.errors import RecordingError, describe_frames
+
+    assert describe_frames(None) == ""
+    plain = RecordingError("trial.c3d", "POINT:UNITS", None, "is missing")
+    assert str(plain) == "trial.c3d: series 'POINT:UNITS' is missing"
+    framed = RecordingError("trial.c3d", "LTOE", (3, 5), "holds NaN (a gap)", rate_hz=100.0)
+    assert str(framed) == "trial.c3d: series 'LTOE' holds NaN (a gap) at frames 3-5 (t = 0.030-0.050 s)"

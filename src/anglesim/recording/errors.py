@@ -3,9 +3,10 @@
 Every problem found while reading or checking a recording (an absent label, a
 gap inside the phase, a plate that is never loaded, rates that do not divide,
 unknown units...) is a :class:`RecordingError`. Its message always names the
-file, the series (marker label, joint centre, channel or parameter) and the
-frame or frames where it applies, so that a user can open the file at the
-right place without a debugger.
+file, the series (marker label, joint centre, channel or parameter) and, where
+the problem lies in frames, the frame or frames, so that a user can open the
+file at the right place without a debugger. A problem of no frame (a parameter,
+a header, a unit, an absent label) names none: its message says what is wrong.
 
 Frame numbers are sample indices counted from the first frame of the file
 (0 = first frame stored in the file), in the series' own rate: point frames
@@ -33,7 +34,7 @@ def describe_frames(
     ----------
     frame
         A frame index, an inclusive ``(first, last)`` range, or ``None`` for a
-        problem that applies to every frame.
+        problem that lies in no frame (a parameter, a header, an absent label).
     rate_hz
         Sampling rate of the series (Hz). When given (and ``time_s`` is not),
         the time ``frame / rate_hz`` from the first frame of the file is added.
@@ -45,10 +46,10 @@ def describe_frames(
     Returns
     -------
     str
-        For example ``"at frames 212-215 (t = 1.060-1.075 s)"``.
+        For example ``"at frames 212-215 (t = 1.060-1.075 s)"``; empty for ``None``.
     """
     if frame is None:
-        return "at every frame"
+        return ""
     if isinstance(frame, tuple):
         first, last = int(frame[0]), int(frame[1])
         if time_s is None and rate_hz:
@@ -82,7 +83,7 @@ class RecordingError(ValueError):
         ``"POINT:UNITS"``.
     frame
         Frame index, inclusive ``(first, last)`` range, or ``None`` when the
-        problem applies to every frame.
+        problem lies in no frame (the message then names none).
     problem
         What is wrong, as the predicate of a sentence whose subject is the
         series (``"has a gap"``, ``"is absent"``).
@@ -119,7 +120,8 @@ class RecordingError(ValueError):
         self.frame = frame
         self.problem = problem
         file = self.path.name if self.path is not None else "<no file>"
-        message = f"{file}: series '{self.series}' {problem} {describe_frames(frame, rate_hz, time_s)}"
+        where = describe_frames(frame, rate_hz, time_s)
+        message = f"{file}: series '{self.series}' {problem}" + (f" {where}" if where else "")
         if context:
             message += f" ({context})"
         super().__init__(message)

@@ -198,8 +198,9 @@ def front_foot_contact(
             peak = int(np.nanargmax(searched))
             peak_text = f"peak {searched[peak]:.1f} N at sample {force.first_index + start + peak}"
         raise RecordingError(
-            force.source, series, None, f"never exceeds {threshold_N:g} N ({peak_text})",
-            context="no front-foot contact",
+            force.source, series, (force.first_index + start, force.first_index + vertical.size - 1),
+            f"never exceeds {threshold_N:g} N ({peak_text})",
+            time_s=(float(force.time_s[start]), float(force.time_s[-1])), context="no front-foot contact",
         )
     first = int(above[0])
     gaps = find_gaps(searched[: first + 1])
@@ -275,11 +276,12 @@ def ball_release(
             context=f"t = {times[a]:.3f}-{times[b]:.3f} s; the release could lie in it",
         )
     if beyond.size == 0:
+        farthest = int(np.nanargmax(distance))
         raise RecordingError(
-            source, series, None,
+            source, series, (0, n - 1),
             f"never gets farther than the hand length {hand_length_m:.3f} m from the wrist "
-            f"(largest distance {np.max(distance):.3f} m)",
-            context="no ball release",
+            f"(largest distance {distance[farthest]:.3f} m, at frame {farthest})",
+            time_s=(float(times[0]), float(times[-1])), context="no ball release",
         )
     first = int(beyond[0])
     if first == 0:
