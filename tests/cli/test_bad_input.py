@@ -108,6 +108,17 @@ def bad(tmp_path_factory) -> Path:
     (d / "unknown.toml").write_text(paper + "\n[knee]\nstiffness = 3.0\n")
     (d / "trial_values.toml").write_text(paper + '\n[trials."other_trial"]\nball_release_time = 0.12\n')
     (d / "bad_trial_value.toml").write_text(paper + f'\n[trials."{SOURCE.stem}"]\nball_release_time = inf\n')
+    (d / "late_release.toml").write_text(paper + f'\n[trials."{SOURCE.stem}"]\nball_release_time = 5.0\n')
+    bounds = (Path(__file__).resolve().parents[2] / "src" / "anglesim" / "data" / "bounds" / "default.toml").read_text()
+    assert bounds.count("half_width = 0.005\n") == 1 and bounds.count("half_width = 0.0033\n") == 1
+    (d / "wide_release.toml").write_text(bounds.replace("half_width = 0.005\n", "half_width = 5.0\n")
+                                         .replace("half_width = 0.0033\n", "half_width = 5.0\n"))
+    (d / "fixed_release.toml").write_text(
+        bounds + f'\n[parameter."{SOURCE.stem}:ball_release_time"]\nhalf_width = 5.0\nfixed = 1.0\n')
+    (d / "late_events.csv").write_text("event,time_s\nball_release,5.0\n")
+    (d / "study_late_release.toml").write_text(
+        '[study]\ndetermination = ["reference:1", "reference:2"]\nevaluation = "reference:3"\nbudget = "tiny"\n'
+        f'[study.trial."reference:1"]\nevents = "{d / "late_events.csv"}"\n')
     (d / "measurements.txt").write_text("hello world\nthis is not a Yeadon measurement file\n")
     (d / "study_string.toml").write_text('[study]\ndetermination = "reference:1"\nevaluation = "reference:4"\n')
     (d / "study_restarts.toml").write_text("[study]\nrestarts = 0\n")
@@ -181,6 +192,21 @@ CASES = [
     ("simulate --max-step 0 --out {d}/o/s", 2, "--max-step"),
     ("simulate --output-rate -100 --out {d}/o/s", 2, "--output-rate"),
     ("simulate --release-time nan --out {d}/o/s", 2, "--release-time"),
+    # release times outside the simulated phase (bowl_02: contact 0.0233 s to 0.1633 s, release 0.1300 s)
+    ("simulate --release-time 5 --out {d}/o/s --no-plots", 2,
+     "--release-time: ball release time 5 s is outside trial bowl_02's simulated phase, 0.0233-0.1633 s"),
+    ("simulate --release-time -0.01 --out {d}/o/s --no-plots", 2, "-0.01 s is outside trial bowl_02's"),
+    ("simulate --release-time 0.17 --out {d}/o/s --no-plots", 2, "after the phase ends"),
+    ("simulate --parameters {d}/late_release.toml --out {d}/o/s --no-plots", 2,
+     "late_release.toml: trial bowl_02's ball_release_time: ball release time 5 s is outside"),
+    ("fit reference:1 --bounds {d}/wide_release.toml --budget 5 --out {d}/o/f", 2,
+     "wide_release.toml: the lower bound of bowl_02:ball_release_time: ball release time -4.87 s"),
+    ("fit reference:1 --bounds {d}/fixed_release.toml --budget 5 --out {d}/o/f", 2,
+     "the fixed value of bowl_02:ball_release_time: ball release time 1 s is outside"),
+    ("evaluate reference:1 --parameters " + str(PAPER) + " --bounds {d}/wide_release.toml --budget 5 --out {d}/o/e",
+     2, "wide_release.toml: the lower bound of bowl_02:ball_release_time"),
+    ("simulate --events {d}/late_events.csv --out {d}/o/s --no-plots", 2, "late_events.csv"),
+    ("study {d}/study_late_release.toml --out {d}/o/st --quiet", 2, "late_events.csv"),
     ("study --budget -3 --out {d}/o/st", 2, "--budget"),
     ("study --budget lots --out {d}/o/st", 2, "--budget"),
     ("study --restarts 0 --out {d}/o/st", 2, "--restarts"),

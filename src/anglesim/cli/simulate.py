@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from anglesim.model.description import VARIANTS
     from anglesim.simulation.run import simulate
 
-    from anglesim.recording.trial import recording_notes, recording_report
+    from anglesim.recording.trial import check_release_time, recording_notes, recording_report
 
     prepare_output(args)
     from anglesim.recording.landmarks import model_with_landmarks
@@ -43,6 +43,10 @@ def run(args: argparse.Namespace) -> int:
     values = trial_values(args.parameters, trial.name)
     if args.release_time is not None:
         values["ball_release_time"] = args.release_time
+    if "ball_release_time" in values:
+        where = ("--release-time" if args.release_time is not None
+                 else f"{args.parameters}: trial {trial.name}'s ball_release_time")
+        check_release_time(trial, values["ball_release_time"], where, also=search_range_note())
     interval = None if args.output_rate is None else 1.0 / args.output_rate
     out = Path(args.out)
     done = {}
@@ -86,6 +90,19 @@ def _plots(done: dict, trial, out: Path, args: argparse.Namespace) -> None:  # n
         print(f"plots -> {out}")
 
 
+def search_range_note(bounds: str | None = None) -> str:
+    """What fit and evaluate search for the release time, from the bounds file (the bundled one
+    by default), for a message about a release time."""
+    from anglesim.search.space import load_bounds
+
+    raw = load_bounds(bounds)
+    spec = raw.get("trial", {}).get("ball_release_time", {})
+    if "half_width" not in spec or "evaluation_half_width" not in spec:
+        return ""
+    return (f"fit searches the recorded release ± {1e3 * spec['half_width']:g} ms, evaluate "
+            f"± {1e3 * spec['evaluation_half_width']:g} ms ({Path(raw['_source']).name})")
+
+
 def trial_values(parameters: str, trial: str) -> dict[str, float]:
     """The per-trial values the parameter file gives ``trial`` (a fit's ``[trials."NAME"]``
     table, or top-level values for any trial); a file with values for other trials only
@@ -119,7 +136,9 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="viscoelastic parameter TOML (a fit's parameters.toml: its values for this trial are "
                         "used too), or 'paper' for the paper's Table 2 values of the variant")
     p.add_argument("--release-time", type=finite_float, default=None,
-                   help="ball release time, s (default: the parameter file's for the trial, else the trial's)")
+                   help="ball release time, s on the recording's clock, within the simulated phase (front-foot "
+                        "contact to 10 frames after the recorded release; else refused, exit 2); default: the "
+                        "parameter file's for the trial, else the trial's")
     p.add_argument("--output-rate", type=positive_float, default=None,
                    help="output samples per second (default: the recording's frame rate)")
     p.add_argument("--max-step", type=positive_float, default=1e-4, help="largest integration step, s (default 1e-4)")

@@ -441,9 +441,30 @@ def _problem(model: ModelDescription, variant: str, trials: Sequence[RecordedTri
     check_variant(variant)
     bounds = settings.bounds if isinstance(settings.bounds, Mapping) else load_bounds(settings.bounds)
     space = build_space(model, trials, bounds, shared_fixed=shared_fixed, evaluation=evaluation)
+    _check_release_bounds(space, trials, str(bounds.get("_source", "bounds")) if isinstance(bounds, Mapping) else "bounds")
     step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
     return Problem(model, variant, tuple(trials), space, scoring_window=settings.scoring_window,
                    placement=settings.placement, **step)
+
+
+def _check_release_bounds(space, trials: Sequence[RecordedTrial], source: str) -> None:  # noqa: ANN001
+    """Refuse release-time bounds (or a fixed release time) that reach outside a trial's
+    simulated phase (:func:`anglesim.recording.trial.check_release_time`): there the
+    ball would leave before contact or be held throughout, and the search would spend
+    its budget on a release the score cannot measure."""
+    from anglesim.recording.trial import check_release_time
+
+    for trial in trials:
+        name = f"{trial.name}:ball_release_time"
+        if name not in space.names:
+            continue
+        k = space.names.index(name)
+        values = (("fixed value", space.start[k]),) if space.fixed[k] else (
+            ("lower bound", space.lower[k]), ("upper bound", space.upper[k]))
+        for what, value in values:
+            check_release_time(trial, float(value), f"{source}: the {what} of {name}",
+                               also="narrow its half_width (or evaluation_half_width) in [trial.ball_release_time] "
+                                    f"or [parameter.\"{name}\"]")
 
 
 def determine(model: ModelDescription, variant: str, trials: Sequence[RecordedTrial], *,
