@@ -116,6 +116,7 @@ def bad(tmp_path_factory) -> Path:
     (d / "fixed_release.toml").write_text(
         bounds + f'\n[parameter."{SOURCE.stem}:ball_release_time"]\nhalf_width = 5.0\nfixed = 1.0\n')
     (d / "late_events.csv").write_text("event,time_s\nball_release,5.0\n")
+    (d / "short_phase.csv").write_text("event,time_s\nfront_foot_contact,0.0233333\nball_release,0.0333333\n")
     (d / "study_late_release.toml").write_text(
         '[study]\ndetermination = ["reference:1", "reference:2"]\nevaluation = "reference:3"\nbudget = "tiny"\n'
         f'[study.trial."reference:1"]\nevents = "{d / "late_events.csv"}"\n')
@@ -155,6 +156,8 @@ CASES = [
     ("inspect {d}/units.c3d", 2, "POINT:UNITS"),
     ("inspect {d}/analog_rate.c3d", 2, "ANALOG:RATE"),
     ("inspect {d}/negative_rate.c3d", 2, "negative_rate.c3d"),
+    ("inspect reference:1 --events {d}/short_phase.csv", 2,
+     "bowl_02.c3d: series 'point rate' is 300 Hz, too low for the phase"),
     ("simulate --trial {d}/nan.c3d --out {d}/o/nan --no-plots", 2, "nan.c3d"),
     ("simulate --trial {d}/damaged_records_a.c3d --out {d}/o/damaged --quiet", 2, "damaged_records_a.c3d"),
     ("fit {d}/cut_parameters.c3d reference:2 --budget 5 --out {d}/o/cut", 2, "cut_parameters.c3d"),

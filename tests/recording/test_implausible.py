@@ -165,3 +165,43 @@ def test_units_that_make_the_body_too_short_or_too_tall_are_refused(tmp_path):
     tall, mot = _trc_and_mot(tmp_path, units="m", scale=1.5)  # a body one and a half times too tall
     with pytest.raises(RecordingError, match=r"series 'length units' make the body (2\.[5-9]|[3-9]\.)\d* m tall"):
         prepare_trial(tall, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
+
+
+def test_a_point_rate_too_low_for_the_phase_is_refused(tmp_path, capsys):
+    # The bundled delivery at 30 Hz (every tenth frame): front-foot contact to release, 0.107 s,
+    # holds 4 frames, where a quintic spline needs 6, so at least 47 Hz.
+    from anglesim.recording.trial import PHASE_MIN_FRAMES, minimum_rate_hz
+
+    reference = reference_recording(1)
+    every = 10
+    points = {n: np.array(reference.points[n])[::every] for n in reference.points.names}
+    times = reference.points.time_s[::every]
+    trc = write_trc(tmp_path / "slow.trc", times, points, rate_hz=reference.points.rate_hz / every)
+    mot = write_mot(tmp_path / "slow_grf.mot", reference.plates)
+    code, text = _inspect(capsys, trc, "--forces", mot, "--vertical-axis", "z")
+    assert code == 2, text
+    assert re.search(r"slow.trc: series 'point rate' is 30 Hz, too low for the phase: front-foot contact to ball "
+                     r"release holds 4 frame\(s\) at frames 1-4 ", text), text
+    found = re.search(r"a quintic spline needs (\d+) frames there, where F1 and F3 are scored: this phase, "
+                      r"([\d.]+)-([\d.]+) s, needs at least ([\d.]+) Hz", text)
+    assert found, text
+    contact, release = float(found[2]), float(found[3])
+    assert int(found[1]) == PHASE_MIN_FRAMES and float(found[4]) == float(f"{minimum_rate_hz(contact, release):.3g}")
+    assert 40.0 < float(found[4]) < 50.0  # the plate's onset to the hand-length rule's frame, 0.11 s
+
+
+def test_the_phase_needs_six_frames_from_contact_to_release(tmp_path):
+    # At the bundled 300 Hz, a lab's events 5 frames apart leave 6 frames: enough; 4 apart, 5: not.
+    reference = prepare_trial(REFERENCE)
+    contact = reference.t_start
+    for frames, ok in ((6, True), (5, False)):
+        events = tmp_path / f"events_{frames}.csv"
+        events.write_text(f"event,time_s\nfront_foot_contact,{contact!r}\n"
+                          f"ball_release,{contact + (frames - 1) * reference.frame_interval_s!r}\n")
+        if ok:
+            trial = prepare_trial(REFERENCE, options=RecordingOptions(events=str(events)))
+            assert round((trial.ball_release_time_s - trial.t_start) / trial.frame_interval_s) == frames - 1
+        else:
+            with pytest.raises(RecordingError, match=rf"is 300 Hz, too low for the phase: front-foot contact to "
+                                                     rf"ball release holds {frames} frame\(s\)"):
+                prepare_trial(REFERENCE, options=RecordingOptions(events=str(events)))

@@ -81,13 +81,14 @@ from anglesim.recording.plane import (
 )
 from anglesim.recording.read import RecordingOptions, read_recording
 from anglesim.recording.series import ForceSeries, PointSeries, Recording
-from anglesim.recording.splines import QuinticSeries, SplineDrive, fit_many, fit_quintic
+from anglesim.recording.splines import QUINTIC_DEGREE, QuinticSeries, SplineDrive, fit_many, fit_quintic
 
 __all__ = [
     "AthleteMassWarning",
     "GROUND_PENETRATION_TOLERANCE_M",
     "GroundWarning",
     "MASS_TOLERANCE",
+    "PHASE_MIN_FRAMES",
     "RELEASE_VELOCITY_FRAMES",
     "ReleaseTimeError",
     "athlete_measurements",
@@ -97,6 +98,7 @@ __all__ = [
     "hand_length",
     "joint_centre_names",
     "load_recorded_trial",
+    "minimum_rate_hz",
     "recording_notes",
     "recording_report",
     "write_recording_reports",
@@ -106,6 +108,13 @@ __all__ = [
 
 #: SPEC §3: the ball release velocity is the mean over the ten frames after release.
 RELEASE_VELOCITY_FRAMES = 10
+
+#: The fewest frames from front-foot contact to ball release, inclusive, that resolve the
+#: phase: the frames of F1 and F3, over which every driven series must be determined by
+#: its quintic spline, which needs six samples (degree 5 + 1). A lower point rate is
+#: refused (:func:`minimum_rate_hz`: 47 Hz for the bundled bowler's 0.107 s, 6.1 Hz for
+#: the 0.82 s of the real tennis serve at 50 Hz).
+PHASE_MIN_FRAMES = QUINTIC_DEGREE + 1
 
 #: Largest relative disagreement between the file's body mass and the segments' total.
 MASS_TOLERANCE = 0.05
@@ -495,6 +504,7 @@ def prepare_trial(
     measured_body = body.measurement_file if model.metadata.get("body") is not None or options.model is None else None
     release, hand = _release_event(recording, given, origin, contact, layout, ball_name if has_ball else None,
                                    lambda: _hand_length(measured_body, model, arm))
+    _check_rate(recording, contact, release, onset, given.get("ball_release"))
     phase = _phase(recording, contact, release, onset, phase_after_release_frames,
                    names + ([ball_name] if has_ball else []), ball_name if has_ball else "frames")
     # plane, ground and projection
@@ -696,6 +706,32 @@ def _release_event(recording: Recording, given: Mapping[str, float], origin: dic
     raise RecordingError(source, "ball_release", None,
                          f"is not given and cannot be found: the recording has no {layout.implement or 'ball'} marker",
                          context="give the event (an events file, or the C3D EVENT group named by the mapping)")
+
+
+def minimum_rate_hz(contact_s: float, release_s: float) -> float:
+    """The lowest point rate (Hz) that resolves a phase from front-foot contact to ball
+    release (s): one that puts :data:`PHASE_MIN_FRAMES` frames in it (module docstring)."""
+    span = release_s - contact_s
+    return (PHASE_MIN_FRAMES - 1) / span if span > 0 else np.inf
+
+
+def _check_rate(recording: Recording, contact: int, release: int, contact_s: float,
+                release_s: float | None) -> None:
+    """Refuse a point rate too low for the phase: fewer than :data:`PHASE_MIN_FRAMES`
+    frames from contact to release, inclusive."""
+    points = recording.points
+    frames = release - contact + 1
+    if frames >= PHASE_MIN_FRAMES:
+        return
+    release_s = float(points.time_s[release]) if release_s is None else float(release_s)
+    needed = minimum_rate_hz(contact_s, release_s)
+    raise RecordingError(
+        recording.source, "point rate", (points.first_index + contact, points.first_index + release),
+        f"is {points.rate_hz:g} Hz, too low for the phase: front-foot contact to ball release holds {frames} "
+        f"frame(s)", rate_hz=points.rate_hz, time_s=(float(points.time_s[contact]), float(points.time_s[release])),
+        context=f"a quintic spline needs {PHASE_MIN_FRAMES} frames there, where F1 and F3 are scored: this phase, "
+                f"{contact_s:.4f}-{release_s:.4f} s, needs at least {needed:.3g} Hz; record at a higher rate, "
+                "or check the events and the file's rate")
 
 
 def _phase(recording: Recording, contact: int, release: int, onset: float, after_release: int,
