@@ -12,6 +12,7 @@ mapping, the recording gives the engine's drive, trunk orientation, plane and fo
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 
@@ -142,3 +143,48 @@ def test_a_second_model_reads_its_recording_from_its_toml_and_mapping(engine_rec
     # The ball's release velocity over the ten frames after release: the engine's ball.
     assert np.linalg.norm(trial.ball_release_velocity_m_per_s) == pytest.approx(
         np.linalg.norm(result.ball_release_velocity_m_per_s), rel=0.05)
+
+
+def _renamed_pitcher(folder: Path) -> Path:
+    """The pitcher with its leg segments named as another lab might (femur, tibia)."""
+    text = (resources.files("anglesim") / "data" / "models" / "pitcher.toml").read_text(encoding="utf-8")
+    renamed = text.replace("_thigh", "_femur").replace("_shank", "_tibia")
+    path = folder / "pitcher_renamed.toml"
+    path.write_text(renamed, encoding="utf-8")
+    return path
+
+
+def test_the_stature_check_follows_the_models_own_leg_whatever_its_names(engine_recording, tmp_path):
+    from anglesim.recording.errors import RecordingError
+
+    model, sim, result, trc, mot, events, mapping = engine_recording
+    options = RecordingOptions(model="pitcher", mapping=str(mapping), forces=str(mot), events=str(events),
+                               vertical_axis="z")
+    named = prepare_trial(trc, options=options)
+    renamed = prepare_trial(trc, options=replace(options, model=str(_renamed_pitcher(tmp_path))))
+    assert named.metadata["stature_estimate_m"] is not None
+    assert renamed.metadata["stature_estimate_m"] == pytest.approx(named.metadata["stature_estimate_m"], rel=1e-12)
+    assert renamed.metadata["stature_check"].startswith("left_femur + left_tibia + trunk") or \
+        renamed.metadata["stature_check"].startswith("right_femur + right_tibia + trunk")
+    # The same file with its metres declared as centimetres: a body of a few centimetres, refused.
+    centimetres = tmp_path / "pitch_cm.trc"
+    lines = trc.read_text().splitlines()
+    values = lines[2].split("\t")
+    values[4] = "cm"
+    lines[2] = "\t".join(values)
+    centimetres.write_text("\n".join(lines) + "\n")
+    with pytest.raises(RecordingError, match=r"pitch_cm.trc: series 'length units' make the body 0\.0\d+ m tall "
+                                             r"\((left|right)_femur \+ (left|right)_tibia \+ trunk"):
+        prepare_trial(centimetres, options=replace(options, model=str(_renamed_pitcher(tmp_path))))
+
+
+def test_a_model_whose_leg_cannot_be_followed_says_the_stature_is_not_checked():
+    from anglesim.recording.checks import leg_segments, stature_estimate
+
+    layout = Layout.from_model(load_model("pitcher"))
+    assert leg_segments(layout) == ("left_thigh", "left_shank")
+    footless = Layout(layout.root, layout.segments, layout.joints, layout.massless)  # no contact segment
+    estimate, why = stature_estimate({"trunk": 0.8, "left_thigh": 0.45, "left_shank": 0.43}, footless)
+    assert estimate is None and why.startswith("not made: the model's joints lead from no contact segment")
+    estimate, why = stature_estimate({"trunk": 0.8}, layout)
+    assert estimate is None and why == "not made: no recorded length of left_thigh, left_shank"

@@ -27,9 +27,12 @@ frozen or zero markers     a landmark at exactly (0, 0, 0) at any frame (the wri
 sides crossing             at front-foot contact the centre of pressure is nearer the other
                            foot than the declared front foot (left and right swapped, or the
                            wrong front foot declared)
-body size                  the stature estimated from the median segment lengths (shank +
-                           thigh + hip to head top, plus an ankle height of 3.9 % of stature)
-                           is below 1 m or above 2.5 m: the length units are wrong
+body size                  the stature estimated from the median segment lengths (the
+                           model's front leg between root and foot, thigh + shank whatever
+                           their names, + hip to head top, plus an ankle height of 3.9 % of
+                           stature) is below 1 m or above 2.5 m: the length units are wrong.
+                           A model whose leg cannot be followed is not checked, and its
+                           trial's ``stature_check`` says why
 =========================  ==================================================================
 
 Frames stored fewer than declared (C3D header, TRC ``NumFrames``, MOT ``nRows``) and point
@@ -59,6 +62,7 @@ __all__ = [
     "check_segment_lengths",
     "check_stature",
     "check_vertical",
+    "leg_segments",
     "median_lengths",
     "stature_estimate",
 ]
@@ -200,35 +204,60 @@ def check_vertical(points: Mapping[str, np.ndarray], layout: Layout, up: np.ndar
             )
 
 
-def stature_estimate(lengths: Mapping[str, float], root: str = "trunk") -> float | None:
-    """Stature (m) from median segment lengths: shank + thigh + root (hip to head top), plus ankle height.
+def leg_segments(layout: Layout) -> tuple[str, ...]:
+    """The model's front leg between its root and its foot, whatever the segments are named:
+    from the first segment carrying a contact point up the joints' parents to the root,
+    without the foot's own segments and the root (the bowler's and the pitcher's
+    ``left_thigh``, ``left_shank``). Empty when the model has no contact point or the
+    joints do not lead from it to the root."""
+    if not layout.contact_segments:
+        return ()
+    parent_of = {child: parent for parent, child in layout.joints.values()}
+    chain, segment = [], layout.contact_segments[0]
+    while segment != layout.root:
+        if segment not in parent_of or segment in chain:
+            return ()
+        chain.append(segment)
+        segment = parent_of[segment]
+    return tuple(reversed([s for s in chain if s not in layout.contact_segments]))
 
-    Uses the longest of the segments named ``*_shank`` and ``*_thigh``; None for a model
-    without them (the check is then not made).
+
+def stature_estimate(lengths: Mapping[str, float], layout: Layout) -> tuple[float | None, str]:
+    """Stature (m) from median segment lengths, and how it was made (or why it could not be).
+
+    The front leg's segments (:func:`leg_segments`: thigh and shank) plus the root (hip to
+    head top), plus an ankle height of 3.9 % of stature; the longer of the front leg and
+    its mirror image (``left`` and ``right`` exchanged) where both are recorded. None, and
+    the reason, for a model whose leg cannot be followed or whose lengths are not recorded.
     """
-    def side(kind: str) -> float | None:
-        values = [v for k, v in lengths.items() if k.endswith(f"_{kind}")]
-        return max(values) if values else None
+    from anglesim.model.handedness import swap_sides
 
-    shank, thigh = side("shank"), side("thigh")
-    trunk = lengths.get(root)
-    if shank is None or thigh is None or trunk is None:
-        return None
-    return (shank + thigh + trunk) / (1.0 - _ANKLE_FRACTION)
+    leg = leg_segments(layout)
+    if not leg:
+        return None, (f"not made: the model's joints lead from no contact segment to its root {layout.root!r}, "
+                      "so its leg is unknown")
+    missing = [s for s in (*leg, layout.root) if s not in lengths]
+    if missing:
+        return None, f"not made: no recorded length of {', '.join(missing)}"
+    legs = [leg] + ([tuple(swap_sides(s) for s in leg)] if all(swap_sides(s) in lengths for s in leg) else [])
+    longest = max(legs, key=lambda names: sum(lengths[s] for s in names))
+    total = sum(lengths[s] for s in longest) + lengths[layout.root]
+    return total / (1.0 - _ANKLE_FRACTION), f"{' + '.join(longest)} + {layout.root}, plus an ankle height of " \
+                                            f"{100 * _ANKLE_FRACTION:g} % of stature"
 
 
-def check_stature(lengths: Mapping[str, float], source: Path | None, units_note: str = "",
-                  root: str = "trunk") -> float | None:
-    """Refuse a body shorter than 1 m or taller than 2.5 m; return the estimate (m)."""
-    stature = stature_estimate(lengths, root)
+def check_stature(lengths: Mapping[str, float], layout: Layout, source: Path | None,
+                  units_note: str = "") -> tuple[float | None, str]:
+    """Refuse a body shorter than 1 m or taller than 2.5 m; return the estimate (m) and how
+    it was made, or None and why the check could not be made (:func:`stature_estimate`)."""
+    stature, how = stature_estimate(lengths, layout)
     if stature is not None and not STATURE_RANGE_M[0] <= stature <= STATURE_RANGE_M[1]:
         raise RecordingError(
             source, "length units", None,
-            f"make the body {stature:.3g} m tall (shank + thigh + hip to head top), outside "
-            f"{STATURE_RANGE_M[0]:g}-{STATURE_RANGE_M[1]:g} m",
+            f"make the body {stature:.3g} m tall ({how}), outside {STATURE_RANGE_M[0]:g}-{STATURE_RANGE_M[1]:g} m",
             context=f"{units_note or 'units as read'}; are the units mm, cm or m?",
         )
-    return stature
+    return stature, how
 
 
 def check_front_foot(points: Mapping[str, np.ndarray], frame: int, cop: np.ndarray, up: np.ndarray,

@@ -150,6 +150,7 @@ def _trial_summary(trial: RecordedTrial) -> dict[str, Any]:
         "ball_release_velocity_from": meta["ball_release_velocity_from"],
         "score_components_omitted": meta["score_components_omitted"],
         "stature_estimate_m": meta["stature_estimate_m"],
+        "stature_check": meta["stature_check"],
         "splines": splines,
     }
 
@@ -291,6 +292,9 @@ def format_summary(summary: dict[str, Any]) -> str:
         out.append("events from " + "; ".join(f"{k}: {v}" for k, v in summary["events_from"].items()))
         out.append(f"ball from   {summary['ball_release_velocity_from']}")
         out.append(f"body        {summary['body']['note']}")
+        stature = summary.get("stature_estimate_m")
+        out.append(f"stature     {stature:.2f} m from the landmarks ({summary['stature_check']})" if stature is not None
+                   else f"stature     check {summary.get('stature_check', 'not made')}")
         if summary["score_components_omitted"]:
             out.append(f"score       left out (this recording cannot give them): "
                        f"{', '.join(summary['score_components_omitted'])}")

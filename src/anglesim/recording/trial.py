@@ -590,7 +590,8 @@ def prepare_trial(
         "mass_check": mass_check,
         "front_foot_check": front_foot_check,
         "segment_lengths_m": lengths,
-        "stature_estimate_m": stature,
+        "stature_estimate_m": stature[0],
+        "stature_check": stature[1],
         "file_events": {k: list(v) for k, v in recording.events.items()},
         "bowling_arm": arm,
         "front_foot": foot,
@@ -660,7 +661,8 @@ def _check_axes_and_units(recording: Recording, layout: Layout, names: list[str]
                           tolerance: Mapping[str, float]) -> tuple[dict[str, Any], float | None]:
     """Checks of axes and units (:mod:`anglesim.recording.checks`), before the release rule:
     the front foot on the plate, the vertical axis, segment lengths and stature around the
-    contact. Returns the front-foot check and the stature estimate, m."""
+    contact. Returns the front-foot check and the stature estimate (m, or None) with how it
+    was made or why not (:func:`anglesim.recording.checks.check_stature`)."""
     points, source = recording.points, recording.source
     if total is not None:
         cop = total.resample([float(points.time_s[contact])]).cop_m[0]
@@ -673,7 +675,7 @@ def _check_axes_and_units(recording: Recording, layout: Layout, names: list[str]
     check_vertical(around, layout, up, "xyz"[recording.vertical_axis], source, recording.plates,
                    points.first_index + start)
     check_segment_lengths(around, layout, source, points.first_index + start, **tolerance)
-    return front_foot_check, check_stature(median_lengths(around, layout), source, points.units_note, layout.root)
+    return front_foot_check, check_stature(median_lengths(around, layout), layout, source, points.units_note)
 
 
 def _check_markers(recording: Recording, layout: Layout, window: Mapping[str, np.ndarray], ball_name: str | None,
