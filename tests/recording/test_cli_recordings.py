@@ -122,3 +122,25 @@ events = {json.dumps(str(lab / "events.csv"))}
     bad.write_text(config.read_text().replace("vertical_axis", "vertical_axes"))
     with pytest.raises(ValueError, match=r"bad.toml: trial 'reference:1': unknown recording option 'vertical_axes'"):
         load_config(bad)
+
+
+def test_a_study_on_recordings_writes_where_each_trials_input_came_from(capsys, tmp_path):
+    # The smallest study the configuration allows: one variant, one determination trial, one
+    # search of the tiny budget (40 evaluations, then 20 in the evaluation).
+    config = tmp_path / "study.toml"
+    config.write_text('[study]\ndetermination = ["reference:1"]\nevaluation = "reference:2"\nvariants = ["TM"]\n'
+                      'budget = "tiny"\nrestarts = 1\n')
+    out = tmp_path / "study"
+    code, text = _run(capsys, "study", config, "--out", out, "--quiet")
+    from tests.study.helpers import expected_exit_code
+
+    assert code == expected_exit_code(out), text
+    reports = json.loads((out / "recordings.json").read_text())
+    assert [r["trial"] for r in reports] == ["bowl_02", "bowl_09"]
+    for report in reports:
+        assert report["source"].endswith(f"{report['trial']}.c3d")
+        assert set(report["events_from"]) == {"front_foot_contact", "ball_release"}
+        assert report["body"] and report["plane"] and report["ground"]
+        assert report["mass_centre_against_plate"]["max_m_per_s"] > 0
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["variants"]) == {"TM"}
