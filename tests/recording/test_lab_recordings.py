@@ -223,8 +223,9 @@ def test_without_a_plate_the_ground_is_where_the_front_foot_lands(tmp_path, refe
 
 def test_a_first_sample_compressed_beyond_the_recorded_force_is_reported(reference):
     # The markers 0.1 m below the plate's surface: the foot lands inside the ground.
-    with pytest.warns(GroundWarning, match=r"series 'ground' at frame \d+: the model's \w+ contact point is \d+ mm "
-                                           r"below the ground .*beyond what the force explains"):
+    with pytest.warns(GroundWarning, match=r"series 'ground' at frame \d+: starts compressed \(heel \d+\.\d mm, "
+                                           r"toe \d+\.\d mm below the ground: the plates' surface .*\) at the first "
+                                           r"sample, against 0\.\d\d BW recorded: .*more than 0\.5 BW"):
         trial = prepare_trial(_shifted(reference, -0.1))
     # 0.1 m less the lowest contact point's height at contact (the heel landmark, ~5 cm)
     assert trial.metadata["ground"]["first_sample_penetration_m"] > 0.04

@@ -90,6 +90,7 @@ __all__ = [
     "MASS_TOLERANCE",
     "PHASE_MIN_FRAMES",
     "RELEASE_VELOCITY_FRAMES",
+    "START_FORCE_TOLERANCE_BW",
     "ReleaseTimeError",
     "athlete_measurements",
     "ball_release_frame",
@@ -122,15 +123,24 @@ MASS_TOLERANCE = 0.05
 BALL = "ball"
 
 
-#: A model contact point this far below the ground at the first sample (m), where the
-#: recorded vertical force is below one body weight, starts the simulation compressed
-#: beyond what the force explains (a spring of the paper's stiffness would push several
-#: body weights): reported as a :class:`GroundWarning` and in the metadata's ``ground``.
+#: A simulation of a recorded trial whose first sample carries more vertical force than
+#: the recording's by more than this (body weights) says that it starts compressed, and
+#: which points (``anglesim.simulation.simulate``'s ``START_FORCE_TOLERANCE_BW``, the same
+#: value: ``tests/recording/test_ground.py`` holds them equal). Here it words the
+#: recording's own :class:`GroundWarning` on the same basis.
+START_FORCE_TOLERANCE_BW = 0.5
+
+#: A model contact point this far below the ground at the first sample (m) starts
+#: compressed by its natural length and more, whatever the parameters: a landmark (on
+#: the shoe, above the sole) cannot be below the ground, so the ground or the markers are
+#: off. Beyond marker noise and a shoe's compression: reported as a :class:`GroundWarning`
+#: and in the metadata's ``ground``.
 GROUND_PENETRATION_TOLERANCE_M = 0.02
 
 
 class GroundWarning(UserWarning):
-    """The first sample starts compressed beyond what the recorded force explains."""
+    """Contact points below the ground at the first sample: the simulation starts them
+    compressed, beyond what the recorded force explains."""
 
 
 class AthleteMassWarning(UserWarning):
@@ -850,15 +860,21 @@ def _ground_report(recording: Recording, model: ModelDescription, phase: _Phase,
     report: dict[str, Any] = {
         "height_m": ground, "from": ground_from, "contact_points_height_at_contact_m": dict(at_contact),
         "first_sample_penetration_m": None if lowest_now is None else max(0.0, -lowest_now)}
-    force_at_start = float(grf[0, 1]) if np.isfinite(grf[0, 1]) else 0.0
     weight = model.athlete_mass_kg * model.gravity_m_per_s2
-    if lowest_now is not None and -lowest_now > GROUND_PENETRATION_TOLERANCE_M and force_at_start < weight:
-        lowest_point = min(at_contact, key=at_contact.get)
+    if lowest_now is not None and -lowest_now > GROUND_PENETRATION_TOLERANCE_M:
+        below = sorted((h, name) for name, h in at_contact.items() if h < 0.0)
+        deep = ", ".join(f"{name} {-1e3 * h:.1f} mm" for h, name in below)
         axis_text = "xyz"[recording.vertical_axis]
-        text = (f"the model's {lowest_point} contact point is {-1000 * lowest_now:.0f} mm below the ground "
-                f"({ground_from}, {ground:.3f} m on {axis_text}) at the first sample, where the recorded vertical "
-                f"force is {force_at_start:.0f} N ({force_at_start / weight:.2f} BW): the simulation starts "
-                f"compressed beyond what the force explains")
+        recorded = (f"{float(grf[0, 1]) / weight:.2f} BW recorded" if np.isfinite(grf[0, 1])
+                    else "no force recorded")
+        # The simulation's note says "starts compressed (<point> <mm>, ...): <x> BW at the
+        # first sample against <y> BW recorded" when it is START_FORCE_TOLERANCE_BW over;
+        # this says the same of the recording, before any parameter: by how much the points
+        # start below the ground, against the force recorded there.
+        text = (f"starts compressed ({deep} below the ground: {ground_from}, {ground:.3f} m on {axis_text}) at the "
+                f"first sample, against {recorded}: these contact points start compressed by more than their "
+                f"natural lengths, whatever the parameters, and a simulation says so (its note 'starts compressed') when its first-sample "
+                f"force exceeds the recorded by more than {START_FORCE_TOLERANCE_BW:g} BW")
         report["warning"] = text
         source = recording.source
         where = source.name if source is not None else "<no file>"
