@@ -81,20 +81,25 @@ from anglesim.recording.plane import (
 )
 from anglesim.recording.read import RecordingOptions, read_recording
 from anglesim.recording.series import ForceSeries, PointSeries, Recording
-from anglesim.recording.splines import QuinticSeries, SplineDrive, fit_many, fit_quintic
+from anglesim.recording.splines import QUINTIC_DEGREE, QuinticSeries, SplineDrive, fit_many, fit_quintic
 
 __all__ = [
     "AthleteMassWarning",
     "GROUND_PENETRATION_TOLERANCE_M",
     "GroundWarning",
     "MASS_TOLERANCE",
+    "PHASE_MIN_FRAMES",
     "RELEASE_VELOCITY_FRAMES",
+    "START_FORCE_TOLERANCE_BW",
+    "ReleaseTimeError",
     "athlete_measurements",
     "ball_release_frame",
+    "check_release_time",
     "contact_frame",
     "hand_length",
     "joint_centre_names",
     "load_recorded_trial",
+    "minimum_rate_hz",
     "recording_notes",
     "recording_report",
     "write_recording_reports",
@@ -105,21 +110,37 @@ __all__ = [
 #: SPEC §3: the ball release velocity is the mean over the ten frames after release.
 RELEASE_VELOCITY_FRAMES = 10
 
+#: The fewest frames from front-foot contact to ball release, inclusive, that resolve the
+#: phase: the frames of F1 and F3, over which every driven series must be determined by
+#: its quintic spline, which needs six samples (degree 5 + 1). A lower point rate is
+#: refused (:func:`minimum_rate_hz`: 47 Hz for the bundled bowler's 0.107 s, 6.1 Hz for
+#: the 0.82 s of the real tennis serve at 50 Hz).
+PHASE_MIN_FRAMES = QUINTIC_DEGREE + 1
+
 #: Largest relative disagreement between the file's body mass and the segments' total.
 MASS_TOLERANCE = 0.05
 
 BALL = "ball"
 
 
-#: A model contact point this far below the ground at the first sample (m), where the
-#: recorded vertical force is below one body weight, starts the simulation compressed
-#: beyond what the force explains (a spring of the paper's stiffness would push several
-#: body weights): reported as a :class:`GroundWarning` and in the metadata's ``ground``.
+#: A simulation of a recorded trial whose first sample carries more vertical force than
+#: the recording's by more than this (body weights) says that it starts compressed, and
+#: which points (``anglesim.simulation.simulate``'s ``START_FORCE_TOLERANCE_BW``, the same
+#: value: ``tests/recording/test_ground.py`` holds them equal). Here it words the
+#: recording's own :class:`GroundWarning` on the same basis.
+START_FORCE_TOLERANCE_BW = 0.5
+
+#: A model contact point this far below the ground at the first sample (m) starts
+#: compressed by its natural length and more, whatever the parameters: a landmark (on
+#: the shoe, above the sole) cannot be below the ground, so the ground or the markers are
+#: off. Beyond marker noise and a shoe's compression: reported as a :class:`GroundWarning`
+#: and in the metadata's ``ground``.
 GROUND_PENETRATION_TOLERANCE_M = 0.02
 
 
 class GroundWarning(UserWarning):
-    """The first sample starts compressed beyond what the recorded force explains."""
+    """Contact points below the ground at the first sample: the simulation starts them
+    compressed, beyond what the recorded force explains."""
 
 
 class AthleteMassWarning(UserWarning):
@@ -493,6 +514,7 @@ def prepare_trial(
     measured_body = body.measurement_file if model.metadata.get("body") is not None or options.model is None else None
     release, hand = _release_event(recording, given, origin, contact, layout, ball_name if has_ball else None,
                                    lambda: _hand_length(measured_body, model, arm))
+    _check_rate(recording, contact, release, onset, given.get("ball_release"))
     phase = _phase(recording, contact, release, onset, phase_after_release_frames,
                    names + ([ball_name] if has_ball else []), ball_name if has_ball else "frames")
     # plane, ground and projection
@@ -578,7 +600,8 @@ def prepare_trial(
         "mass_check": mass_check,
         "front_foot_check": front_foot_check,
         "segment_lengths_m": lengths,
-        "stature_estimate_m": stature,
+        "stature_estimate_m": stature[0],
+        "stature_check": stature[1],
         "file_events": {k: list(v) for k, v in recording.events.items()},
         "bowling_arm": arm,
         "front_foot": foot,
@@ -648,7 +671,8 @@ def _check_axes_and_units(recording: Recording, layout: Layout, names: list[str]
                           tolerance: Mapping[str, float]) -> tuple[dict[str, Any], float | None]:
     """Checks of axes and units (:mod:`anglesim.recording.checks`), before the release rule:
     the front foot on the plate, the vertical axis, segment lengths and stature around the
-    contact. Returns the front-foot check and the stature estimate, m."""
+    contact. Returns the front-foot check and the stature estimate (m, or None) with how it
+    was made or why not (:func:`anglesim.recording.checks.check_stature`)."""
     points, source = recording.points, recording.source
     if total is not None:
         cop = total.resample([float(points.time_s[contact])]).cop_m[0]
@@ -661,7 +685,7 @@ def _check_axes_and_units(recording: Recording, layout: Layout, names: list[str]
     check_vertical(around, layout, up, "xyz"[recording.vertical_axis], source, recording.plates,
                    points.first_index + start)
     check_segment_lengths(around, layout, source, points.first_index + start, **tolerance)
-    return front_foot_check, check_stature(median_lengths(around, layout), source, points.units_note, layout.root)
+    return front_foot_check, check_stature(median_lengths(around, layout), layout, source, points.units_note)
 
 
 def _check_markers(recording: Recording, layout: Layout, window: Mapping[str, np.ndarray], ball_name: str | None,
@@ -694,6 +718,32 @@ def _release_event(recording: Recording, given: Mapping[str, float], origin: dic
     raise RecordingError(source, "ball_release", None,
                          f"is not given and cannot be found: the recording has no {layout.implement or 'ball'} marker",
                          context="give the event (an events file, or the C3D EVENT group named by the mapping)")
+
+
+def minimum_rate_hz(contact_s: float, release_s: float) -> float:
+    """The lowest point rate (Hz) that resolves a phase from front-foot contact to ball
+    release (s): one that puts :data:`PHASE_MIN_FRAMES` frames in it (module docstring)."""
+    span = release_s - contact_s
+    return (PHASE_MIN_FRAMES - 1) / span if span > 0 else np.inf
+
+
+def _check_rate(recording: Recording, contact: int, release: int, contact_s: float,
+                release_s: float | None) -> None:
+    """Refuse a point rate too low for the phase: fewer than :data:`PHASE_MIN_FRAMES`
+    frames from contact to release, inclusive."""
+    points = recording.points
+    frames = release - contact + 1
+    if frames >= PHASE_MIN_FRAMES:
+        return
+    release_s = float(points.time_s[release]) if release_s is None else float(release_s)
+    needed = minimum_rate_hz(contact_s, release_s)
+    raise RecordingError(
+        recording.source, "point rate", (points.first_index + contact, points.first_index + release),
+        f"is {points.rate_hz:g} Hz, too low for the phase: front-foot contact to ball release holds {frames} "
+        f"frame(s)", rate_hz=points.rate_hz, time_s=(float(points.time_s[contact]), float(points.time_s[release])),
+        context=f"a quintic spline needs {PHASE_MIN_FRAMES} frames there, where F1 and F3 are scored: this phase, "
+                f"{contact_s:.4f}-{release_s:.4f} s, needs at least {needed:.3g} Hz; record at a higher rate, "
+                "or check the events and the file's rate")
 
 
 def _phase(recording: Recording, contact: int, release: int, onset: float, after_release: int,
@@ -810,21 +860,74 @@ def _ground_report(recording: Recording, model: ModelDescription, phase: _Phase,
     report: dict[str, Any] = {
         "height_m": ground, "from": ground_from, "contact_points_height_at_contact_m": dict(at_contact),
         "first_sample_penetration_m": None if lowest_now is None else max(0.0, -lowest_now)}
-    force_at_start = float(grf[0, 1]) if np.isfinite(grf[0, 1]) else 0.0
     weight = model.athlete_mass_kg * model.gravity_m_per_s2
-    if lowest_now is not None and -lowest_now > GROUND_PENETRATION_TOLERANCE_M and force_at_start < weight:
-        lowest_point = min(at_contact, key=at_contact.get)
+    if lowest_now is not None and -lowest_now > GROUND_PENETRATION_TOLERANCE_M:
+        below = sorted((h, name) for name, h in at_contact.items() if h < 0.0)
+        deep = ", ".join(f"{name} {-1e3 * h:.1f} mm" for h, name in below)
         axis_text = "xyz"[recording.vertical_axis]
-        text = (f"the model's {lowest_point} contact point is {-1000 * lowest_now:.0f} mm below the ground "
-                f"({ground_from}, {ground:.3f} m on {axis_text}) at the first sample, where the recorded vertical "
-                f"force is {force_at_start:.0f} N ({force_at_start / weight:.2f} BW): the simulation starts "
-                f"compressed beyond what the force explains")
+        recorded = (f"{float(grf[0, 1]) / weight:.2f} BW recorded" if np.isfinite(grf[0, 1])
+                    else "no force recorded")
+        # The simulation's note says "starts compressed (<point> <mm>, ...): <x> BW at the
+        # first sample against <y> BW recorded" when it is START_FORCE_TOLERANCE_BW over;
+        # this says the same of the recording, before any parameter: by how much the points
+        # start below the ground, against the force recorded there.
+        text = (f"starts compressed ({deep} below the ground: {ground_from}, {ground:.3f} m on {axis_text}) at the "
+                f"first sample, against {recorded}: these contact points start compressed by more than their "
+                f"natural lengths, whatever the parameters, and a simulation says so (its note 'starts compressed') when its first-sample "
+                f"force exceeds the recorded by more than {START_FORCE_TOLERANCE_BW:g} BW")
         report["warning"] = text
         source = recording.source
         where = source.name if source is not None else "<no file>"
         warnings.warn(f"{where}: series 'ground' at frame {recording.points.first_index + phase.contact}: {text}; "
                       "give the ground height", GroundWarning, stacklevel=3)
     return report
+
+
+class ReleaseTimeError(ValueError):
+    """A ball release time outside the trial's simulated phase (:func:`check_release_time`)."""
+
+
+def check_release_time(trial: RecordedTrial, release_time_s: float, where: str, also: str = "") -> float:
+    """Refuse a ball release time the trial's simulation cannot use; return it.
+
+    The admissible times are the simulated phase itself, ``trial.t_start`` (front-foot
+    contact) to ``trial.t_end`` (the recorded release plus the ten frames of the ball's
+    release velocity): only there does the hand let the ball go while the model is
+    simulated, so that its flight, F2 at the release and F4 over the ten frames can be
+    measured. F1 and F3 end at the recorded release whatever the release time; a fit
+    searches the recorded release plus or minus its bounds' half-width (5 ms in the
+    bundled bounds, inside the phase at point rates up to 2 kHz). ``math.inf`` is the
+    documented "held throughout" value of the library
+    (:class:`anglesim.model.trial.TrialValues`) and is let through.
+
+    Parameters
+    ----------
+    trial : RecordedTrial
+    release_time_s : float
+        The release time asked for, s on the trial's clock.
+    where : str
+        What gave it (``"--release-time"``, a parameter file's table), for the message.
+    also : str
+        More to say in the message (what the command's search would do).
+
+    Raises
+    ------
+    ReleaseTimeError
+        Naming the value, the trial and the phase.
+    """
+    t = float(release_time_s)
+    if t == np.inf or trial.t_start <= t <= trial.t_end:
+        return t
+    if np.isnan(t):
+        raise ReleaseTimeError(f"{where}: the ball release time of trial {trial.name} is not a number")
+    after = int(round((trial.t_end - trial.ball_release_time_s) / trial.frame_interval_s))
+    side = "before front-foot contact" if t < trial.t_start else "after the phase ends"
+    raise ReleaseTimeError(
+        f"{where}: ball release time {t:g} s is outside trial {trial.name}'s simulated phase, "
+        f"{trial.t_start:.4f}-{trial.t_end:.4f} s ({side}; the phase runs from front-foot contact to {after} "
+        f"frames after the recorded release at {trial.ball_release_time_s:.4f} s): give a release time in the "
+        f"phase (s on the recording's clock), where the ball's flight and release velocity can be simulated"
+        f"{'; ' + also if also else ''}")
 
 
 def recording_report(trial: RecordedTrial) -> dict[str, Any]:
