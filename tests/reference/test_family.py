@@ -115,7 +115,15 @@ def test_every_frame_is_k_times_the_bundled_separation(family: dict[float, Path]
 
 def test_a_family_member_is_built_from_a_sets_manifest(tmp_path: Path) -> None:
     """``build_family_member`` rebuilds the deliveries a manifest names; K = 1 rebuilds the
-    bundled files bit for bit from the manifest's seed."""
+    bundled files from the manifest's seed: the same delivery parameters exactly, the C3D's
+    float32 markers and forces and the truth's arrays to rounding.
+
+    Not to the bit across machines: MuJoCo's and numpy's vectorised arithmetic follows the
+    CPU's vector width, and on an AVX-512 machine the truth came out 1e-13 to 2e-10 of its
+    values away from the bundled one (built on another CPU): 1e-9 relative is a thousand
+    times that and a millionth of any figure the screen checks."""
+    import ezc3d
+
     from anglesim.reference import build_family_member
 
     src = tmp_path / "set"
@@ -124,8 +132,21 @@ def test_a_family_member_is_built_from_a_sets_manifest(tmp_path: Path) -> None:
     rows = build_family_member(tmp_path / "k1", 1.0, reference_dir=src)
     assert [r["name"] for r in rows] == [FIRST[0]["name"]]
     name = FIRST[0]["name"]
-    for f in (f"{name}.c3d", f"{name}_truth.npz"):  # bit for bit
-        assert (tmp_path / "k1" / f).read_bytes() == (DATA / f).read_bytes()
+    built, bundled = (ezc3d.c3d(str(d / f"{name}.c3d")) for d in (tmp_path / "k1", DATA))
+    for kind in ("points", "analogs"):
+        a, b = built["data"][kind], bundled["data"][kind]
+        # float32 in the file: equal, or one float32 step apart where rounding fell the other way
+        assert a.shape == b.shape and np.allclose(a, b, rtol=2.0 ** -22, atol=0.0, equal_nan=True), kind
+    with np.load(tmp_path / "k1" / f"{name}_truth.npz") as a, np.load(DATA / f"{name}_truth.npz") as b:
+        assert a.files == b.files
+        for key in a.files:
+            if a[key].dtype.kind == "f":
+                scale = np.nanmax(np.abs(b[key])) if b[key].size else 0.0
+                assert np.allclose(a[key], b[key], rtol=1e-9, atol=1e-9 * scale, equal_nan=True), key
+            elif key == "summary":
+                assert json.loads(str(a[key]))["params"] == json.loads(str(b[key]))["params"]
+            else:
+                assert np.array_equal(a[key], b[key]), key
     man = json.loads((tmp_path / "k1" / "manifest.json").read_text())
     assert man["separation_scale"] == 1.0
 
