@@ -4,6 +4,8 @@ recorded force explains (issue 9, item 2)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -86,7 +88,22 @@ def test_a_start_deeper_than_the_recorded_force_explains_is_reported(study_model
     bw = study_model.athlete_mass_kg * study_model.gravity_m_per_s2
     assert (result.grf_N[0, 1] - trial.grf_N[0, 1]) / bw > START_FORCE_TOLERANCE_BW
     assert len(result.notes) == 1 and "starts compressed (" in result.notes[0] and "heel" in result.notes[0]
+    assert "a natural length above the contact point's height" in result.notes[0]
     assert result.notes[0] in result.message and result.success
+
+
+def test_a_start_below_the_ground_is_blamed_on_the_ground(study_model, reference_recordings):
+    """Where the recording's own foot landmarks are below the ground at contact, the note
+    names them and the ground, not a natural length (a landmark on a shoe cannot be there)."""
+    trial = reference_recordings[0]
+    heights = dict(trial.initial.contact_point_heights_m)
+    lowered = replace(trial, initial=replace(trial.initial, contact_point_heights_m={k: v - 0.08 for k, v in heights.items()}))
+    sim = Simulator(study_model, "TM", trial.drive, trial.t_start, trial.t_end, lowered.initial, trial.frame_interval_s,
+                    defaults=trial.values, recorded_start_force_N=float(trial.grf_N[0, 1]))
+    result = sim.run(paper_parameters("TM"))
+    assert len(result.notes) == 1 and "starts compressed (" in result.notes[0], result.notes
+    assert "below the ground at contact: check the ground height" in result.notes[0]
+    assert all(name in result.notes[0] for name, h in heights.items() if h - 0.08 < 0.0)
 
 
 def test_contact_points_are_the_recordings_landmarks_where_it_has_them(study_model, reference_recordings):

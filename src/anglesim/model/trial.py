@@ -43,6 +43,13 @@ class InitialConditions:
     contact_point_heights_m: Mapping[str, float] | None = None
 
 
+#: A simulation of a recorded trial whose first sample carries more vertical force than
+#: the recording's by more than this (body weights) says that it starts compressed, and
+#: which points (``anglesim.simulation.simulate``); the recording words its own
+#: ``GroundWarning`` on the same basis (``anglesim.recording.trial``).
+START_FORCE_TOLERANCE_BW = 0.5
+
+
 def contact_point_heights(model: Any, segment_landmarks: Mapping[str, Sequence[str]],
                           points: Mapping[str, np.ndarray], frame: int) -> dict[str, float] | None:
     """Height (m, the plane's Y) of each of ``model``'s contact points at a frame of the

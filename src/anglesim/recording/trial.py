@@ -44,7 +44,8 @@ from typing import Any
 import numpy as np
 
 from anglesim.model.description import ModelDescription
-from anglesim.model.trial import InitialConditions, RecordedTrial, contact_point_heights
+from anglesim.model.trial import (START_FORCE_TOLERANCE_BW, InitialConditions, RecordedTrial,
+                                  contact_point_heights)
 from anglesim.recording.athlete import model_for
 from anglesim.recording.body import body_for
 from anglesim.recording.checks import (
@@ -123,12 +124,6 @@ MASS_TOLERANCE = 0.05
 BALL = "ball"
 
 
-#: A simulation of a recorded trial whose first sample carries more vertical force than
-#: the recording's by more than this (body weights) says that it starts compressed, and
-#: which points (``anglesim.simulation.simulate``'s ``START_FORCE_TOLERANCE_BW``, the same
-#: value: ``tests/recording/test_ground.py`` holds them equal). Here it words the
-#: recording's own :class:`GroundWarning` on the same basis.
-START_FORCE_TOLERANCE_BW = 0.5
 
 #: A model contact point this far below the ground at the first sample (m) starts
 #: compressed by its natural length and more, whatever the parameters: a landmark (on

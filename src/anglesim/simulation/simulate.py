@@ -26,15 +26,12 @@ from anglesim.model.compiled import compile_model
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.drive import Drive
 from anglesim.model.parameters import D6, L0, ParameterError
-from anglesim.model.trial import InitialConditions, RecordedTrial, TrialValues, contact_point_heights
+from anglesim.model.trial import (START_FORCE_TOLERANCE_BW, InitialConditions, RecordedTrial, TrialValues,
+                                  contact_point_heights)
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import Shape, perp, shape
 
 DEFAULT_MAX_STEP_S = 1.0e-4
-#: A run that starts with more vertical force than the recording's first sample by more
-#: than this (body weights) says so: a natural length or a start that puts a contact
-#: point deeper into the ground than the recorded force explains (issue 9).
-START_FORCE_TOLERANCE_BW = 0.5
 #: How a simulation places the model vertically at its first instant (:class:`Simulator`).
 PLACEMENTS = ("front_foot", "mass_centre")
 # RK4 is stable for a real eigenvalue down to h*lambda = -2.79; keep a margin.
@@ -498,9 +495,13 @@ class Simulator:
             return []
         deep = [f"{c.name} {-1e3 * displacement[c.name][0, 1]:.1f} mm" for i, c in enumerate(self.model.contact_points)
                 if touched[0, i]]
+        heights = self.initial.contact_point_heights_m or {}
+        below = [c.name for i, c in enumerate(self.model.contact_points) if touched[0, i] and heights.get(c.name, 0.0) < 0.0]
+        # a landmark on the shoe cannot be below the ground: then it is the ground, not a natural length
+        cause = (f"the recording's {', '.join(below)} below the ground at contact: check the ground height" if below
+                 else "a natural length above the contact point's height at contact")
         return [f"starts compressed ({', '.join(deep)}): {grf[0, 1] / body_weight_N:.2f} BW at the first sample "
-                f"against {self.recorded_start_force_N / body_weight_N:.2f} BW recorded (a natural length above the "
-                "contact point's height at contact)"]
+                f"against {self.recorded_start_force_N / body_weight_N:.2f} BW recorded ({cause})"]
 
 
 def _outputs(rows: int, ny: int, at) -> dict[str, np.ndarray]:
