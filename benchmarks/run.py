@@ -12,7 +12,8 @@ front-foot-contact phase at 300 Hz) with the paper's Table 2 TM parameters:
   scores, penalties) over the sum of its 3 trials' ``Simulator.run`` (CPU time, one
   thread; the median of 60 of each, taken alternately, five times);
 - two_core_speedup: the wall-clock throughput of ``Objective.evaluate_many`` with its
-  (trial, point) tasks on 2 threads over 1 thread (``numba.set_num_threads``, which
+  (trial, point) tasks on 2 threads over 1 thread, the two timed in alternation (31 pairs;
+  the median ratio and its quartiles) (``numba.set_num_threads``, which
   ``anglesim.simulation.simulate.kernel_threads`` follows), for what a CMA-ES generation
   asks (16 points x 3 trials); two_core_speedup_one_evaluation: the same for a single
   evaluation (3 tasks on 2 threads: at most 1.5). Wall-clock, so it needs both cores
@@ -100,40 +101,49 @@ def main() -> int:
     points = [np.clip(p, lower, upper) for p in points]
     objective.evaluate_many(points)
     cpu_use = []
-    for label, work, repeats in (("two_core_speedup", lambda: objective.evaluate_many(points), 7),
-                                 ("two_core_speedup_one_evaluation", lambda: objective.evaluate(x), 40)):
+    for label, work, pairs in (("two_core_speedup", lambda: objective.evaluate_many(points), 31),
+                               ("two_core_speedup_one_evaluation", lambda: objective.evaluate(x), 61)):
+        # 1 and 2 threads timed in alternation, pair by pair, so that a neighbour's load
+        # (this is a shared virtual machine) meets both alike; the median of the pairs' ratios
         speedups = []
-        for _ in range(3):
+        for _ in range(pairs):
             timed = {}
             for threads in (1, 2):
                 numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
                 cpu0, wall0 = time.process_time(), time.perf_counter()
-                timed[threads] = _median_ms(work, repeats)
+                work()
+                timed[threads] = time.perf_counter() - wall0
                 if threads == 2 and label == "two_core_speedup":
-                    cpu_use.append((time.process_time() - cpu0) / (time.perf_counter() - wall0))
+                    cpu_use.append((time.process_time() - cpu0) / timed[threads])
             speedups.append(timed[1] / timed[2])
         numba.set_num_threads(1)
-        print(f"{label}: {statistics.median(speedups):.2f} (wall clock, 2 threads over 1; repeats "
-              f"{', '.join(f'{s:.2f}' for s in speedups)})")
-    print(f"two_core_cpu_use: {statistics.median(cpu_use):.2f} cores busy on 2 threads (repeats "
-          f"{', '.join(f'{c:.2f}' for c in cpu_use)}; load average now "
+        q1, q2, q3 = statistics.quantiles(speedups, n=4)
+        print(f"{label}: {q2:.2f} (wall clock, 2 threads over 1; median of {pairs} alternated pairs, "
+              f"quartiles {q1:.2f}-{q3:.2f})")
+    print(f"two_core_cpu_use: {statistics.median(cpu_use):.2f} cores busy on 2 threads (median; load average now "
           f"{' '.join(f'{x:.1f}' for x in os.getloadavg())})")
 
     n_sets = 256
     sets = [{k: v * rng.uniform(0.8, 1.2) for k, v in shared.items()} for _ in range(n_sets)]
     values = [per_trial] * n_sets
     sim.run_many(sets[:2], values[:2])
-    rates = {}
-    for threads in (1, 2):
-        if threads > numba.config.NUMBA_NUM_THREADS:
-            continue
-        numba.set_num_threads(threads)
-        ms_batch = _median_ms(lambda: sim.run_many(sets, values), 5)
-        rates[threads] = n_sets / ms_batch * 1000
-        print(f"simulations_per_second_{threads}_thread{'s' if threads > 1 else ''}: {rates[threads]:.0f}")
-    if len(rates) == 2:
+    if numba.config.NUMBA_NUM_THREADS >= 2:
+        pairs, rates = [], {1: [], 2: []}
+        for _ in range(9):
+            timed = {}
+            for threads in (1, 2):
+                numba.set_num_threads(threads)
+                t0 = time.perf_counter()
+                sim.run_many(sets, values)
+                timed[threads] = time.perf_counter() - t0
+                rates[threads].append(n_sets / timed[threads])
+            pairs.append(timed[1] / timed[2])
+        numba.set_num_threads(1)
+        for threads in (1, 2):
+            print(f"simulations_per_second_{threads}_thread{'s' if threads > 1 else ''}: "
+                  f"{statistics.median(rates[threads]):.0f}")
         # what the machine gives two threads of simulations with no score: two_core_speedup's ceiling now
-        print(f"two_core_speedup_simulations_only: {rates[2] / rates[1]:.2f}")
+        print(f"two_core_speedup_simulations_only: {statistics.median(pairs):.2f} (median of 9 alternated pairs)")
     print("threads: Python threads, each entering the compiled integration (which releases the GIL)")
     return 0
 

@@ -24,7 +24,7 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
 from anglesim.score.score import DIVERGED_SCORE, ScoringTarget, TrialScore, combine, score_result
 from anglesim.search.space import ParameterSpace
-from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator, SimulatorGroup
+from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator, SimulatorGroup, kernel_threads
 
 
 @dataclass(frozen=True)
@@ -84,24 +84,37 @@ class TrialScorer:
         return score_result(result, self.targets[index], self.limits)
 
     def score_points(self, points: Sequence[np.ndarray]) -> list[list[TrialScore]]:
-        """Every trial's score at each point: one task per (point, trial), the simulations
-        spread over ``threads`` threads (default ``anglesim.simulation.simulate.kernel_threads``),
-        each scoring the simulations it ran.
+        """Every trial's score at each point, the points spread over ``threads`` threads
+        (default ``anglesim.simulation.simulate.kernel_threads``), each preparing, simulating
+        and scoring its point's trials.
 
         The scores are those of :meth:`score` one by one, bit for bit; a point the engine
-        refuses is scored alone, so that it does not stop the others."""
-        trials = self.problem.trials
-        n = len(trials)
+        refuses is scored alone, so that it does not stop the others. Fewer points than
+        threads (an annealing search asks for one at a time) spread their trials instead."""
+        points = [np.asarray(p, dtype=float) for p in points]
+        threads = kernel_threads() if self.threads is None else self.threads
+        if len(points) >= threads:
+            return self.group.map(self._score_point, points, threads)
+        n = len(self.problem.trials)
         tasks = []
         for p in points:
-            shared, per_trial = self.problem.space.split(np.asarray(p, dtype=float))
+            shared, per_trial = self.problem.space.split(p)
             tasks += [(i, shared, per_trial[i]) for i in range(n)]
         try:
             prepared = self.group.prepare(tasks)
         except (ValueError, FloatingPointError):
-            return [[self.score(i, p) for i in range(n)] for p in points]
-        scores = list(self.group.results(prepared, self.threads, then=self._score))
+            return [self._score_point(p) for p in points]
+        scores = self.group.results(prepared, threads, then=self._score)
         return [scores[k * n:(k + 1) * n] for k in range(len(points))]
+
+    def _score_point(self, point: np.ndarray) -> list[TrialScore]:
+        n = len(self.problem.trials)
+        shared, per_trial = self.problem.space.split(point)
+        try:
+            prepared = self.group.prepare([(i, shared, per_trial[i]) for i in range(n)])
+        except (ValueError, FloatingPointError):
+            return [self.score(i, point) for i in range(n)]
+        return self.group.results(prepared, threads=1, then=self._score)
 
     def _score(self, index: int, result) -> TrialScore:
         return score_result(result, self.targets[index], self.limits)

@@ -11,12 +11,13 @@ histories of SPEC §4).
 
 from __future__ import annotations
 
+import itertools
 import math
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numba
 import numpy as np
@@ -578,32 +579,60 @@ class SimulatorGroup:
         return prepared
 
     def results(self, prepared: Sequence[tuple], threads: int | None = None,
-                then: Callable[[int, SimulationResult], Any] | None = None) -> Iterator[Any]:
-        """The results of prepared tasks (:meth:`prepare`), in order, as they are ready;
-        ``threads``: default :func:`kernel_threads`. ``then(simulator index, result)``, where
-        given, is applied to each result on the thread that simulated it, and its value is
-        yielded instead (a search's score: so that the scoring, too, runs on every core)."""
-        threads = kernel_threads() if threads is None else threads
-        if threads <= 1 or len(prepared) <= 1:
-            for index, p in prepared:
-                yield self._task(index, p, then)
-            return
+                then: Callable[[int, SimulationResult], Any] | None = None) -> list[Any]:
+        """The results of prepared tasks (:meth:`prepare`), in order, over ``threads``
+        threads (:meth:`map`; default :func:`kernel_threads`). ``then(simulator index,
+        result)``, where given, is applied to each result on the thread that simulated it,
+        and its value is returned instead (a search's score: so that the scoring, too, runs
+        on every core)."""
         for index, p in prepared:
             self.simulators[index]._table(p[0])  # tabulated here: the threads only read the tables
-        pool = self._executor(threads)
+        return self.map(lambda task: self._task(task[0], task[1], then), prepared, threads)
+
+    def map(self, work: Callable[[Any], Any], items: Sequence[Any], threads: int | None = None) -> list[Any]:
+        """``[work(item) for item in items]`` on ``threads`` threads (default
+        :func:`kernel_threads`), in order; ``work`` runs the group's simulations (whose
+        compiled calls release the GIL).
+
+        The calling thread works too, beside ``threads - 1`` of the group's: each takes the
+        next item as it finishes one, so that no thread waits for another to hand it work
+        or take its results (each hand-over of the GIL wakes the other core: on this
+        2-core virtual machine a per-task hand-over to a collecting thread cost 10-15 %).
+        The first exception stops the threads and is raised here.
+        """
+        threads = kernel_threads() if threads is None else threads
+        if threads <= 1 or len(items) <= 1:
+            return [work(item) for item in items]
+        out: list[Any] = [None] * len(items)
+        following = itertools.count()  # next() is atomic under the GIL, which a thread holds between items
+        failed: list[BaseException] = []
+
+        def worker() -> None:
+            for i in following:
+                if i >= len(items) or failed:
+                    return
+                try:
+                    out[i] = work(items[i])
+                except BaseException as exc:  # re-raised by the calling thread
+                    failed.append(exc)
+                    return
+
+        pool = self._executor(threads - 1)
         # A thread whose compiled call has ended waits for the GIL while another one runs
         # Python: by default up to 5 ms, six integrations' time. Hand the GIL over within
-        # 20 us while the tasks run (measured: at 0.1 ms the two threads kept 1.5 cores busy).
+        # 20 us while the items run (measured: at 0.1 ms the two threads kept 1.5 cores busy).
         interval = sys.getswitchinterval()
         sys.setswitchinterval(min(interval, _SWITCH_INTERVAL_S))
-        futures = [pool.submit(self._task, index, p, then) for index, p in prepared]
         try:
-            for future in futures:
-                yield future.result()
+            helpers = [pool.submit(worker) for _ in range(threads - 1)]
+            worker()
+            for h in helpers:
+                h.result()
         finally:
-            for future in futures:
-                future.cancel()
             sys.setswitchinterval(interval)
+        if failed:
+            raise failed[0]
+        return out
 
     def _task(self, index: int, p: tuple, then: Callable[[int, SimulationResult], Any] | None) -> Any:
         result = self._finish(index, p, self.simulators[index]._simulate(*p))
