@@ -1,0 +1,456 @@
+"""Why PM's front foot stays on the plate and HM's and TM's leave it: the measurements.
+
+Run on a study's output folder (``anglesim study --out FOLDER``; the variants whose
+determination and evaluation fits are there are used, the others skipped)::
+
+    python docs/analysis/foot_off.py FOLDER
+
+It prints the figures ``docs/foot-off.md`` quotes, from single simulations of the
+bundled reference trials (a few dozen of about a millisecond each, after numba's first
+compilation) and from the package's prescribed-shape kinematics. Nothing is written.
+
+1. Each variant as fitted: when its front foot leaves, how high it flies, the force at release.
+2. The link systems against the parameter sets: every link system run with every
+   variant's fitted shared parameters and per-trial values (a), and with its own shared
+   parameters but another variant's per-trial values (b).
+3. Which parameters: one link system with its own fit, one group of another variant's
+   fitted parameters put in at a time (natural lengths, vertical foot springs and
+   dampers, horizontal ones, wobbling masses, per-trial values).
+4. The demand of each link system: the vertical ground force the whole-body mass centre
+   needs when the model follows the recorded trunk angle with its front foot pinned where
+   it touched down, and the difference the pelvis, shoulder girdle and trunk length make.
+5. What the fits chose for the foot: natural lengths against the landmarks' heights at
+   contact, the springs, and the share of the vertical impulse each contact point carries.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import anglesim as an
+from anglesim.model.description import wobbling_split
+from anglesim.model.parameters import load_trial_values
+from anglesim.recording.landmarks import model_with_landmarks
+from anglesim.recording.splines import fit_quintic
+from anglesim.score.score import score_trial
+from anglesim.simulation.kinematics import rotate, shape
+from anglesim.simulation.simulate import Simulator
+from anglesim.simulation.trials import load_trials
+
+VARIANTS = ("PM", "HM", "TM")
+TRIALS = ("reference:1", "reference:2", "reference:3", "reference:4")
+#: A foot is "off" once no contact point is compressed; the first samples after contact
+#: are skipped (a point may touch a few ms after the first).
+SETTLE_S = 0.010
+#: The demand's window: where the recording's landmark mass centre needs the ground to pull.
+DEMAND_WINDOW_S = (0.030, 0.070)
+
+
+# -- reading the study ------------------------------------------------------------------
+
+def read_fits(folder: Path) -> dict[str, dict]:
+    """Each variant's fitted shared parameters and per-trial values (determination's
+    three trials and evaluation's one), for the variants whose two fits are there."""
+    fits = {}
+    for variant in VARIANTS:
+        det = folder / "fits" / variant / "determination" / "parameters.toml"
+        ev = folder / "fits" / variant / "evaluation" / "parameters.toml"
+        if not (det.is_file() and ev.is_file()):
+            print(f"# {variant}: no finished fit in {det.parent.parent} yet, skipped")
+            continue
+        heads = [path.read_text().split("\n", 1)[0] for path in (det, ev)]
+        if any("PARTIAL" in h or "NOT A SUCCESS" in h for h in heads):
+            print(f"# {variant}: a fit there is headed partial or not a success, skipped")
+            continue
+        shared = {k: v for k, v in an.load_parameters(det).items() if "." in k}
+        values = {**load_trial_values(det), **load_trial_values(ev)}
+        values.pop("", None)
+        fits[variant] = {"shared": shared, "values": values}
+    return fits
+
+
+# -- what a simulated foot does -----------------------------------------------------------
+
+def foot_story(result, trial) -> dict:
+    """The front foot's contact in one simulation, over contact to the lab's release.
+
+    ``off_ms``: first time after contact (ms) at which no contact point is compressed
+    (NaN: never); ``back_ms``: when a point is compressed again after that (NaN: not
+    before release); ``lift_mm``: the lowest point's greatest height above its spring's
+    natural length; ``zero_ms``: first time the total vertical force is zero (clipped);
+    ``fy_release_bw``: vertical force at the release frame; ``fy_late_bw``: its mean
+    over the last 20 ms before release.
+    """
+    t = result.time_s - trial.t_start
+    release = trial.events["ball_release"] - trial.t_start
+    phase = (t >= SETTLE_S) & (t <= release + 1e-9)
+    compression = np.stack([d[:, 1] for d in result.contact_displacement_m.values()], axis=1)
+    on = (compression < 0.0).any(axis=1)
+    bw = result.athlete_mass_kg * 9.81
+    fy = result.grf_N[:, 1] / bw
+    off = np.flatnonzero(phase & ~on)
+    off_ms = back_ms = math.nan
+    if off.size:
+        off_ms = 1e3 * t[off[0]]
+        back = np.flatnonzero(phase & on & (np.arange(t.size) > off[0]))
+        back_ms = 1e3 * t[back[0]] if back.size else math.nan
+    zero = np.flatnonzero(phase & (fy <= 0.0))
+    i_rel = int(np.argmin(np.abs(t - release)))
+    late = (t >= release - 0.020) & (t <= release + 1e-9)
+    return {"off_ms": off_ms, "back_ms": back_ms,
+            "lift_mm": 1e3 * float(np.max(compression[phase].min(axis=1))),
+            "zero_ms": 1e3 * t[zero[0]] if zero.size else math.nan,
+            "fy_release_bw": float(fy[i_rel]), "fy_late_bw": float(fy[late].mean()),
+            "off_at_release": bool(not on[i_rel])}
+
+
+def story_line(s: dict) -> str:
+    def ms(x: float) -> str:
+        return "   -" if math.isnan(x) else f"{x:4.0f}"
+    return (f"off {ms(s['off_ms'])} ms, back {ms(s['back_ms'])} ms, lift {s['lift_mm']:6.1f} mm, "
+            f"Fy zero {ms(s['zero_ms'])} ms, Fy release {s['fy_release_bw']:5.2f} BW, "
+            f"last 20 ms {s['fy_late_bw']:5.2f} BW")
+
+
+# -- link systems, and link systems with a part taken out ---------------------------------
+
+class WithoutParts:
+    """A trial's drive with some of the TM link system's driven parts held still: the
+    pelvis or the shoulder girdle at zero length (its centres coincident), the trunk at
+    its nominal length. ``TM`` with all three is ``PM``; with the shoulder girdle and the
+    trunk length, ``HM``."""
+
+    def __init__(self, drive, model, parts: tuple[str, ...]):
+        self._drive = drive
+        self._still = {}
+        for part in parts:
+            if part == "trunk_length":
+                self._still[f"length:{model.root}"] = model.segments[model.root].length_m
+            else:
+                self._still[f"length:{part}"] = 0.0
+
+    @property
+    def channels(self):
+        return self._drive.channels
+
+    @property
+    def t_start(self):
+        return self._drive.t_start
+
+    @property
+    def t_end(self):
+        return self._drive.t_end
+
+    def evaluate(self, t):
+        out = dict(self._drive.evaluate(t))
+        zero = np.zeros_like(np.asarray(t, dtype=float))
+        for channel, value in self._still.items():
+            out[channel] = (zero + value, zero, zero)
+        return out
+
+
+PARTS = ("pelvis", "shoulder_girdle", "trunk_length")
+
+
+def simulator(model, variant: str, trial, without: tuple[str, ...] = ()) -> Simulator:
+    """The study's simulator of ``trial`` (``Simulator.for_trial``), or the same with some
+    of the link system's parts held still (:class:`WithoutParts`)."""
+    sim = Simulator.for_trial(model, variant, trial)
+    if not without:
+        return sim
+    return Simulator(model, variant, WithoutParts(trial.drive, model, without), sim.t_start, sim.t_end,
+                     sim.initial, sim.output_interval_s, defaults=sim.defaults,
+                     recorded_start_force_N=sim.recorded_start_force_N, placement=sim.placement)
+
+
+# -- what a link system demands of the ground ---------------------------------------------
+
+def whole_body_com(model, sh):
+    """The whole-body mass centre (rigid part, wobbling masses at their attachments; the
+    ball left out) relative to the root origin in the root frame, with its first and
+    second time derivatives, and the athlete's mass, kg."""
+    mass = sh.rigid_mass
+    total = [sh.rigid_mass * sh.G[k] for k in range(3)]
+    for w in model.wobbling_masses:
+        mw = wobbling_split(model.segments[w.segment], w)["wobbling_mass_kg"]
+        att = sh.points[f"attachment:{w.name}"]
+        for k in range(3):
+            total[k] = total[k] + mw * (att[k] + sh.G[k])
+        mass += mw
+    return tuple(x / mass for x in total), mass
+
+
+def pinned_demand(model, variant: str, trial, drive=None, pin: str = "mtp", step_s: float = 0.0005):
+    """The vertical ground force, body weights, that the link system of ``variant`` needs
+    when it follows the recorded trunk angle with its front-foot point ``pin`` held where
+    it is at contact: ``M (y_G'' + g)`` of the whole-body mass centre so placed.
+
+    Returns times after contact (s) and the force (BW)."""
+    t = np.arange(trial.t_start, trial.t_end + 1e-12, step_s)
+    sh = shape(model, variant, trial.drive if drive is None else drive, t)
+    com, mass = whole_body_com(model, sh)
+    point = next(c for c in model.contact_points if c.name == pin)
+    p = sh.segment_points[point.segment][point.point]
+    rel = tuple(com[k] - p[k] for k in range(3))
+    theta = fit_quintic(trial.times_s, trial.trunk_orientation_rad, name="trunk_orientation", angle=True)
+    _, _, acc = rotate(theta.evaluate(t), rel)
+    g = model.gravity_m_per_s2
+    return t - trial.t_start, (acc[:, 1] + g) / g
+
+
+# -- the experiments ----------------------------------------------------------------------
+
+GROUPS = {
+    "natural lengths": lambda name: name.endswith(".natural_length"),
+    "vertical springs+dampers (s1, d2)": lambda name: name.endswith((".vertical_stiffness", ".vertical_damping")),
+    "horizontal (s3, d4)": lambda name: name.endswith((".horizontal_stiffness", ".horizontal_damping")),
+    "all foot parameters": lambda name: name.split(".")[0] in ("toe", "mtp", "heel"),
+    "wobbling masses (s5, d6)": lambda name: ".wobbling_" in name,
+}
+
+
+class Study:
+    """The study's model and trials, prepared as ``anglesim study`` prepares them, and
+    the simulators of each link system, built once."""
+
+    def __init__(self, folder: Path, specs=TRIALS):
+        self.fits = read_fits(folder)
+        model = an.load_model()
+        self.trials = load_trials(list(specs), model=model)
+        self.model = model_with_landmarks(model, self.trials)
+        self._sims: dict = {}
+
+    def sim(self, link: str, trial, without: tuple[str, ...] = ()) -> Simulator:
+        key = (link, trial.name, without)
+        if key not in self._sims:
+            self._sims[key] = simulator(self.model, link, trial, without)
+        return self._sims[key]
+
+    def run(self, link: str, trial, shared: dict, values: dict, without: tuple[str, ...] = ()) -> dict:
+        sim = self.sim(link, trial, without)
+        result = sim.run(shared, values)
+        if not result.success:
+            raise RuntimeError(f"{link} on {trial.name}: {result.message}")
+        score = score_trial(result, trial, sim.compiled.penalty_limits)
+        return {**foot_story(result, trial), "F1": score.F1, "F3": score.F3, "F": score.F, "penalty": score.penalty}
+
+
+def summary(stories: list[dict]) -> str:
+    """One cell of a table over trials: how many feet are off at release, the mean
+    foot-off time of those that left, the mean force over the last 20 ms."""
+    off = [s["off_ms"] for s in stories if not math.isnan(s["off_ms"])]
+    stay = sum(s["off_at_release"] for s in stories)
+    mean_off = f"{np.mean(off):3.0f}" if off else "  -"
+    return (f"off at release {stay}/{len(stories)}, left at {mean_off} ms, "
+            f"lift {np.mean([s['lift_mm'] for s in stories]):5.1f} mm, "
+            f"last 20 ms {np.mean([s['fy_late_bw'] for s in stories]):4.2f} BW; "
+            f"F1 {np.mean([s['F1'] for s in stories]):4.1f} %, F3 {np.mean([s['F3'] for s in stories]):4.1f} deg, "
+            f"F {np.mean([s['F'] for s in stories]):4.2f} (+{np.mean([s['penalty'] for s in stories]):.0f} penalty)")
+
+
+def check_reproduction(study: Study, folder: Path) -> None:
+    """The script's simulations against the study's own (``simulations/V/T/timeseries.csv``)."""
+    print("\n## 0. The study's simulations reproduced (vertical force, largest difference)")
+    for variant, fit in study.fits.items():
+        worst = 0.0
+        for trial in study.trials:
+            path = folder / "simulations" / variant / trial.name / "timeseries.csv"
+            if not path.is_file():
+                continue
+            table = np.genfromtxt(path, delimiter=",", names=True)
+            result = study.sim(variant, trial).run(fit["shared"], fit["values"][trial.name])
+            worst = max(worst, float(np.max(np.abs(result.grf_N[:, 1] - table["grf_y_N"]))))
+        print(f"{variant}: {worst:.2e} N")
+
+
+def as_fitted(study: Study) -> None:
+    print("\n## 1. Each variant as fitted (times after contact; release 107-110 ms)")
+    for variant, fit in study.fits.items():
+        for trial in study.trials:
+            s = study.run(variant, trial, fit["shared"], fit["values"][trial.name])
+            print(f"{variant} {trial.name}: {story_line(s)}; F1 {s['F1']:.1f} %, F {s['F']:.2f}")
+
+
+def link_against_parameters(study: Study) -> None:
+    print("\n## 2a. Link system (rows) x fitted parameter set, shared and per-trial (columns), over the 4 trials")
+    for link in VARIANTS:
+        for source, fit in study.fits.items():
+            stories = [study.run(link, t, fit["shared"], fit["values"][t.name]) for t in study.trials]
+            print(f"link {link}, {source}'s fit: {summary(stories)}")
+    print("\n## 2b. Own shared parameters, another variant's per-trial values")
+    for link, own in study.fits.items():
+        for source, fit in study.fits.items():
+            if source == link:
+                continue
+            stories = [study.run(link, t, own["shared"], fit["values"][t.name]) for t in study.trials]
+            print(f"link {link}, own shared, {source}'s per-trial values: {summary(stories)}")
+    print("\n## 2c. The TM link system with parts held still (pelvis, shoulder girdle at zero length; "
+          "trunk at its nominal length), each fitted parameter set")
+    for without in [(), *((p,) for p in PARTS), *((a, b) for i, a in enumerate(PARTS) for b in PARTS[i + 1:]), PARTS]:
+        for source, fit in study.fits.items():
+            stories = [study.run("TM", t, fit["shared"], fit["values"][t.name], without) for t in study.trials]
+            label = "TM" if not without else "TM without " + " + ".join(without)
+            print(f"{label:45s} {source}'s fit: {summary(stories)}")
+
+
+def parameter_groups(study: Study) -> None:
+    print("\n## 3. One group of another variant's fitted shared parameters in a link system's own fit")
+    for link, own in study.fits.items():
+        for source, fit in study.fits.items():
+            if source == link:
+                continue
+            for group, member in GROUPS.items():
+                shared = {k: (fit["shared"][k] if member(k) else v) for k, v in own["shared"].items()}
+                stories = [study.run(link, t, shared, own["values"][t.name]) for t in study.trials]
+                print(f"link {link}, own fit with {source}'s {group:34s}: {summary(stories)}")
+
+
+def foot_below_com(model, variant: str, trial, drive=None, pin: str = "mtp", step_s: float = 0.0005):
+    """How far the front-foot point ``pin`` is below the whole-body mass centre (m) when
+    the link system of ``variant`` is shaped by the trial's drive and turned by the
+    recorded trunk angle, and the pelvis half-vector's vertical part (front hip above the
+    mid-hip, m): what the drive alone does to the foot relative to the mass centre."""
+    t = np.arange(trial.t_start, trial.t_end + 1e-12, step_s)
+    sh = shape(model, variant, trial.drive if drive is None else drive, t)
+    com, _ = whole_body_com(model, sh)
+    point = next(c for c in model.contact_points if c.name == pin)
+    p = sh.segment_points[point.segment][point.point]
+    theta = fit_quintic(trial.times_s, trial.trunk_orientation_rad, name="trunk_orientation", angle=True).evaluate(t)
+    below = rotate(theta, tuple(com[k] - p[k] for k in range(3)))
+    front_hip = next(j.child for j in model.joints if j.name == f"{trial.metadata.get('front_foot', 'left')}_hip")
+    half = rotate(theta, sh.origins[front_hip])  # the root origin is the mid-hip
+    return t - trial.t_start, below, half
+
+
+def demand(study: Study) -> None:
+    g = study.model.gravity_m_per_s2
+    print("\n## 4. What the drive demands, front-foot MTP pinned where it is at contact, recorded trunk angle "
+          "(the simulations do not follow the recorded trunk angle exactly: these isolate the link systems)")
+    print("   Fy needed, BW: mean over 40-60 ms (where HM's and TM's feet leave); HM - PM beside the pelvis "
+          "term -y''(front hip - mid-hip)/g; foot below the mass centre, change 50 ms -> release, mm")
+    systems = [("PM", "PM", ()), ("HM", "HM", ()), ("TM", "TM", ()),
+               ("TM without pelvis", "TM", ("pelvis",)), ("TM without trunk length", "TM", ("trunk_length",)),
+               ("TM without shoulder girdle", "TM", ("shoulder_girdle",))]
+    for trial in study.trials:
+        release = trial.events["ball_release"] - trial.t_start
+        line, rises = [], []
+        needed = {}
+        for label, variant, without in systems:
+            drive = WithoutParts(trial.drive, study.model, without) if without else None
+            t, below, half = foot_below_com(study.model, variant, trial, drive)
+            fy = (below[2][:, 1] + g) / g
+            window = (t >= 0.040) & (t <= 0.060)
+            needed[label] = fy
+            i50, irel = int(np.argmin(np.abs(t - 0.050))), int(np.argmin(np.abs(t - release)))
+            drop = 1e3 * (below[0][irel, 1] - below[0][i50, 1])  # COM above the foot: its change
+            line.append(f"{label} {fy[window].mean():5.2f}")
+            rises.append(f"{label} {-drop:+5.1f}")
+            if label == "HM":
+                pelvis_term = -half[2][:, 1] / g
+                hm_pm = (needed["HM"] - needed["PM"])[window].mean()
+                hip = 1e3 * half[0][:, 1]
+                i_min = int(np.argmin(np.where(t <= release, hip, np.inf)))
+        print(f"{trial.name}: Fy needed " + ", ".join(line))
+        print(f"   HM - PM {hm_pm:5.2f} BW against the pelvis term {pelvis_term[window].mean():5.2f} BW; "
+              f"front hip above mid-hip {hip[0]:+.0f} mm at contact, {hip[i_min]:+.0f} at {1e3 * t[i_min]:.0f} ms, "
+              f"{hip[irel]:+.0f} at release")
+        print("   foot rises towards the mass centre, 50 ms -> release (mm): " + ", ".join(rises))
+
+
+def landmark_heights(study: Study) -> dict[str, tuple[float, float, float]]:
+    """Each contact landmark's recorded height, m, mean over the trials: at contact, its
+    lowest from contact to release, and at release (the ground is at zero)."""
+    out = {}
+    for point in ("toe", "mtp", "heel"):
+        rows = []
+        for trial in study.trials:
+            front = trial.metadata.get("front_foot", "left")
+            y = trial.projected_points[f"{front}_{point}_landmark"][:, 1]
+            t = trial.times_s - trial.t_start
+            release = trial.events["ball_release"] - trial.t_start
+            phase = t <= release + 1e-9
+            rows.append((y[0], y[phase].min(), y[int(np.argmin(np.abs(t - release)))]))
+        out[point] = tuple(np.mean(rows, axis=0))
+    return out
+
+
+def what_the_fits_chose(study: Study) -> None:
+    print("\n## 5. The fitted foot: natural length l0 against the landmark's recorded height (mean of the "
+          "4 trials), vertical stiffness s1 and damping d2, horizontal s3 and d4; share of the vertical "
+          "impulse per point")
+    for point, (first, lowest, last) in landmark_heights(study).items():
+        print(f"recorded {point:4s} landmark: {100 * first:5.2f} cm at contact, lowest {100 * lowest:5.2f} cm, "
+              f"{100 * last:5.2f} cm at release")
+    for variant, fit in study.fits.items():
+        shared = fit["shared"]
+        for point in ("toe", "mtp", "heel"):
+            print(f"{variant} {point:4s}: l0 {100 * shared[f'{point}.natural_length']:5.2f} cm, "
+                  f"s1 {shared[f'{point}.vertical_stiffness']:8.0f} N/m, d2 {shared[f'{point}.vertical_damping']:8.0f} N s/m2, "
+                  f"s3 {shared[f'{point}.horizontal_stiffness']:7.2f} 1/m, d4 {shared[f'{point}.horizontal_damping']:5.2f} s/m")
+        shares = {p: [] for p in ("toe", "mtp", "heel")}
+        late = {p: [] for p in ("toe", "mtp", "heel")}
+        for trial in study.trials:
+            r = study.sim(variant, trial).run(shared, fit["values"][trial.name])
+            t = r.time_s - trial.t_start
+            release = trial.events["ball_release"] - trial.t_start
+            for window, store in (((t <= 0.050), shares), (((t > 0.050) & (t <= release + 1e-9)), late)):
+                total = r.grf_N[window, 1].sum()
+                for p in store:
+                    store[p].append(r.contact_grf_N[p][window, 1].sum() / total if total > 0 else math.nan)
+        print(f"{variant} vertical impulse share 0-50 ms: "
+              + ", ".join(f"{p} {100 * np.nanmean(v):.0f} %" for p, v in shares.items())
+              + "; 50 ms-release: " + ", ".join(f"{p} {100 * np.nanmean(v):.0f} %" for p, v in late.items()))
+
+
+def launch(study: Study) -> None:
+    print("\n## 6. The launch: the mass centre's vertical velocity 50 ms after contact (m/s, mean of the 4 trials): "
+          "simulated, the recording's landmark estimate, and the plate's (the fitted initial velocity plus the "
+          "recorded vertical impulse less weight)")
+    for link in VARIANTS:
+        for source, fit in study.fits.items():
+            sim_v, plate_v, landmark_v, start = [], [], [], []
+            for trial in study.trials:
+                values = fit["values"][trial.name]
+                r = study.sim(link, trial).run(fit["shared"], values)
+                t = r.time_s - trial.t_start
+                i = int(np.argmin(np.abs(t - 0.050)))
+                sim_v.append(r.com_velocity_m_per_s[i, 1])
+                tr = trial.times_s - trial.t_start
+                j = int(np.argmin(np.abs(tr - 0.050)))
+                g = study.model.gravity_m_per_s2
+                net = trial.grf_N[: j + 1, 1] / r.athlete_mass_kg - g
+                plate_v.append(values["initial_com_velocity_y"] + float(np.sum(0.5 * (net[1:] + net[:-1]) * np.diff(tr[: j + 1]))))
+                landmark_v.append(trial.com_velocity_m_per_s[j, 1])
+                start.append(values["initial_com_velocity_y"])
+            print(f"link {link}, {source}'s fit: start {np.mean(start):+.2f}, simulated {np.mean(sim_v):+.2f} "
+                  f"({min(sim_v):+.2f} to {max(sim_v):+.2f}), plate {np.mean(plate_v):+.2f}, landmarks {np.mean(landmark_v):+.2f}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("folder", type=Path, help="a study's output folder (anglesim study --out FOLDER)")
+    args = parser.parse_args(argv)
+    if not (args.folder / "fits").is_dir():
+        print(f"{args.folder}: no fits/ folder; give the folder of anglesim study --out", file=sys.stderr)
+        return 2
+    study = Study(args.folder)
+    if not study.fits:
+        print(f"{args.folder}: no variant's fit is finished yet", file=sys.stderr)
+        return 1
+    check_reproduction(study, args.folder)
+    as_fitted(study)
+    link_against_parameters(study)
+    parameter_groups(study)
+    demand(study)
+    what_the_fits_chose(study)
+    launch(study)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
