@@ -38,6 +38,7 @@ from anglesim.model.parameters import load_trial_values
 from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.splines import fit_quintic
 from anglesim.score.score import score_trial
+from anglesim.study.mechanism import placed_points
 from anglesim.simulation.kinematics import rotate, shape
 from anglesim.simulation.simulate import Simulator
 from anglesim.simulation.trials import load_trials
@@ -82,7 +83,8 @@ def foot_story(result, trial) -> dict:
     ``off_ms``: first time after contact (ms) at which no contact point is compressed
     (NaN: never); ``back_ms``: when a point is compressed again after that (NaN: not
     before release); ``lift_mm``: the lowest point's greatest height above its spring's
-    natural length; ``zero_ms``: first time the total vertical force is zero (clipped);
+    natural length; ``zero_ms``: first time the total vertical force is zero (clipped), and
+    ``reload_ms`` when it is positive again (NaN: not before release);
     ``fy_release_bw``: vertical force at the release frame; ``fy_late_bw``: its mean
     over the last 20 ms before release.
     """
@@ -100,20 +102,32 @@ def foot_story(result, trial) -> dict:
         back = np.flatnonzero(phase & on & (np.arange(t.size) > off[0]))
         back_ms = 1e3 * t[back[0]] if back.size else math.nan
     zero = np.flatnonzero(phase & (fy <= 0.0))
+    reload_ms = math.nan
+    if zero.size:
+        again = np.flatnonzero(phase & (fy > 0.0) & (np.arange(t.size) > zero[0]))
+        reload_ms = 1e3 * t[again[0]] if again.size else math.nan
     i_rel = int(np.argmin(np.abs(t - release)))
     late = (t >= release - 0.020) & (t <= release + 1e-9)
     return {"off_ms": off_ms, "back_ms": back_ms,
             "lift_mm": 1e3 * float(np.max(compression[phase].min(axis=1))),
-            "zero_ms": 1e3 * t[zero[0]] if zero.size else math.nan,
+            "zero_ms": 1e3 * t[zero[0]] if zero.size else math.nan, "reload_ms": reload_ms,
             "fy_release_bw": float(fy[i_rel]), "fy_late_bw": float(fy[late].mean()),
             "off_at_release": bool(not on[i_rel])}
+
+
+def zero_span(s: dict) -> str:
+    """When the vertical force is clipped to zero: from when, to when it loads again."""
+    if math.isnan(s["zero_ms"]):
+        return "never      "
+    end = "release" if math.isnan(s["reload_ms"]) else f"{s['reload_ms']:.0f} ms"
+    return f"{s['zero_ms']:3.0f}-{end:7s}"
 
 
 def story_line(s: dict) -> str:
     def ms(x: float) -> str:
         return "   -" if math.isnan(x) else f"{x:4.0f}"
     return (f"off {ms(s['off_ms'])} ms, back {ms(s['back_ms'])} ms, lift {s['lift_mm']:6.1f} mm, "
-            f"Fy zero {ms(s['zero_ms'])} ms, Fy release {s['fy_release_bw']:5.2f} BW, "
+            f"Fy zero {zero_span(s)}, Fy release {s['fy_release_bw']:5.2f} BW, "
             f"last 20 ms {s['fy_late_bw']:5.2f} BW")
 
 
@@ -329,10 +343,11 @@ def foot_below_com(model, variant: str, trial, drive=None, pin: str = "mtp", ste
 
 def demand(study: Study) -> None:
     g = study.model.gravity_m_per_s2
-    print("\n## 4. What the drive demands, front-foot MTP pinned where it is at contact, recorded trunk angle "
-          "(the simulations do not follow the recorded trunk angle exactly: these isolate the link systems)")
-    print("   Fy needed, BW: mean over 40-60 ms (where HM's and TM's feet leave); HM - PM beside the pelvis "
-          "term -y''(front hip - mid-hip)/g; foot below the mass centre, change 50 ms -> release, mm")
+    print("\n## 4. What the drive demands: the vertical force M (y'' + g) of each link system's mass centre, BW, "
+          "mean over 40-60 ms (where HM's and TM's feet leave), no dynamics, the recorded trunk angle; (i) placed "
+          "on the recorded mid-hip path, (ii) with its front-foot MTP pinned where it is at contact; HM - PM "
+          "beside the pelvis term -y''(front hip - mid-hip)/g; how far the drive raises the pinned foot towards "
+          "the mass centre from 50 ms to release, mm")
     systems = [("PM", "PM", ()), ("HM", "HM", ()), ("TM", "TM", ()),
                ("TM without pelvis", "TM", ("pelvis",)), ("TM without trunk length", "TM", ("trunk_length",)),
                ("TM without shoulder girdle", "TM", ("shoulder_girdle",))]
@@ -355,7 +370,19 @@ def demand(study: Study) -> None:
                 hm_pm = (needed["HM"] - needed["PM"])[window].mean()
                 hip = 1e3 * half[0][:, 1]
                 i_min = int(np.argmin(np.where(t <= release, hip, np.inf)))
-        print(f"{trial.name}: Fy needed " + ", ".join(line))
+        placed = []
+        tr = trial.times_s - trial.t_start
+        frames = (tr >= 0.040 - 1e-9) & (tr <= 0.060 + 1e-9)
+        for variant in VARIANTS:
+            com = placed_points(study.model, variant, trial)["com"]
+            a = fit_quintic(trial.times_s, com[:, 1], name=f"{variant} mass centre height").acceleration(trial.times_s)
+            placed.append(f"{variant} {((a + g) / g)[frames].mean():5.2f}")
+        a = fit_quintic(trial.times_s, trial.com_position_m[:, 1], name="recorded mass centre height").acceleration(
+            trial.times_s)
+        plate = trial.grf_N[frames, 1].mean() / (trial.athlete_mass_kg * g)
+        print(f"{trial.name}: on the recorded mid-hip path (no pinned foot) Fy needed " + ", ".join(placed)
+              + f"; the recording's mass centre {((a + g) / g)[frames].mean():5.2f}; the plate {plate:5.2f}")
+        print(f"{trial.name}: front foot pinned, Fy needed " + ", ".join(line))
         print(f"   HM - PM {hm_pm:5.2f} BW against the pelvis term {pelvis_term[window].mean():5.2f} BW; "
               f"front hip above mid-hip {hip[0]:+.0f} mm at contact, {hip[i_min]:+.0f} at {1e3 * t[i_min]:.0f} ms, "
               f"{hip[irel]:+.0f} at release")
@@ -402,9 +429,11 @@ def what_the_fits_chose(study: Study) -> None:
                 total = r.grf_N[window, 1].sum()
                 for p in store:
                     store[p].append(r.contact_grf_N[p][window, 1].sum() / total if total > 0 else math.nan)
-        print(f"{variant} vertical impulse share 0-50 ms: "
-              + ", ".join(f"{p} {100 * np.nanmean(v):.0f} %" for p, v in shares.items())
-              + "; 50 ms-release: " + ", ".join(f"{p} {100 * np.nanmean(v):.0f} %" for p, v in late.items()))
+        def listed(store: dict) -> str:
+            if all(math.isnan(x) for v in store.values() for x in v):
+                return "no vertical force"
+            return ", ".join(f"{p} {100 * np.nanmean(v):.0f} %" for p, v in store.items())
+        print(f"{variant} vertical impulse share 0-50 ms: {listed(shares)}; 50 ms-release: {listed(late)}")
 
 
 def launch(study: Study) -> None:
