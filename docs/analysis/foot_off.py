@@ -137,16 +137,17 @@ class WithoutParts:
     """A trial's drive with some of the TM link system's driven parts held still: the
     pelvis or the shoulder girdle at zero length (its centres coincident), the trunk at
     its nominal length. ``TM`` with all three is ``PM``; with the shoulder girdle and the
-    trunk length, ``HM``."""
+    trunk length, ``HM``. With ``scale`` between 0 and 1 the parts are scaled instead: a
+    massless segment's length times ``scale``, the trunk's length ``L0 + scale (L - L0)``."""
 
-    def __init__(self, drive, model, parts: tuple[str, ...]):
+    def __init__(self, drive, model, parts: tuple[str, ...], scale: float = 0.0):
         self._drive = drive
-        self._still = {}
+        self._scaled = {}  # channel -> (the value it is scaled towards, scale)
         for part in parts:
             if part == "trunk_length":
-                self._still[f"length:{model.root}"] = model.segments[model.root].length_m
+                self._scaled[f"length:{model.root}"] = (model.segments[model.root].length_m, scale)
             else:
-                self._still[f"length:{part}"] = 0.0
+                self._scaled[f"length:{part}"] = (0.0, scale)
 
     @property
     def channels(self):
@@ -162,22 +163,22 @@ class WithoutParts:
 
     def evaluate(self, t):
         out = dict(self._drive.evaluate(t))
-        zero = np.zeros_like(np.asarray(t, dtype=float))
-        for channel, value in self._still.items():
-            out[channel] = (zero + value, zero, zero)
+        for channel, (still, k) in self._scaled.items():
+            q, dq, ddq = out[channel]
+            out[channel] = (still + k * (q - still), k * dq, k * ddq)
         return out
 
 
 PARTS = ("pelvis", "shoulder_girdle", "trunk_length")
 
 
-def simulator(model, variant: str, trial, without: tuple[str, ...] = ()) -> Simulator:
+def simulator(model, variant: str, trial, without: tuple[str, ...] = (), scale: float = 0.0) -> Simulator:
     """The study's simulator of ``trial`` (``Simulator.for_trial``), or the same with some
-    of the link system's parts held still (:class:`WithoutParts`)."""
+    of the link system's parts held still or scaled (:class:`WithoutParts`)."""
     sim = Simulator.for_trial(model, variant, trial)
     if not without:
         return sim
-    return Simulator(model, variant, WithoutParts(trial.drive, model, without), sim.t_start, sim.t_end,
+    return Simulator(model, variant, WithoutParts(trial.drive, model, without, scale), sim.t_start, sim.t_end,
                      sim.initial, sim.output_interval_s, defaults=sim.defaults,
                      recorded_start_force_N=sim.recorded_start_force_N, placement=sim.placement)
 
@@ -239,14 +240,15 @@ class Study:
         self.model = model_with_landmarks(model, self.trials)
         self._sims: dict = {}
 
-    def sim(self, link: str, trial, without: tuple[str, ...] = ()) -> Simulator:
-        key = (link, trial.name, without)
+    def sim(self, link: str, trial, without: tuple[str, ...] = (), scale: float = 0.0) -> Simulator:
+        key = (link, trial.name, without, scale)
         if key not in self._sims:
-            self._sims[key] = simulator(self.model, link, trial, without)
+            self._sims[key] = simulator(self.model, link, trial, without, scale)
         return self._sims[key]
 
-    def run(self, link: str, trial, shared: dict, values: dict, without: tuple[str, ...] = ()) -> dict:
-        sim = self.sim(link, trial, without)
+    def run(self, link: str, trial, shared: dict, values: dict, without: tuple[str, ...] = (),
+            scale: float = 0.0) -> dict:
+        sim = self.sim(link, trial, without, scale)
         result = sim.run(shared, values)
         if not result.success:
             raise RuntimeError(f"{link} on {trial.name}: {result.message}")
@@ -310,6 +312,14 @@ def link_against_parameters(study: Study) -> None:
             stories = [study.run("TM", t, fit["shared"], fit["values"][t.name], without) for t in study.trials]
             label = "TM" if not without else "TM without " + " + ".join(without)
             print(f"{label:45s} {source}'s fit: {summary(stories)}")
+
+
+def pelvis_dose(study: Study) -> None:
+    print("\n## 2d. The HM link system with its pelvis scaled (projected hip separation x k), each fitted parameter set")
+    for k in (0.0, 0.25, 0.5, 0.75, 1.0):
+        for source, fit in study.fits.items():
+            stories = [study.run("HM", t, fit["shared"], fit["values"][t.name], ("pelvis",), k) for t in study.trials]
+            print(f"pelvis x {k:4.2f}, {source}'s fit: {summary(stories)}")
 
 
 def parameter_groups(study: Study) -> None:
@@ -460,6 +470,40 @@ def launch(study: Study) -> None:
                   f"({min(sim_v):+.2f} to {max(sim_v):+.2f}), plate {np.mean(plate_v):+.2f}, landmarks {np.mean(landmark_v):+.2f}")
 
 
+def rise_parts(study: Study) -> None:
+    print("\n## 7. Where the simulated front MTP's rise from 50 ms to release comes from (mm, mean of the 4 trials): "
+          "the mass centre's own rise + the drive's (the link system shaped by the trial's drive, turned by the "
+          "recorded trunk angle) + the simulated trunk's departure from the recorded angle; the trunk's "
+          "difference from the recorded angle at release")
+    for link in VARIANTS:
+        for source, fit in study.fits.items():
+            rows = []
+            for trial in study.trials:
+                sim = study.sim(link, trial)
+                r = sim.run(fit["shared"], fit["values"][trial.name])
+                com, _ = whole_body_com(study.model, sim.output_shape)
+                point = next(c for c in study.model.contact_points if c.name == "mtp")
+                p = sim.output_shape.segment_points[point.segment][point.point][0]
+                rel = p - com[0]  # the MTP from the mass centre, root frame
+
+                def height(theta: np.ndarray) -> np.ndarray:
+                    return np.sin(theta) * rel[:, 0] + np.cos(theta) * rel[:, 1]
+
+                recorded = np.interp(r.time_s, trial.times_s, trial.trunk_orientation_rad)
+                t = r.time_s - trial.t_start
+                i0 = int(np.argmin(np.abs(t - 0.050)))
+                i1 = int(np.argmin(np.abs(t - (trial.events["ball_release"] - trial.t_start))))
+                y_com = r.com_position_m[:, 1]
+                by_drive = height(recorded)
+                simulated = height(r.trunk_orientation_rad)
+                rows.append((y_com[i1] + simulated[i1] - y_com[i0] - simulated[i0], y_com[i1] - y_com[i0],
+                             by_drive[i1] - by_drive[i0], simulated[i1] - simulated[i0] - (by_drive[i1] - by_drive[i0]),
+                             math.degrees(r.trunk_orientation_rad[i1] - recorded[i1])))
+            m = np.mean(rows, axis=0)
+            print(f"link {link}, {source}'s fit: MTP rises {1e3 * m[0]:+5.1f} = mass centre {1e3 * m[1]:+5.1f} "
+                  f"+ drive {1e3 * m[2]:+5.1f} + trunk {1e3 * m[3]:+5.1f}; trunk at release {m[4]:+4.1f} deg")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("folder", type=Path, help="a study's output folder (anglesim study --out FOLDER)")
@@ -474,10 +518,12 @@ def main(argv: list[str] | None = None) -> int:
     check_reproduction(study, args.folder)
     as_fitted(study)
     link_against_parameters(study)
+    pelvis_dose(study)
     parameter_groups(study)
     demand(study)
     what_the_fits_chose(study)
     launch(study)
+    rise_parts(study)
     return 0
 
 
