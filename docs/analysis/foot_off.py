@@ -6,21 +6,27 @@ determination and evaluation fits are there are used, the others skipped)::
     python docs/analysis/foot_off.py FOLDER
 
 It prints the figures ``docs/foot-off.md`` quotes, from single simulations of the
-bundled reference trials (a few dozen of about a millisecond each, after numba's first
-compilation) and from the package's prescribed-shape kinematics. Nothing is written.
+bundled reference trials (a few hundred of about a millisecond each, 20 s in all after
+numba's first compilation) and from the package's prescribed-shape kinematics. Nothing
+is written.
 
 1. Each variant as fitted: when its front foot leaves, how high it flies, the force at release.
 2. The link systems against the parameter sets: every link system run with every
-   variant's fitted shared parameters and per-trial values (a), and with its own shared
-   parameters but another variant's per-trial values (b).
+   variant's fitted shared parameters and per-trial values (a), with its own shared
+   parameters but another variant's per-trial values (b), TM's link system with parts
+   held still (c), and HM's with its pelvis scaled (d).
 3. Which parameters: one link system with its own fit, one group of another variant's
-   fitted parameters put in at a time (natural lengths, vertical foot springs and
-   dampers, horizontal ones, wobbling masses, per-trial values).
+   fitted shared parameters put in at a time (natural lengths, vertical foot springs
+   and dampers, horizontal ones, wobbling masses).
 4. The demand of each link system: the vertical ground force the whole-body mass centre
    needs when the model follows the recorded trunk angle with its front foot pinned where
    it touched down, and the difference the pelvis, shoulder girdle and trunk length make.
-5. What the fits chose for the foot: natural lengths against the landmarks' heights at
-   contact, the springs, and the share of the vertical impulse each contact point carries.
+5. What the fits chose for the foot: natural lengths against the landmarks' recorded
+   heights, the springs, and the share of the vertical impulse each contact point carries.
+6. The launch: the mass centre's vertical velocity 50 ms after contact, simulated, from
+   the plate's impulse and from the landmarks.
+7. The front MTP's rise from 50 ms to release, split into the mass centre's own rise,
+   the drive's and the simulated trunk angle's departure from the recorded one.
 """
 
 from __future__ import annotations
@@ -225,6 +231,10 @@ GROUPS = {
     "vertical springs+dampers (s1, d2)": lambda name: name.endswith((".vertical_stiffness", ".vertical_damping")),
     "horizontal (s3, d4)": lambda name: name.endswith((".horizontal_stiffness", ".horizontal_damping")),
     "all foot parameters": lambda name: name.split(".")[0] in ("toe", "mtp", "heel"),
+    "vertical stiffnesses s1": lambda name: name.endswith(".vertical_stiffness"),
+    "vertical dampings d2": lambda name: name.endswith(".vertical_damping"),
+    "toe and MTP s1, d2": lambda name: name.split(".")[0] in ("toe", "mtp") and ".vertical_" in name,
+    "heel s1, d2": lambda name: name.split(".")[0] == "heel" and ".vertical_" in name,
     "wobbling masses (s5, d6)": lambda name: ".wobbling_" in name,
 }
 
@@ -261,8 +271,8 @@ def summary(stories: list[dict]) -> str:
     foot-off time of those that left, the mean force over the last 20 ms."""
     off = [s["off_ms"] for s in stories if not math.isnan(s["off_ms"])]
     stay = sum(s["off_at_release"] for s in stories)
-    mean_off = f"{np.mean(off):3.0f}" if off else "  -"
-    return (f"off at release {stay}/{len(stories)}, left at {mean_off} ms, "
+    left = f"left in {len(off)} at {min(off):3.0f}-{max(off):3.0f} ms" if off else "left in 0           "
+    return (f"off at release {stay}/{len(stories)}, {left}, "
             f"lift {np.mean([s['lift_mm'] for s in stories]):5.1f} mm, "
             f"last 20 ms {np.mean([s['fy_late_bw'] for s in stories]):4.2f} BW; "
             f"F1 {np.mean([s['F1'] for s in stories]):4.1f} %, F3 {np.mean([s['F3'] for s in stories]):4.1f} deg, "
