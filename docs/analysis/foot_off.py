@@ -46,7 +46,8 @@ from anglesim.recording.splines import fit_quintic
 from anglesim.score.score import score_trial
 from anglesim.study.mechanism import placed_points
 from anglesim.simulation.kinematics import rotate, shape
-from anglesim.simulation.simulate import Simulator
+from anglesim.model.trial import RecordedTrial
+from anglesim.simulation.simulate import SimulationResult, Simulator
 from anglesim.simulation.trials import load_trials
 
 VARIANTS = ("PM", "HM", "TM")
@@ -54,8 +55,13 @@ TRIALS = ("reference:1", "reference:2", "reference:3", "reference:4")
 #: A foot is "off" once no contact point is compressed; the first samples after contact
 #: are skipped (a point may touch a few ms after the first).
 SETTLE_S = 0.010
-#: The demand's window: where the recording's landmark mass centre needs the ground to pull.
-DEMAND_WINDOW_S = (0.030, 0.070)
+#: The demand's window after contact, s: where HM's and TM's feet leave the plate.
+DEMAND_WINDOW_S = (0.040, 0.060)
+#: The instant after contact, s, from which the launch and the foot's rise are measured:
+#: just before the first foot leaves on these trials.
+FROM_S = 0.050
+#: The last part of the phase whose mean vertical force is reported, s.
+LATE_S = 0.020
 
 
 # -- reading the study ------------------------------------------------------------------
@@ -83,7 +89,7 @@ def read_fits(folder: Path) -> dict[str, dict]:
 
 # -- what a simulated foot does -----------------------------------------------------------
 
-def foot_story(result, trial) -> dict:
+def foot_story(result: SimulationResult, trial: RecordedTrial, gravity: float) -> dict:
     """The front foot's contact in one simulation, over contact to the lab's release.
 
     ``off_ms``: first time after contact (ms) at which no contact point is compressed
@@ -99,7 +105,7 @@ def foot_story(result, trial) -> dict:
     phase = (t >= SETTLE_S) & (t <= release + 1e-9)
     compression = np.stack([d[:, 1] for d in result.contact_displacement_m.values()], axis=1)
     on = (compression < 0.0).any(axis=1)
-    bw = result.athlete_mass_kg * 9.81
+    bw = result.athlete_mass_kg * gravity
     fy = result.grf_N[:, 1] / bw
     off = np.flatnonzero(phase & ~on)
     off_ms = back_ms = math.nan
@@ -113,7 +119,7 @@ def foot_story(result, trial) -> dict:
         again = np.flatnonzero(phase & (fy > 0.0) & (np.arange(t.size) > zero[0]))
         reload_ms = 1e3 * t[again[0]] if again.size else math.nan
     i_rel = int(np.argmin(np.abs(t - release)))
-    late = (t >= release - 0.020) & (t <= release + 1e-9)
+    late = (t >= release - LATE_S) & (t <= release + 1e-9)
     return {"off_ms": off_ms, "back_ms": back_ms,
             "lift_mm": 1e3 * float(np.max(compression[phase].min(axis=1))),
             "zero_ms": 1e3 * t[zero[0]] if zero.size else math.nan, "reload_ms": reload_ms,
@@ -178,7 +184,8 @@ class WithoutParts:
 PARTS = ("pelvis", "shoulder_girdle", "trunk_length")
 
 
-def simulator(model, variant: str, trial, without: tuple[str, ...] = (), scale: float = 0.0) -> Simulator:
+def simulator(model, variant: str, trial: RecordedTrial, without: tuple[str, ...] = (),
+              scale: float = 0.0) -> Simulator:
     """The study's simulator of ``trial`` (``Simulator.for_trial``), or the same with some
     of the link system's parts held still or scaled (:class:`WithoutParts`)."""
     sim = Simulator.for_trial(model, variant, trial)
@@ -191,7 +198,7 @@ def simulator(model, variant: str, trial, without: tuple[str, ...] = (), scale: 
 
 # -- what a link system demands of the ground ---------------------------------------------
 
-def whole_body_com(model, sh):
+def whole_body_com(model, sh) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], float]:
     """The whole-body mass centre (rigid part, wobbling masses at their attachments; the
     ball left out) relative to the root origin in the root frame, with its first and
     second time derivatives, and the athlete's mass, kg."""
@@ -204,24 +211,6 @@ def whole_body_com(model, sh):
             total[k] = total[k] + mw * (att[k] + sh.G[k])
         mass += mw
     return tuple(x / mass for x in total), mass
-
-
-def pinned_demand(model, variant: str, trial, drive=None, pin: str = "mtp", step_s: float = 0.0005):
-    """The vertical ground force, body weights, that the link system of ``variant`` needs
-    when it follows the recorded trunk angle with its front-foot point ``pin`` held where
-    it is at contact: ``M (y_G'' + g)`` of the whole-body mass centre so placed.
-
-    Returns times after contact (s) and the force (BW)."""
-    t = np.arange(trial.t_start, trial.t_end + 1e-12, step_s)
-    sh = shape(model, variant, trial.drive if drive is None else drive, t)
-    com, mass = whole_body_com(model, sh)
-    point = next(c for c in model.contact_points if c.name == pin)
-    p = sh.segment_points[point.segment][point.point]
-    rel = tuple(com[k] - p[k] for k in range(3))
-    theta = fit_quintic(trial.times_s, trial.trunk_orientation_rad, name="trunk_orientation", angle=True)
-    _, _, acc = rotate(theta.evaluate(t), rel)
-    g = model.gravity_m_per_s2
-    return t - trial.t_start, (acc[:, 1] + g) / g
 
 
 # -- the experiments ----------------------------------------------------------------------
@@ -240,8 +229,9 @@ GROUPS = {
 
 
 class Study:
-    """The study's model and trials, prepared as ``anglesim study`` prepares them, and
-    the simulators of each link system, built once."""
+    """The default study's model and trials (the bundled bowler, ``reference:1`` to ``4``),
+    prepared as ``anglesim study`` prepares them, and the simulators of each link system,
+    built once. Section 0 of the output checks them against the study's own simulations."""
 
     def __init__(self, folder: Path, specs=TRIALS):
         self.fits = read_fits(folder)
@@ -250,20 +240,21 @@ class Study:
         self.model = model_with_landmarks(model, self.trials)
         self._sims: dict = {}
 
-    def sim(self, link: str, trial, without: tuple[str, ...] = (), scale: float = 0.0) -> Simulator:
+    def sim(self, link: str, trial: RecordedTrial, without: tuple[str, ...] = (), scale: float = 0.0) -> Simulator:
         key = (link, trial.name, without, scale)
         if key not in self._sims:
             self._sims[key] = simulator(self.model, link, trial, without, scale)
         return self._sims[key]
 
-    def run(self, link: str, trial, shared: dict, values: dict, without: tuple[str, ...] = (),
+    def run(self, link: str, trial: RecordedTrial, shared: dict, values: dict, without: tuple[str, ...] = (),
             scale: float = 0.0) -> dict:
         sim = self.sim(link, trial, without, scale)
         result = sim.run(shared, values)
         if not result.success:
             raise RuntimeError(f"{link} on {trial.name}: {result.message}")
         score = score_trial(result, trial, sim.compiled.penalty_limits)
-        return {**foot_story(result, trial), "F1": score.F1, "F3": score.F3, "F": score.F, "penalty": score.penalty}
+        return {**foot_story(result, trial, self.model.gravity_m_per_s2),
+                "F1": score.F1, "F3": score.F3, "F": score.F, "penalty": score.penalty}
 
 
 def summary(stories: list[dict]) -> str:
@@ -317,7 +308,8 @@ def link_against_parameters(study: Study) -> None:
             print(f"link {link}, own shared, {source}'s per-trial values: {summary(stories)}")
     print("\n## 2c. The TM link system with parts held still (pelvis, shoulder girdle at zero length; "
           "trunk at its nominal length), each fitted parameter set")
-    for without in [(), *((p,) for p in PARTS), *((a, b) for i, a in enumerate(PARTS) for b in PARTS[i + 1:]), PARTS]:
+    pairs = [(a, b) for i, a in enumerate(PARTS) for b in PARTS[i + 1:]]
+    for without in [(), *((p,) for p in PARTS), *pairs, PARTS]:
         for source, fit in study.fits.items():
             stories = [study.run("TM", t, fit["shared"], fit["values"][t.name], without) for t in study.trials]
             label = "TM" if not without else "TM without " + " + ".join(without)
@@ -325,10 +317,12 @@ def link_against_parameters(study: Study) -> None:
 
 
 def pelvis_dose(study: Study) -> None:
-    print("\n## 2d. The HM link system with its pelvis scaled (projected hip separation x k), each fitted parameter set")
+    print("\n## 2d. The HM link system with its pelvis scaled (projected hip separation x k), "
+          "each fitted parameter set")
     for k in (0.0, 0.25, 0.5, 0.75, 1.0):
         for source, fit in study.fits.items():
-            stories = [study.run("HM", t, fit["shared"], fit["values"][t.name], ("pelvis",), k) for t in study.trials]
+            stories = [study.run("HM", t, fit["shared"], fit["values"][t.name], ("pelvis",), k)
+                       for t in study.trials]
             print(f"pelvis x {k:4.2f}, {source}'s fit: {summary(stories)}")
 
 
@@ -344,7 +338,8 @@ def parameter_groups(study: Study) -> None:
                 print(f"link {link}, own fit with {source}'s {group:34s}: {summary(stories)}")
 
 
-def foot_below_com(model, variant: str, trial, drive=None, pin: str = "mtp", step_s: float = 0.0005):
+def foot_below_com(model, variant: str, trial: RecordedTrial, drive=None, pin: str = "mtp",
+                   step_s: float = 0.0005) -> tuple:
     """How far the front-foot point ``pin`` is below the whole-body mass centre (m) when
     the link system of ``variant`` is shaped by the trial's drive and turned by the
     recorded trunk angle, and the pelvis half-vector's vertical part (front hip above the
@@ -354,7 +349,8 @@ def foot_below_com(model, variant: str, trial, drive=None, pin: str = "mtp", ste
     com, _ = whole_body_com(model, sh)
     point = next(c for c in model.contact_points if c.name == pin)
     p = sh.segment_points[point.segment][point.point]
-    theta = fit_quintic(trial.times_s, trial.trunk_orientation_rad, name="trunk_orientation", angle=True).evaluate(t)
+    theta = fit_quintic(trial.times_s, trial.trunk_orientation_rad, name="trunk_orientation",
+                        angle=True).evaluate(t)
     below = rotate(theta, tuple(com[k] - p[k] for k in range(3)))
     front_hip = next(j.child for j in model.joints if j.name == f"{trial.metadata.get('front_foot', 'left')}_hip")
     half = rotate(theta, sh.origins[front_hip])  # the root origin is the mid-hip
@@ -379,9 +375,9 @@ def demand(study: Study) -> None:
             drive = WithoutParts(trial.drive, study.model, without) if without else None
             t, below, half = foot_below_com(study.model, variant, trial, drive)
             fy = (below[2][:, 1] + g) / g
-            window = (t >= 0.040) & (t <= 0.060)
+            window = (t >= DEMAND_WINDOW_S[0]) & (t <= DEMAND_WINDOW_S[1])
             needed[label] = fy
-            i50, irel = int(np.argmin(np.abs(t - 0.050))), int(np.argmin(np.abs(t - release)))
+            i50, irel = int(np.argmin(np.abs(t - FROM_S))), int(np.argmin(np.abs(t - release)))
             drop = 1e3 * (below[0][irel, 1] - below[0][i50, 1])  # COM above the foot: its change
             line.append(f"{label} {fy[window].mean():5.2f}")
             rises.append(f"{label} {-drop:+5.1f}")
@@ -392,10 +388,11 @@ def demand(study: Study) -> None:
                 i_min = int(np.argmin(np.where(t <= release, hip, np.inf)))
         placed = []
         tr = trial.times_s - trial.t_start
-        frames = (tr >= 0.040 - 1e-9) & (tr <= 0.060 + 1e-9)
+        frames = (tr >= DEMAND_WINDOW_S[0] - 1e-9) & (tr <= DEMAND_WINDOW_S[1] + 1e-9)
         for variant in VARIANTS:
             com = placed_points(study.model, variant, trial)["com"]
-            a = fit_quintic(trial.times_s, com[:, 1], name=f"{variant} mass centre height").acceleration(trial.times_s)
+            spline = fit_quintic(trial.times_s, com[:, 1], name=f"{variant} mass centre height")
+            a = spline.acceleration(trial.times_s)
             placed.append(f"{variant} {((a + g) / g)[frames].mean():5.2f}")
         a = fit_quintic(trial.times_s, trial.com_position_m[:, 1], name="recorded mass centre height").acceleration(
             trial.times_s)
@@ -437,15 +434,17 @@ def what_the_fits_chose(study: Study) -> None:
         shared = fit["shared"]
         for point in ("toe", "mtp", "heel"):
             print(f"{variant} {point:4s}: l0 {100 * shared[f'{point}.natural_length']:5.2f} cm, "
-                  f"s1 {shared[f'{point}.vertical_stiffness']:8.0f} N/m, d2 {shared[f'{point}.vertical_damping']:8.0f} N s/m2, "
-                  f"s3 {shared[f'{point}.horizontal_stiffness']:7.2f} 1/m, d4 {shared[f'{point}.horizontal_damping']:5.2f} s/m")
+                  f"s1 {shared[f'{point}.vertical_stiffness']:8.0f} N/m, "
+                  f"d2 {shared[f'{point}.vertical_damping']:8.0f} N s/m2, "
+                  f"s3 {shared[f'{point}.horizontal_stiffness']:7.2f} 1/m, "
+                  f"d4 {shared[f'{point}.horizontal_damping']:5.2f} s/m")
         shares = {p: [] for p in ("toe", "mtp", "heel")}
         late = {p: [] for p in ("toe", "mtp", "heel")}
         for trial in study.trials:
             r = study.sim(variant, trial).run(shared, fit["values"][trial.name])
             t = r.time_s - trial.t_start
             release = trial.events["ball_release"] - trial.t_start
-            for window, store in (((t <= 0.050), shares), (((t > 0.050) & (t <= release + 1e-9)), late)):
+            for window, store in (((t <= FROM_S), shares), (((t > FROM_S) & (t <= release + 1e-9)), late)):
                 total = r.grf_N[window, 1].sum()
                 for p in store:
                     store[p].append(r.contact_grf_N[p][window, 1].sum() / total if total > 0 else math.nan)
@@ -467,17 +466,19 @@ def launch(study: Study) -> None:
                 values = fit["values"][trial.name]
                 r = study.sim(link, trial).run(fit["shared"], values)
                 t = r.time_s - trial.t_start
-                i = int(np.argmin(np.abs(t - 0.050)))
+                i = int(np.argmin(np.abs(t - FROM_S)))
                 sim_v.append(r.com_velocity_m_per_s[i, 1])
                 tr = trial.times_s - trial.t_start
-                j = int(np.argmin(np.abs(tr - 0.050)))
+                j = int(np.argmin(np.abs(tr - FROM_S)))
                 g = study.model.gravity_m_per_s2
                 net = trial.grf_N[: j + 1, 1] / r.athlete_mass_kg - g
-                plate_v.append(values["initial_com_velocity_y"] + float(np.sum(0.5 * (net[1:] + net[:-1]) * np.diff(tr[: j + 1]))))
+                impulse = float(np.sum(0.5 * (net[1:] + net[:-1]) * np.diff(tr[: j + 1])))  # trapezoid, m/s
+                plate_v.append(values["initial_com_velocity_y"] + impulse)
                 landmark_v.append(trial.com_velocity_m_per_s[j, 1])
                 start.append(values["initial_com_velocity_y"])
             print(f"link {link}, {source}'s fit: start {np.mean(start):+.2f}, simulated {np.mean(sim_v):+.2f} "
-                  f"({min(sim_v):+.2f} to {max(sim_v):+.2f}), plate {np.mean(plate_v):+.2f}, landmarks {np.mean(landmark_v):+.2f}")
+                  f"({min(sim_v):+.2f} to {max(sim_v):+.2f}), plate {np.mean(plate_v):+.2f}, "
+                  f"landmarks {np.mean(landmark_v):+.2f}")
 
 
 def rise_parts(study: Study) -> None:
@@ -501,7 +502,7 @@ def rise_parts(study: Study) -> None:
 
                 recorded = np.interp(r.time_s, trial.times_s, trial.trunk_orientation_rad)
                 t = r.time_s - trial.t_start
-                i0 = int(np.argmin(np.abs(t - 0.050)))
+                i0 = int(np.argmin(np.abs(t - FROM_S)))
                 i1 = int(np.argmin(np.abs(t - (trial.events["ball_release"] - trial.t_start))))
                 y_com = r.com_position_m[:, 1]
                 by_drive = height(recorded)
@@ -525,6 +526,12 @@ def main(argv: list[str] | None = None) -> int:
     if not study.fits:
         print(f"{args.folder}: no variant's fit is finished yet", file=sys.stderr)
         return 1
+    for variant, fit in study.fits.items():
+        missing = [t.name for t in study.trials if t.name not in fit["values"]]
+        if missing:
+            print(f"{args.folder / 'fits' / variant}: no per-trial values for {', '.join(missing)}; this script "
+                  f"reruns the default study ({', '.join(TRIALS)})", file=sys.stderr)
+            return 2
     check_reproduction(study, args.folder)
     as_fitted(study)
     link_against_parameters(study)
