@@ -287,6 +287,14 @@ def check_reproduction(study: Study, folder: Path) -> None:
 
 def as_fitted(study: Study) -> None:
     print("\n## 1. Each variant as fitted (times after contact; release 107-110 ms)")
+    g = study.model.gravity_m_per_s2
+    for trial in study.trials:
+        t = trial.times_s - trial.t_start
+        release = trial.events["ball_release"] - trial.t_start
+        fy = trial.grf_N[:, 1] / (trial.athlete_mass_kg * g)
+        phase = t <= release + 1e-9
+        print(f"recorded {trial.name}: vertical force {fy[int(np.argmin(np.abs(t - release)))]:.2f} BW at release, "
+              f"lowest {fy[phase].min():.2f} BW (at {1e3 * t[phase][np.argmin(fy[phase])]:.0f} ms)")
     for variant, fit in study.fits.items():
         for trial in study.trials:
             s = study.run(variant, trial, fit["shared"], fit["values"][trial.name])
