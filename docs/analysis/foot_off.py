@@ -44,6 +44,8 @@ from anglesim.model.parameters import load_trial_values
 from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.splines import fit_quintic
 from anglesim.score.score import score_trial
+from anglesim.search.annealing import AnnealingSettings, anneal
+from anglesim.search.space import build_space
 from anglesim.study.mechanism import placed_points
 from anglesim.simulation.kinematics import rotate, shape
 from anglesim.model.trial import RecordedTrial
@@ -62,6 +64,12 @@ DEMAND_WINDOW_S = (0.040, 0.060)
 FROM_S = 0.050
 #: The last part of the phase whose mean vertical force is reported, s.
 LATE_S = 0.020
+#: Points added to a trial's score, in the constrained searches, when its foot leaves the
+#: plate at any instant (the size of the study's own penalties).
+FLIGHT_PENALTY = 10.0
+#: The demo budget's annealing schedule (``anglesim.study.config``).
+DEMO_SCHEDULE = AnnealingSettings(initial_temperature=2.0, temperature_reduction=0.85, sweeps_per_adjustment=10,
+                                  adjustments_per_temperature=3)
 
 
 # -- reading the study ------------------------------------------------------------------
@@ -523,9 +531,57 @@ def rise_parts(study: Study) -> None:
                   f"+ drive {1e3 * m[2]:+5.1f} + trunk {1e3 * m[3]:+5.1f}; trunk at release {m[4]:+4.1f} deg")
 
 
+def constrained_search(study: Study, link: str, start: str, budget: int, seed: int = 0) -> None:
+    """A determination on ``link``'s link system, from ``start``'s fit, whose objective adds
+    :data:`FLIGHT_PENALTY` for each trial whose foot leaves the plate: can this link system
+    keep its foot on, and at what cost in F?"""
+    trials = study.trials[:3]
+    fit = study.fits[start]
+    space = build_space(study.model, trials, shared_start=fit["shared"])
+    named = dict(zip(space.names, space.start))
+    for trial in trials:
+        named.update({f"{trial.name}:{k}": v for k, v in fit["values"][trial.name].items()})
+    x0 = np.clip(space.internal(np.array([named[n] for n in space.names])), space.free_lower, space.free_upper)
+    sims = [study.sim(link, t) for t in trials]
+    limits = sims[0].compiled.penalty_limits
+    g = study.model.gravity_m_per_s2
+
+    def evaluate(x: np.ndarray) -> tuple[float, list]:
+        shared, per_trial = space.split(x)
+        total, rows = 0.0, []
+        for sim, trial, values in zip(sims, trials, per_trial):
+            result = sim.run(shared, values)
+            if not result.success:
+                return 1e3, []
+            score = score_trial(result, trial, limits)
+            story = foot_story(result, trial, g)
+            left = not math.isnan(story["off_ms"])
+            total += score.score + (FLIGHT_PENALTY if left else 0.0)
+            rows.append((trial.name, score, story))
+        return total / len(trials), rows
+
+    found = anneal(evaluate, space.free_lower, space.free_upper, x0, budget=budget, seed=seed,
+                   settings=DEMO_SCHEDULE)
+    value, rows = evaluate(found.x)
+    own = study.fits[link]
+    own_F = np.mean([study.run(link, t, own["shared"], own["values"][t.name])["F"] for t in trials])
+    print(f"link {link}, from {start}'s fit, {found.nfev} evaluations (seed {seed}): objective {value:.2f}, "
+          f"F {np.mean([r[1].F for r in rows]):.2f} (the study's own fit, foot off: {own_F:.2f})")
+    for name, score, story in rows:
+        print(f"   {name}: F1 {score.F1:4.1f} %, F2 {score.F2:4.2f} %, F3 {score.F3:4.2f} deg, F4 {score.F4:4.2f} %, "
+              f"F {score.F:4.2f}, penalties {score.penalty:.0f}; {story_line(story)}")
+    shared, _ = space.split(found.x)
+    print("   foot: " + "; ".join(f"{p} l0 {100 * shared[f'{p}.natural_length']:.2f} cm, "
+                                    f"s1 {shared[f'{p}.vertical_stiffness']:.0f} N/m, "
+                                    f"d2 {shared[f'{p}.vertical_damping']:.0f} N s/m2" for p in ("toe", "mtp", "heel")))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("folder", type=Path, help="a study's output folder (anglesim study --out FOLDER)")
+    parser.add_argument("--search", type=int, default=0, metavar="N",
+                        help="also run the constrained searches (foot kept on), N evaluations each "
+                             "(the demo's 28000: about 2.5 min each, four searches)")
     args = parser.parse_args(argv)
     if not (args.folder / "fits").is_dir():
         print(f"{args.folder}: no fits/ folder; give the folder of anglesim study --out", file=sys.stderr)
@@ -549,6 +605,14 @@ def main(argv: list[str] | None = None) -> int:
     what_the_fits_chose(study)
     launch(study)
     rise_parts(study)
+    if args.search:
+        print("\n## 8. Searches that keep the foot on: a determination on bowl_02, bowl_09, bowl_11 whose objective "
+              f"adds {FLIGHT_PENALTY:.0f} points for each trial whose foot leaves the plate at any instant "
+              "(demo schedule)")
+        for link in ("HM", "TM"):
+            for start in ("PM", link):
+                if link in study.fits and start in study.fits:
+                    constrained_search(study, link, start, args.search)
     return 0
 
 
