@@ -39,3 +39,16 @@ def test_a_release_outside_the_phase_names_value_trial_and_phase(trial, shift_s,
 def test_minus_infinity_and_nan_are_refused(trial, t):
     with pytest.raises(ReleaseTimeError, match=f"trial {trial.name}"):
         check_release_time(trial, t, "values")
+
+
+def test_the_librarys_simulate_refuses_it_too(trial):
+    """``anglesim.simulate`` with a release time outside the phase: the same refusal as the
+    commands' (it used to simulate the ball held throughout); inf still holds it."""
+    from anglesim.model.description import load_model
+    from anglesim.simulation.run import simulate
+
+    model = load_model()
+    with pytest.raises(ReleaseTimeError, match=r"values\['ball_release_time'\]: ball release time 5 s"):
+        simulate(model, trial, "TM", values={"ball_release_time": 5.0})
+    held = simulate(model, trial, "TM", values={"ball_release_time": math.inf})
+    assert held.result.success and "held throughout" in held.result.message

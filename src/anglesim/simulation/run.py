@@ -21,6 +21,7 @@ from anglesim.files import atomic_write_text
 from anglesim.model.description import ModelDescription
 from anglesim.model.parameters import check_shared, load_parameters, paper_parameters
 from anglesim.model.trial import RecordedTrial, TrialValues
+from anglesim.recording.trial import check_release_time
 from anglesim.simulation.output import summary, timeseries_columns, timeseries_csv, write_result
 from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, SimulationResult, Simulator
 
@@ -135,8 +136,17 @@ def simulate(model: ModelDescription, trial: RecordedTrial, variant: str = "TM",
         Spacing of the output samples, s (default: the recording's frame interval).
     max_step_s : float
         Largest integration step, s.
+
+    Raises
+    ------
+    anglesim.recording.trial.ReleaseTimeError
+        A ``ball_release_time`` in ``values`` outside the trial's simulated phase (``math.inf``,
+        held throughout, is let through).
     """
     sim = Simulator.for_trial(model, variant, trial, output_interval_s=output_interval_s, max_step_s=max_step_s)
     shared = shared_parameters(model, variant, parameters)
     chosen = sim.trial_values(values)
+    if values is not None and "ball_release_time" in values and model.implement is not None:
+        # outside the phase the ball would be held throughout or let go before contact (as the commands refuse)
+        check_release_time(trial, chosen.ball_release_time, "values['ball_release_time']")
     return Simulation(sim.run(shared, chosen), sim, shared, chosen, trial.name)
