@@ -44,7 +44,7 @@ from numba import njit
 
 from anglesim.model.compiled import PenaltyLimits
 from anglesim.model.trial import RecordedTrial
-from anglesim.simulation.simulate import HERMITE_POWERS, SimulationResult, hermite_velocity
+from anglesim.simulation.simulate import HERMITE_POWERS, ScoredSeries, SimulationResult, hermite_velocity
 
 PENALTY_BASE = 10.0
 PENALTY_PER_MM = 1.0
@@ -247,17 +247,6 @@ def _displacement_measures(d: np.ndarray, on: np.ndarray, time_s: np.ndarray, w:
     return compression, slide, in_contact.sum() >= 3 and not gripping, worst
 
 
-def _stacked(result: SimulationResult, name: str, shape: tuple[int, ...], dtype=float) -> np.ndarray:
-    """A result's series ``name`` (sample, point, ...): the engine's own array where the
-    result carries it, else the dict's values stacked."""
-    if result.stacked is not None:
-        return result.stacked[name]
-    series = getattr(result, name)
-    if not series:
-        return np.zeros((result.time_s.size, 0, *shape), dtype=dtype)
-    return np.stack([np.asarray(v, dtype=dtype) for v in series.values()], axis=1)
-
-
 def _penalties(compression: float, slide: float, sliding: bool, worst: Sequence[float], bounced: bool,
                wobbling_names: Sequence[str], limits: PenaltyLimits) -> dict[str, float]:
     """The penalties that fire, by name, from what :func:`_displacement_measures` found."""
@@ -451,16 +440,20 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, limits: Penal
 
 
 def score_result(result: SimulationResult, target: ScoringTarget, limits: PenaltyLimits) -> TrialScore:
-    """:func:`score_trial` against a prepared :class:`ScoringTarget` (what a search calls)."""
+    """:func:`score_trial` against a prepared :class:`ScoringTarget`."""
+    return score_series(result.scored_series(), target, limits)
+
+
+def score_series(result: ScoredSeries, target: ScoringTarget, limits: PenaltyLimits) -> TrialScore:
+    """:func:`score_result` of what a score reads of a run (what a search calls: its threads
+    make no :class:`SimulationResult`); the same score to the bit."""
     if not result.success:
         return TrialScore(target.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
                           {"diverged": 0.0}, target.omitted)
     m = _measures(result.time_s, result.grf_N, result.trunk_orientation_rad, result.com_velocity_m_per_s,
-                  result.com_acceleration_m_per_s2, result.ball_velocity_m_per_s, float(result.ball_release_time_s),
-                  np.asarray(result.ball_release_velocity_m_per_s, dtype=float),
-                  _stacked(result, "contact_displacement_m", (2,)), _stacked(result, "in_contact", (), bool),
-                  _stacked(result, "wobbling_displacement_m", (2,)), target.arrays, target.n, GRIP_SPEED_M_PER_S,
-                  HERMITE_POWERS)
+                  result.com_acceleration_m_per_s2, result.ball_velocity_m_per_s, result.ball_release_time_s,
+                  result.ball_release_velocity_m_per_s, result.contact_displacement_m, result.in_contact,
+                  result.wobbling_displacement_m, target.arrays, target.n, GRIP_SPEED_M_PER_S, HERMITE_POWERS)
     omitted = target.omitted
     recorded = target.recorded
     F1 = math.nan
@@ -483,8 +476,7 @@ def score_result(result: SimulationResult, target: ScoringTarget, limits: Penalt
     used = [v for name, v in zip(COMPONENTS, (F1, F2, F3, F4)) if name not in omitted]
     F = math.sqrt(sum(v**2 for v in used) / len(used))
     penalties = _penalties(float(m[_COMPRESSION]), float(m[_SLIDE]), bool(m[_SLIDING]), m[_WORST:].tolist(),
-                           any(k > 1 for k in result.contact_starts.values()), list(result.wobbling_displacement_m),
-                           limits)
+                           result.bounced, result.wobbling_names, limits)
     return TrialScore(target.name, F1, F2, F3, F4, F, penalties, omitted)
 
 

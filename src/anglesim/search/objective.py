@@ -22,7 +22,7 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.trial import RecordedTrial
-from anglesim.score.score import DIVERGED_SCORE, ScoringTarget, TrialScore, combine, score_result
+from anglesim.score.score import DIVERGED_SCORE, ScoringTarget, TrialScore, combine, score_result, score_series
 from anglesim.search.space import ParameterSpace
 from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, Simulator, SimulatorGroup, kernel_threads
 
@@ -104,7 +104,7 @@ class TrialScorer:
             prepared = self.group.prepare(tasks)
         except (ValueError, FloatingPointError):
             return [self._score_point(p) for p in points]
-        scores = self.group.results(prepared, threads, then=self._score)
+        scores = self.group.results(prepared, threads, then=self._score, series=True)
         return [scores[k * n:(k + 1) * n] for k in range(len(points))]
 
     def _score_point(self, point: np.ndarray) -> list[TrialScore]:
@@ -114,10 +114,10 @@ class TrialScorer:
             prepared = self.group.prepare([(i, shared, per_trial[i]) for i in range(n)])
         except (ValueError, FloatingPointError):
             return [self.score(i, point) for i in range(n)]
-        return self.group.results(prepared, threads=1, then=self._score)
+        return self.group.results(prepared, threads=1, then=self._score, series=True)
 
-    def _score(self, index: int, result) -> TrialScore:
-        return score_result(result, self.targets[index], self.limits)
+    def _score(self, index: int, series) -> TrialScore:
+        return score_series(series, self.targets[index], self.limits)
 
     def close(self) -> None:
         if self.group is not None:

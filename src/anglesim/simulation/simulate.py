@@ -17,7 +17,7 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, NamedTuple, Sequence
 
 import numba
 import numpy as np
@@ -83,11 +83,50 @@ class SimulationResult:
     #: dicts' values are views of them): for code that reads them all at once.
     stacked: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
+    def scored_series(self) -> "ScoredSeries":
+        """What a score reads of this result (:class:`ScoredSeries`)."""
+        def stacked(name: str, shape: tuple[int, ...], dtype=float) -> np.ndarray:
+            if self.stacked is not None:
+                return self.stacked[name]
+            series = getattr(self, name)
+            if not series:
+                return np.zeros((self.time_s.size, 0, *shape), dtype=dtype)
+            return np.stack([np.asarray(v, dtype=dtype) for v in series.values()], axis=1)
+
+        return ScoredSeries(self.success, self.time_s, self.grf_N, self.trunk_orientation_rad,
+                            self.com_velocity_m_per_s, self.com_acceleration_m_per_s2, self.ball_velocity_m_per_s,
+                            float(self.ball_release_time_s), np.asarray(self.ball_release_velocity_m_per_s, dtype=float),
+                            stacked("contact_displacement_m", (2,)), stacked("in_contact", (), bool),
+                            stacked("wobbling_displacement_m", (2,)), tuple(self.wobbling_displacement_m),
+                            any(k > 1 for k in self.contact_starts.values()))
+
     def com_velocity_at(self, t: float) -> np.ndarray:
         """The athlete's mass-centre velocity at time ``t`` (s), m/s: cubic Hermite
         interpolation between output samples, where velocity and acceleration are known."""
         return hermite_velocity(self.time_s, self.com_velocity_m_per_s, self.com_acceleration_m_per_s2, float(t),
                                 HERMITE_POWERS)
+
+
+class ScoredSeries(NamedTuple):
+    """The part of a run a score reads (``anglesim.score.score``), without the rest of a
+    :class:`SimulationResult`: a search scores every run and keeps none, so its threads
+    build only this (:meth:`SimulatorGroup.results` with ``series=True``). The arrays are
+    the result's own (sample first; the displacement ones sample, point, ...), SI units."""
+
+    success: bool
+    time_s: np.ndarray
+    grf_N: np.ndarray
+    trunk_orientation_rad: np.ndarray
+    com_velocity_m_per_s: np.ndarray
+    com_acceleration_m_per_s2: np.ndarray
+    ball_velocity_m_per_s: np.ndarray
+    ball_release_time_s: float
+    ball_release_velocity_m_per_s: np.ndarray
+    contact_displacement_m: np.ndarray
+    in_contact: np.ndarray
+    wobbling_displacement_m: np.ndarray
+    wobbling_names: tuple[str, ...]
+    bounced: bool  # a contact point touched down more than once
 
 
 #: The exponents of :func:`hermite_velocity`'s basis, passed at run time: numpy's ``s**2``
@@ -487,6 +526,26 @@ class Simulator:
                      "wobbling_displacement_m": o["wob_disp"]},
         )
 
+    def _series(self, o: dict[str, np.ndarray], touch_x, touch_time, starts, status, written, k,
+                release) -> ScoredSeries:
+        """:meth:`SimulationResult.scored_series` of the result :meth:`_result` would make
+        of the same outputs, without making it."""
+        at = self.compiled.state
+        t = self.output_times
+        y = o["y"]
+        ball_v = y[:, at.ball_velocity]
+        if self.model.implement is not None:
+            release_v = release_velocity(t, ball_v, release, self.model.gravity_m_per_s2)
+        else:
+            release_v = np.full(2, np.nan)
+        return ScoredSeries(status == engine.COMPLETED, t, o["grf"], y[:, at.root_orientation], o["com"][:, 2:4],
+                            o["com"][:, 4:6], ball_v, float(release), release_v, o["contact_disp"], o["touched"],
+                            o["wob_disp"], self._wobbling_names, bool((starts > 1).any()))
+
+    @cached_property
+    def _wobbling_names(self) -> tuple[str, ...]:
+        return tuple(w.name for w in self.model.wobbling_masses)
+
     def _start_notes(self, grf: np.ndarray, displacement: dict, touched: np.ndarray, body_weight_N: float) -> list[str]:
         """What the first sample says against the recorded force there (class docstring)."""
         if self.recorded_start_force_N is None or not np.isfinite(grf[0, 1]):
@@ -579,15 +638,16 @@ class SimulatorGroup:
         return prepared
 
     def results(self, prepared: Sequence[tuple], threads: int | None = None,
-                then: Callable[[int, SimulationResult], Any] | None = None) -> list[Any]:
+                then: Callable[[int, Any], Any] | None = None, series: bool = False) -> list[Any]:
         """The results of prepared tasks (:meth:`prepare`), in order, over ``threads``
         threads (:meth:`map`; default :func:`kernel_threads`). ``then(simulator index,
         result)``, where given, is applied to each result on the thread that simulated it,
         and its value is returned instead (a search's score: so that the scoring, too, runs
-        on every core)."""
+        on every core). ``series``: make each run's :class:`ScoredSeries` instead of its
+        :class:`SimulationResult` (what a score reads, at a fraction of the cost)."""
         for index, p in prepared:
             self.simulators[index]._table(p[0])  # tabulated here: the threads only read the tables
-        return self.map(lambda task: self._task(task[0], task[1], then), prepared, threads)
+        return self.map(lambda task: self._task(task[0], task[1], then, series), prepared, threads)
 
     def map(self, work: Callable[[Any], Any], items: Sequence[Any], threads: int | None = None) -> list[Any]:
         """``[work(item) for item in items]`` on ``threads`` threads (default
@@ -634,8 +694,10 @@ class SimulatorGroup:
             raise failed[0]
         return out
 
-    def _task(self, index: int, p: tuple, then: Callable[[int, SimulationResult], Any] | None) -> Any:
-        result = self._finish(index, p, self.simulators[index]._simulate(*p))
+    def _task(self, index: int, p: tuple, then: Callable[[int, Any], Any] | None, series: bool = False) -> Any:
+        sim = self.simulators[index]
+        simulated = sim._simulate(*p)
+        result = sim._series(*simulated, p[0], p[2]) if series else self._finish(index, p, simulated)
         return result if then is None else then(index, result)
 
     def _finish(self, index: int, p: tuple, simulated: tuple) -> SimulationResult:
