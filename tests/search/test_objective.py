@@ -69,13 +69,13 @@ def test_a_refused_point_does_not_stop_the_others(problem):
 def test_the_compiled_rms_is_numpys_to_the_bit():
     """F1's and F3's root mean square, compiled in numpy's own summation order (pairwise
     above 128 samples), against numpy for every length to 700 and a few longer."""
-    from anglesim.score.score import rms, rms_difference
+    from anglesim.score.score import rms_difference
 
     rng = np.random.default_rng(5)
     for n in [*range(1, 700), 1000, 1027, 4099, 65537]:
         a = rng.normal(0.0, rng.uniform(0.01, 3000.0), (n + 3, 2))[:, 0]  # strided, longer than n
         b = rng.normal(0.0, 100.0, n + 1)
-        assert rms_difference(a, b, n) == rms(a[:n] - b[:n]), n
+        assert rms_difference(a, b, n) == float(np.sqrt(np.mean(np.square(a[:n] - b[:n])))), n
 
 
 def test_the_compiled_hermite_velocity_is_the_numpy_formula_to_the_bit():

@@ -102,10 +102,6 @@ def omitted_components(recorded: RecordedTrial) -> tuple[str, ...]:
     return tuple(out)
 
 
-def rms(a: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.square(a))))
-
-
 #: numpy sums blocks of up to this many elements with eight running sums (pairwise above).
 _NUMPY_SUM_BLOCK = 128
 
@@ -296,7 +292,16 @@ def _lagrange4(times: np.ndarray, values: np.ndarray, t: float) -> np.ndarray:
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _ball_velocity_at(times: np.ndarray, v: np.ndarray, t_r: float, v_r: np.ndarray, t: float) -> np.ndarray:
-    """:func:`simulated_ball_velocity_at` on the result's arrays."""
+    """The simulated ball's free-flight velocity at ``t`` (s), m/s, from its sampled velocity
+    ``v`` (n, 2) at ``times``, its release time ``t_r`` and release velocity ``v_r``; NaN if
+    it was never released.
+
+    After release the ball flies freely, so its velocity is linear in time: its release
+    velocity plus the flight's constant acceleration (gravity, taken from the first two
+    samples after release) times ``t - t_r``. Before the release the same line is extended
+    back: the velocity its flight would have had then, so that a later release of a faster
+    ball is told from an earlier release of a slower one.
+    """
     out = np.full(2, np.nan)
     if not (math.isfinite(v_r[0]) and math.isfinite(v_r[1])):
         return out
@@ -306,19 +311,6 @@ def _ball_velocity_at(times: np.ndarray, v: np.ndarray, t_r: float, v_r: np.ndar
         acceleration = (v[i + 1, k] - v[i, k]) / (times[i + 1] - times[i]) if i + 1 < times.size else 0.0
         out[k] = v_r[k] + acceleration * (t - t_r)
     return out
-
-
-def simulated_ball_velocity_at(result: SimulationResult, t: float) -> np.ndarray:
-    """The simulated ball's free-flight velocity at ``t`` (s), m/s; NaN if it was never released.
-
-    After release the ball flies freely, so its velocity is linear in time: its release
-    velocity plus the flight's constant acceleration (gravity, taken from the first two
-    samples after release) times ``t - t_release``. Before the release the same line
-    is extended back: the velocity its flight would have had then, so that a later release
-    of a faster ball is told from an earlier release of a slower one.
-    """
-    return _ball_velocity_at(result.time_s, result.ball_velocity_m_per_s, float(result.ball_release_time_s),
-                             np.asarray(result.ball_release_velocity_m_per_s, dtype=float), float(t))
 
 
 #: The scoring windows of F1 and F3 (module docstring).
@@ -431,11 +423,6 @@ def score_trial(result: SimulationResult, recorded: RecordedTrial, limits: Penal
         The frames of F1 and F3: front-foot contact to the recorded release (the paper),
         or the whole simulated phase (to release + 10 frames).
     """
-    if window not in SCORING_WINDOWS:
-        raise ValueError(f"unknown scoring window {window!r}: choose {', '.join(SCORING_WINDOWS)}")
-    if not result.success:
-        return TrialScore(recorded.name, math.nan, math.nan, math.nan, math.nan, DIVERGED_SCORE,
-                          {"diverged": 0.0}, omitted_components(recorded))
     return score_result(result, ScoringTarget.of(recorded, result.time_s, window), limits)
 
 

@@ -493,10 +493,7 @@ class Simulator:
         displacement = {c.name: o["contact_disp"][:, i] for i, c in enumerate(model.contact_points)}
         grf = o["grf"]
         ball_v = y[:, at.ball_velocity]
-        if model.implement is not None:
-            release_v = release_velocity(t, ball_v, release, model.gravity_m_per_s2)
-        else:
-            release_v = np.full(2, np.nan)
+        release_v = self._release_velocity(ball_v, release)
         if status == engine.DIVERGED:
             message = f"diverged at t = {t[max(written - 1, 0)]:.4f} s (state not finite or out of bounds)"
         elif not math.isfinite(release) or release > self.t_end:
@@ -534,13 +531,17 @@ class Simulator:
         t = self.output_times
         y = o["y"]
         ball_v = y[:, at.ball_velocity]
-        if self.model.implement is not None:
-            release_v = release_velocity(t, ball_v, release, self.model.gravity_m_per_s2)
-        else:
-            release_v = np.full(2, np.nan)
         return ScoredSeries(status == engine.COMPLETED, t, o["grf"], y[:, at.root_orientation], o["com"][:, 2:4],
-                            o["com"][:, 4:6], ball_v, float(release), release_v, o["contact_disp"], o["touched"],
-                            o["wob_disp"], self._wobbling_names, bool((starts > 1).any()))
+                            o["com"][:, 4:6], ball_v, float(release), self._release_velocity(ball_v, release),
+                            o["contact_disp"], o["touched"], o["wob_disp"], self._wobbling_names,
+                            bool((starts > 1).any()))
+
+    def _release_velocity(self, ball_v: np.ndarray, release: float) -> np.ndarray:
+        """The ball's release velocity from its sampled velocity (:func:`release_velocity`), m/s;
+        NaN for a model without one."""
+        if self.model.implement is None:
+            return np.full(2, np.nan)
+        return release_velocity(self.output_times, ball_v, release, self.model.gravity_m_per_s2)
 
     @cached_property
     def _wobbling_names(self) -> tuple[str, ...]:
@@ -646,7 +647,9 @@ class SimulatorGroup:
         on every core). ``series``: make each run's :class:`ScoredSeries` instead of its
         :class:`SimulationResult` (what a score reads, at a fraction of the cost)."""
         for index, p in prepared:
-            self.simulators[index]._table(p[0])  # tabulated here: the threads only read the tables
+            # tabulated before the threads start, so that they only read the tables (called on
+            # one of them, for one point's trials, a new table is made there, under the GIL)
+            self.simulators[index]._table(p[0])
         return self.map(lambda task: self._task(task[0], task[1], then, series), prepared, threads)
 
     def map(self, work: Callable[[Any], Any], items: Sequence[Any], threads: int | None = None) -> list[Any]:
@@ -708,4 +711,4 @@ class SimulatorGroup:
             threads: int | None = None) -> list[SimulationResult]:
         """Simulate ``tasks``, each ``(simulator index, shared, per-trial)``; one result each,
         bit for bit what that simulator's :meth:`Simulator.run` gives."""
-        return list(self.results(self.prepare(tasks), threads))
+        return self.results(self.prepare(tasks), threads)
