@@ -155,7 +155,8 @@ def test_the_compiled_derived_outputs_are_the_numpy_formulas(bowler, drive):
     sim = _sim(bowler, drive)
     shared, trial = paper_parameters("TM"), {"ball_release_time": RELEASE_S}
     r = sim.run(shared, trial)
-    touch_x = sim._simulate(*sim.prepare(shared, trial))[1]  # where each point first touched
+    # where each point first touched
+    touch_x = sim._simulate(sim.prepare(sim.compiled.parameters.vector(shared), trial)).touch_x
     y, dy, at, sh = r.state, r.state_rate, sim.compiled.state, sim.output_shape
     G, Gv = y[:, at.root_position], y[:, at.root_velocity]
     th, w = y[:, at.root_orientation], y[:, at.root_angular_velocity]

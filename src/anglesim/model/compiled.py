@@ -12,7 +12,10 @@ engine, inverse dynamics, the search space, the score and the report all read:
   shared parameter's name, kind, owner, unit, symbol and column, in the paper's order,
   and the per-trial values;
 - the **groups** with their penalty limits: the contact points (the front foot) and each
-  wobbling group, every group with a declared limit.
+  wobbling group, every group with a declared limit;
+- the **kernel model** (:class:`KernelModel`, built by :func:`kernel_model`): every constant
+  the compiled engine reads, as one immutable tuple of numbers and arrays that numba takes
+  as a single argument (MuJoCo's ``MjModel``; the engine's ``KernelData`` is its ``MjData``).
 
 Nothing else spells a parameter name or a state index.
 """
@@ -21,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 import numpy as np
 
@@ -31,6 +34,10 @@ from anglesim.model.parameters import WOBBLING_KINDS, ParameterSchema, parameter
 #: Entries of the rigid part's state (mass centre, orientation, their rates) and of each
 #: free point mass (position and velocity, 2 + 2).
 ROOT_STATE, POINT_STATE = 6, 4
+#: The rigid part's entries: its mass centre (x, y), the root's orientation, their rates.
+GX, GY, THETA, GVX, GVY, OMEGA = range(ROOT_STATE)
+#: A point mass's entries from its first (:attr:`KernelModel.wobbling_state`, ``ball_state``).
+PX, PY, PVX, PVY = range(POINT_STATE)
 #: Entries of one planar force in the engine's force vector.
 FORCE = 2
 
@@ -50,19 +57,23 @@ class StateLayout:
     n_wobbling: int
     n_contacts: int
 
-    root_position = slice(0, 2)
-    root_orientation = 2
-    root_velocity = slice(3, 5)
-    root_angular_velocity = 5
+    root_position = slice(GX, GY + 1)
+    root_orientation = THETA
+    root_velocity = slice(GVX, GVY + 1)
+    root_angular_velocity = OMEGA
+
+    def wobbling(self, j: int) -> int:
+        """The first entry of wobbling mass ``j``."""
+        return ROOT_STATE + POINT_STATE * j
 
     def wobbling_position(self, j: int) -> slice:
         """Wobbling mass ``j``'s centre, m (global)."""
-        k = ROOT_STATE + POINT_STATE * j
+        k = self.wobbling(j) + PX
         return slice(k, k + 2)
 
     def wobbling_velocity(self, j: int) -> slice:
         """Its velocity, m/s."""
-        k = ROOT_STATE + POINT_STATE * j + 2
+        k = self.wobbling(j) + PVX
         return slice(k, k + 2)
 
     @property
@@ -72,11 +83,11 @@ class StateLayout:
 
     @property
     def ball_position(self) -> slice:
-        return slice(self.ball, self.ball + 2)
+        return slice(self.ball + PX, self.ball + PY + 1)
 
     @property
     def ball_velocity(self) -> slice:
-        return slice(self.ball + 2, self.ball + 4)
+        return slice(self.ball + PVX, self.ball + PVY + 1)
 
     @property
     def size(self) -> int:
@@ -180,11 +191,94 @@ class CompiledModel:
         return PenaltyLimits(self.contacts.vertical_limit_m, self.contacts.horizontal_limit_m,
                              {m: (g.name, g.displacement_limit_m) for g in self.wobbling_groups for m in g.masses})
 
-    def engine_arrays(self, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
-        """The engine's contact array (a row per point) and wobbling array (a row per
-        mass: its group's coefficients) from named shared values."""
-        contact, groups = self.parameters.arrays(values)
-        return contact, groups[list(self.wobbling_group_of)].reshape(-1, len(WOBBLING_KINDS))
+    def engine_arrays(self, values: Mapping[str, float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The engine's contact array (a row per point, columns ``CONTACT_KINDS``) and
+        wobbling array (a row per mass: its group's coefficients) from named shared values
+        or the shared vector (:meth:`ParameterSchema.vector`)."""
+        v = values if isinstance(values, np.ndarray) else self.parameters.vector(values)
+        wobbling = self.parameters.wobbling_index[list(self.wobbling_group_of)].reshape(-1, len(WOBBLING_KINDS))
+        return v[self.parameters.contact_index], v[wobbling]
+
+
+class KernelModel(NamedTuple):
+    """Every constant the compiled engine reads, for one model variant (SI units).
+
+    Immutable and shared by every run of the variant, on any thread: numba takes it as
+    one argument (a named tuple of numbers and arrays compiles and caches like plain
+    arguments). A run's parameter set is not here but in its data, as the shared vector
+    in the schema's order; the index arrays say where each law's coefficient is in it.
+    A new constant of a law is one field here (and its value in :func:`kernel_model`).
+
+    Attributes
+    ----------
+    gravity : float
+        m/s².
+    rigid_mass, total_mass : float
+        The rigid part (segments less their wobbling masses) and the athlete, kg.
+    wobbling_mass : (n_wobbling,) float array
+        kg.
+    wobbling_law : (n_wobbling,) int array
+        Each mass's reading of Eq. 5 (``anglesim.simulation.laws.RADIAL``, ``VECTOR``).
+    wobbling_state, wobbling_force : (n_wobbling,) int arrays
+        Each mass's first entry in the state vector and in the force vector.
+    wobbling_parameter : (n_wobbling, len(WOBBLING_KINDS)) int array
+        Where its group's coefficients are in the shared vector (columns ``S5, D6``).
+    contact_parameter : (n_contacts, len(CONTACT_KINDS)) int array
+        Where each contact point's coefficients are in the shared vector (columns
+        ``S1, D2, S3, D4, L0``); contact ``i``'s force is at ``FORCE * i``.
+    ball_state, ball_force : int
+        The implement's first entry in the state and force vectors.
+    ball_mass, ball_stiffness, ball_damping : float
+        The implement's mass (kg; 1 for the massless dummy of a model without one, which
+        feels no force), s7 (N/m) and d8 (N s/m) of Eq. 6.
+    ball_law : int
+        Its reading of Eq. 6.
+    """
+
+    gravity: float
+    rigid_mass: float
+    total_mass: float
+    wobbling_mass: np.ndarray
+    wobbling_law: np.ndarray
+    wobbling_state: np.ndarray
+    wobbling_force: np.ndarray
+    wobbling_parameter: np.ndarray
+    contact_parameter: np.ndarray
+    ball_state: int
+    ball_force: int
+    ball_mass: float
+    ball_stiffness: float
+    ball_damping: float
+    ball_law: int
+
+
+def wobbling_masses_kg(description: ModelDescription) -> np.ndarray:
+    """Each wobbling mass, kg (its segment's mass times its fraction)."""
+    return np.array([description.segments[w.segment].mass_kg * w.fraction for w in description.wobbling_masses])
+
+
+def kernel_model(compiled: CompiledModel, rigid_mass_kg: float) -> KernelModel:
+    """The engine's constants for ``compiled`` (:class:`KernelModel`); ``rigid_mass_kg``
+    is the rigid part's mass of the variant (``anglesim.simulation.kinematics.Shape``)."""
+    d = compiled.description
+    at = compiled.state
+    imp = d.implement
+    wobbling_mass = wobbling_masses_kg(d)
+    return KernelModel(
+        gravity=float(d.gravity_m_per_s2), rigid_mass=float(rigid_mass_kg),
+        total_mass=float(rigid_mass_kg + wobbling_mass.sum()), wobbling_mass=wobbling_mass,
+        wobbling_law=compiled.wobbling_laws,
+        wobbling_state=np.array([at.wobbling(j) for j in range(at.n_wobbling)], dtype=np.int64),
+        wobbling_force=np.array([at.wobbling_force(j).start for j in range(at.n_wobbling)], dtype=np.int64),
+        wobbling_parameter=compiled.parameters.wobbling_index[list(compiled.wobbling_group_of)].reshape(
+            -1, len(WOBBLING_KINDS)),
+        contact_parameter=compiled.parameters.contact_index,
+        ball_state=at.ball, ball_force=at.ball_force.start,
+        ball_mass=float(imp.mass_kg) if imp is not None else 1.0,
+        ball_stiffness=float(imp.stiffness_N_per_m) if imp is not None else 0.0,
+        ball_damping=float(imp.damping_N_s_per_m) if imp is not None else 0.0,
+        ball_law=compiled.implement_law,
+    )
 
 
 def _limits(description: ModelDescription) -> tuple[ContactGroup, tuple[WobblingGroup, ...]]:

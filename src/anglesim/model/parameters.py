@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Mapping
@@ -161,11 +162,49 @@ class ParameterSchema:
     def arrays(self, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """The engine's contact ``(n_contacts, 5)`` and wobbling ``(n_groups, 2)`` arrays
         (columns as :data:`CONTACT_KINDS`, :data:`WOBBLING_KINDS`) from named values."""
-        contact = np.empty((self.n_contacts, len(CONTACT_KINDS)))
-        groups = np.empty((self.n_wobbling_groups, len(WOBBLING_KINDS)))
-        for p in self.shared:
-            (contact if p.array == "contact" else groups)[p.row, p.column] = values[p.name]
-        return contact, groups
+        v = np.array([float(values[p.name]) for p in self.shared])
+        return v[self.contact_index], v[self.wobbling_index]
+
+    def _index(self, array: str, rows: int, kinds: tuple[Kind, ...]) -> np.ndarray:
+        out = np.full((rows, len(kinds)), -1, dtype=np.int64)
+        for k, p in enumerate(self.shared):
+            if p.array == array:
+                out[p.row, p.column] = k
+        return out
+
+    @cached_property
+    def contact_index(self) -> np.ndarray:
+        """Where each contact point's coefficients are in the shared vector:
+        ``(n_contacts, len(CONTACT_KINDS))`` ints, columns ``S1, D2, S3, D4, L0``."""
+        return self._index("contact", self.n_contacts, CONTACT_KINDS)
+
+    @cached_property
+    def wobbling_index(self) -> np.ndarray:
+        """Where each wobbling group's coefficients are in the shared vector:
+        ``(n_groups, len(WOBBLING_KINDS))`` ints, columns ``S5, D6``."""
+        return self._index("wobbling", self.n_wobbling_groups, WOBBLING_KINDS)
+
+    @cached_property
+    def _may_be_negative(self) -> np.ndarray:
+        return np.array([p.kind is NATURAL_LENGTH for p in self.shared])
+
+    def vector(self, values: Mapping[str, float], where: str = "parameters") -> np.ndarray:
+        """The shared vector: every shared value in the schema's order (:attr:`names`), SI,
+        checked as :meth:`check` checks a mapping. What the engine reads (through the
+        compiled model's index arrays); a search's own vector holds it first."""
+        checked = self.check(values, where)
+        return np.array([checked[p.name] for p in self.shared])
+
+    def check_vector(self, vector: np.ndarray, where: str = "parameters") -> np.ndarray:
+        """Refuse a shared vector with a non-finite or (but for a natural length) negative
+        value, naming the parameter (as :meth:`check`); return it as a float array."""
+        v = np.asarray(vector, dtype=float)
+        if v.shape != (len(self.shared),):
+            raise ParameterError(f"{where}: {v.shape} values for the {len(self.shared)} shared parameters "
+                                 f"of model {self.model!r}")
+        if not (np.isfinite(v).all() and ((v >= 0.0) | self._may_be_negative).all()):
+            self.check(dict(zip(self.names, map(float, v))), where)  # names the parameter
+        return v
 
 
 def parameter_schema(description: ModelDescription) -> ParameterSchema:

@@ -73,9 +73,14 @@ class TrialScorer:
                         for t, sim in zip(problem.trials, self.simulators)]
         self.group = SimulatorGroup(self.simulators) if self.simulators else None
         self.threads = threads
+        self._shared_names = self.simulators[0].compiled.parameters.names if self.simulators else ()
+
+    def _split(self, free: np.ndarray):
+        """A point's shared vector and per-trial values (``ParameterSpace.engine_values``)."""
+        return self.problem.space.engine_values(np.asarray(free, dtype=float), self._shared_names)
 
     def score(self, index: int, free: np.ndarray) -> TrialScore:
-        shared, per_trial = self.problem.space.split(np.asarray(free, dtype=float))
+        shared, per_trial = self._split(free)
         trial = self.problem.trials[index]
         try:
             result = self.simulators[index].run(shared, per_trial[index])
@@ -98,7 +103,7 @@ class TrialScorer:
         n = len(self.problem.trials)
         tasks = []
         for p in points:
-            shared, per_trial = self.problem.space.split(p)
+            shared, per_trial = self._split(p)
             tasks += [(i, shared, per_trial[i]) for i in range(n)]
         try:
             prepared = self.group.prepare(tasks)
@@ -109,7 +114,7 @@ class TrialScorer:
 
     def _score_point(self, point: np.ndarray) -> list[TrialScore]:
         n = len(self.problem.trials)
-        shared, per_trial = self.problem.space.split(point)
+        shared, per_trial = self._split(point)
         try:
             prepared = self.group.prepare([(i, shared, per_trial[i]) for i in range(n)])
         except (ValueError, FloatingPointError):

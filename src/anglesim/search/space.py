@@ -125,6 +125,27 @@ class ParameterSpace:
         per_trial = [TrialValues(**{p: named[f"{t}:{p}"] for p in TRIAL_VALUE_NAMES}) for t in self.trials]
         return shared, per_trial
 
+    def engine_values(self, free: np.ndarray, shared_names: tuple[str, ...]) -> tuple[np.ndarray, list[TrialValues]]:
+        """What a simulation reads of a point: the shared vector (SI, in the order of
+        ``shared_names``, the model's ``ParameterSchema.names``) and each trial's own
+        values. The point changes form once (:meth:`full`); the shared vector is an index
+        of it, which the engine reads as it is."""
+        x = self.full(free)
+        shared, trials = self._engine_index(shared_names)
+        return x[shared], [TrialValues(**dict(zip(TRIAL_VALUE_NAMES, map(float, x[row])))) for row in trials]
+
+    def _engine_index(self, shared_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+        cache = self.__dict__.setdefault("_engine_indices", {})
+        if shared_names not in cache:
+            where = {n: k for k, n in enumerate(self.names)}
+            missing = [n for n in shared_names if n not in where]
+            if missing:
+                raise ParameterError(f"the space has no parameter(s) {', '.join(missing)}")
+            trials = np.array([[where[f"{t}:{p}"] for p in TRIAL_VALUE_NAMES] for t in self.trials],
+                              dtype=np.int64).reshape(len(self.trials), len(TRIAL_VALUE_NAMES))
+            cache[shared_names] = (np.array([where[n] for n in shared_names], dtype=np.int64), trials)
+        return cache[shared_names]
+
     def at_limits(self, free: np.ndarray, fraction: float = LIMIT_FRACTION) -> dict[str, dict[str, Any]]:
         """The free parameters within ``fraction`` of their range of a bound.
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.drive import Drive
-from anglesim.model.compiled import compile_model
+from anglesim.model.compiled import compile_model, kernel_model
 from anglesim.simulation import engine
 from anglesim.simulation.kinematics import perp, shape
 from anglesim.simulation.simulate import shape_table
@@ -66,7 +66,6 @@ def accelerations(model: ModelDescription, variant: str, drive: Drive, t: float,
     """
     compiled = compile_model(model, variant)
     at = compiled.state
-    shared = compiled.parameters.check(shared)
     sh = shape(model, variant, drive, np.array([float(t)]))
     th, w = float(state.trunk_orientation), float(state.trunk_angular_velocity)
     rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
@@ -79,21 +78,17 @@ def accelerations(model: ModelDescription, variant: str, drive: Drive, t: float,
         y[at.wobbling_position(j)] = state.wobbling_position[wm.name]
         y[at.wobbling_velocity(j)] = state.wobbling_velocity[wm.name]
     y[at.ball_position], y[at.ball_velocity] = state.ball_position, state.ball_velocity
-    row = shape_table(model, sh)[0]
-    contact, wob = compiled.engine_arrays(shared)
-    wob_mass = np.array([model.segments[x.segment].mass_kg * x.fraction for x in model.wobbling_masses])
+    table = shape_table(model, sh)
+    kernel = kernel_model(compiled, sh.rigid_mass)
     touch = np.array([state.touch_x.get(c.name, np.nan) for c in model.contact_points], dtype=float)
     touched = np.isfinite(touch)
-    imp = model.implement
-    dy = np.empty_like(y)
-    forces = np.empty(at.n_forces)
+    data = engine.kernel_data(kernel, table, table, compiled.parameters.vector(shared), y, math.inf)
     # an untouched point is treated as touching where it is now (zero horizontal spring)
     x_now = np.array([G[0] + (rot @ sh.points[f"contact:{c.name}"][0][0])[0] for c in model.contact_points])
-    engine.derivatives(row, y, bool(state.ball_held), contact, touched, np.where(touched, touch, 0.0), x_now,
-                       np.zeros(len(contact)), wob, compiled.wobbling_laws, wob_mass, sh.rigid_mass,
-                       imp.mass_kg if imp else 1.0, imp.stiffness_N_per_m if imp else 0.0,
-                       imp.damping_N_s_per_m if imp else 0.0, compiled.implement_law,
-                       model.gravity_m_per_s2, dy, forces)
+    data.touched[:], data.anchor_x[:], data.x0[:], data.yc0[:] = touched, np.where(touched, touch, 0.0), x_now, 0.0
+    dy = np.empty_like(y)
+    engine.derivatives(kernel, data, table[0], y, bool(state.ball_held), dy)
+    forces = data.forces
     Ga, alpha = dy[at.root_velocity], dy[at.root_angular_velocity]
     root_acc = Ga - rot @ (ddg + 2 * w * perp(dg) + alpha * perp(g) - w * w * g)
     return {

@@ -1,10 +1,18 @@
 """The compiled inner loop: fixed-step RK4 of the free coordinates over a tabulated shape.
 
-State vector ``y`` (all global, SI; named slices: :class:`anglesim.model.compiled.StateLayout`):
-``[Gx, Gy, theta, Gvx, Gvy, thetadot]`` (mass centre of the rigid part, root orientation),
-then ``[zx, zy, zvx, zvy]`` for each wobbling mass centre, then ``[bx, by, bvx, bvy]`` for
-the implement (always present; a model without one carries a massless dummy that feels
-no force).
+The kernel takes two things (MuJoCo's ``MjModel`` and ``MjData``): a
+:class:`~anglesim.model.compiled.KernelModel`, the constants of one model variant (masses,
+laws and their codes, gravity, the state layout, the index arrays from the parameter
+schema to the laws' coefficients), immutable and shared by every run on any thread; and a
+:class:`KernelData` (:func:`kernel_data`), one run's drive tables, parameter set, state,
+work buffers and outputs. :func:`integrate` runs the one on the other.
+
+State vector ``y`` (all global, SI; named entries and slices:
+:class:`anglesim.model.compiled.StateLayout`, whose constants ``GX ... OMEGA``, ``PX ... PVY``
+are the only spelling of an index): the rigid part's mass centre, the root orientation and
+their rates, then position and velocity of each wobbling mass centre, then of the
+implement (always present; a model without one carries a massless dummy that feels no
+force).
 
 The shape table holds one row per half step (the RK4 stage times) with columns
 ``A, Adot, Bdot`` and, for every force point, ``rho_x, rho_y, rhodot_x, rhodot_y``
@@ -15,22 +23,135 @@ implement's point. The laws are in :mod:`anglesim.simulation.laws`.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from anglesim.model.compiled import FORCE, POINT_STATE, ROOT_STATE  # the state layout (StateLayout)
+from anglesim.model.compiled import FORCE, GVX, GVY, GX, GY, OMEGA, PVX, PVY, PX, PY, THETA, KernelModel
 from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5  # the columns of the parameter arrays
 from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_force, wobbling_force
+
 # Status codes of a run.
 COMPLETED, DIVERGED = 0, 1
 # Beyond these the run is called diverged (a body 1 km away, or spinning at 160 rev/s).
 _POSITION_LIMIT_M = 1.0e3
+_ANGULAR_VELOCITY_LIMIT = 1.0e3
 # The shape table's layout (module docstring): A, Adot, Bdot, then four columns a force point.
+_A, _A_DOT, _B_DOT = 0, 1, 2
 _FIRST_POINT_COLUMN = 3
 _POINT_COLUMNS = 4
-_ANGULAR_VELOCITY_LIMIT = 1.0e3
 
+
+class KernelData(NamedTuple):
+    """One run of the kernel: what it reads that is not the model's, and what it writes
+    (:func:`kernel_data` makes one). SI units; ``n`` state entries, ``nc`` contact points,
+    ``nw`` wobbling masses, ``n_out`` output samples.
+
+    Attributes
+    ----------
+    table : (2 n_steps + 1, columns) array
+        The shape at every half step (module docstring).
+    output_table : (n_out, columns) array
+        The shape at the output times, for the derived outputs.
+    shared : (n_shared,) array
+        The parameter set: the shared values in the schema's order
+        (:meth:`anglesim.model.parameters.ParameterSchema.vector`).
+    release : float
+        The ball's release time from the first row, s (inf: held throughout).
+    y : (n,) array
+        The state: the initial state in, the last one reached out.
+    contact, wobbling : (nc, 5), (nw, 2) arrays
+        The run's coefficients of each contact point and each wobbling mass, gathered
+        from ``shared`` by the model's index arrays.
+    k1, k2, k3, k4, tmp : (n,) arrays
+        RK4's stages.
+    forces : (n_forces,) array
+        The forces of the last right-hand side (the force vector of ``StateLayout``).
+    rows : (3, columns) array
+        The shape interpolated within a step split at release.
+    touched, in_contact : (nc,) bool arrays
+        Whether a point has touched; whether it is in contact at the step's start.
+    anchor_x, x0, yc0 : (nc,) arrays
+        Where each point's horizontal spring is anchored, m; its X and compression
+        coordinate at the step's start, m.
+    out_y, out_dy, out_forces : (n_out, ...) arrays
+        The state, its rate and the forces at each output sample.
+    out_touched : (n_out, nc) bool array
+        Each point in contact at each output sample.
+    touch_x, touch_time : (nc,) arrays
+        Where (m) and when (s from the first row) each point first touched; NaN if never.
+    contact_starts : (nc,) int array
+        How many times each point touched down.
+    com : (n_out, 6) array
+        The athlete's mass centre: position, velocity, acceleration (x, y each).
+    wobbling_displacement : (n_out, nw, 2) array
+        Each wobbling mass centre from its attachment, m.
+    contact_displacement : (n_out, nc, 2) array
+        Each contact point: x from where it first touched, its compression coordinate, m.
+    seat : (n_out, 4) array
+        The implement's point on the hand: x, y, vx, vy.
+    grf : (n_out, 2) array
+        The total ground force, N.
+    outcome : (2,) int array
+        The run's status (``COMPLETED``, ``DIVERGED``) and the output rows it wrote.
+    """
+
+    table: np.ndarray
+    output_table: np.ndarray
+    shared: np.ndarray
+    release: float
+    y: np.ndarray
+    contact: np.ndarray
+    wobbling: np.ndarray
+    k1: np.ndarray
+    k2: np.ndarray
+    k3: np.ndarray
+    k4: np.ndarray
+    tmp: np.ndarray
+    forces: np.ndarray
+    rows: np.ndarray
+    touched: np.ndarray
+    in_contact: np.ndarray
+    anchor_x: np.ndarray
+    x0: np.ndarray
+    yc0: np.ndarray
+    out_y: np.ndarray
+    out_dy: np.ndarray
+    out_forces: np.ndarray
+    out_touched: np.ndarray
+    touch_x: np.ndarray
+    touch_time: np.ndarray
+    contact_starts: np.ndarray
+    com: np.ndarray
+    wobbling_displacement: np.ndarray
+    contact_displacement: np.ndarray
+    seat: np.ndarray
+    grf: np.ndarray
+    outcome: np.ndarray
+
+
+def kernel_data(model: KernelModel, table: np.ndarray, output_table: np.ndarray, shared: np.ndarray,
+                y0: np.ndarray, release_s: float) -> KernelData:
+    """A run's data (:class:`KernelData`): the drive's tables, the shared vector, the
+    initial state (copied) and the release time from the first row (s), with fresh work
+    buffers and outputs. ``model`` gives the sizes."""
+    n = y0.size
+    nc = model.contact_parameter.shape[0]
+    nw = model.wobbling_mass.shape[0]
+    n_out = output_table.shape[0]
+    cols = table.shape[1]
+    n_forces = FORCE * (nc + nw + 1)
+    e = np.empty
+    return KernelData(
+        table, output_table, shared, float(release_s), np.array(y0, dtype=float), e((nc, L0 + 1)), e((nw, D6 + 1)),
+        e(n), e(n), e(n), e(n), e(n), e(n_forces), e((3, cols)),
+        np.zeros(nc, dtype=np.bool_), np.zeros(nc, dtype=np.bool_), e(nc), e(nc), e(nc),
+        e((n_out, n)), e((n_out, n)), e((n_out, n_forces)), np.zeros((n_out, nc), dtype=np.bool_),
+        e(nc), e(nc), np.zeros(nc, dtype=np.int64),
+        e((n_out, 6)), e((n_out, nw, 2)), e((n_out, nc, 2)), e((n_out, 4)), e((n_out, 2)),
+        np.zeros(2, dtype=np.int64),
+    )
 
 @njit(cache=True, inline="always")
 def _point_column(k):
@@ -49,35 +170,38 @@ def _moving_point(row, col, c, s, w):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always", error_model="numpy")
-def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
-         ball_mass, s7, d8, ball_law, g, dy, forces):
-    """Derivatives of the state; ``forces`` gets each contact's (Rx, Ry), each wobbling
-    force on its mass, and the force on the ball (all N, global). ``wob_law`` (per mass)
-    and ``ball_law`` are the readings of Eq. 5 and 6 (``laws.RADIAL``, ``laws.VECTOR``)."""
-    nc = contact_params.shape[0]
-    nw = wob_mass.shape[0]
-    gx, gy, th, gvx, gvy, w = y[0], y[1], y[2], y[3], y[4], y[5]
+def _rhs(m, d, row, y, held, dy):
+    """Derivatives of the state ``y`` at shape ``row`` into ``dy``; ``d.forces`` gets each
+    contact's (Rx, Ry), each wobbling force on its mass, and the force on the ball (all N,
+    global). The readings of Eq. 5 and 6 are the model's codes (``laws.RADIAL``, ``laws.VECTOR``)."""
+    contact = d.contact
+    wobbling = d.wobbling
+    forces = d.forces
+    nc = contact.shape[0]
+    nw = m.wobbling_mass.shape[0]
+    g = m.gravity
+    gx, gy, th, gvx, gvy, w = y[GX], y[GY], y[THETA], y[GVX], y[GVY], y[OMEGA]
     c = math.cos(th)
     s = math.sin(th)
     fx = 0.0
-    fy = -rigid_mass * g
+    fy = -m.rigid_mass * g
     tau = 0.0
     col = _point_column(0)
     for i in range(nc):
         px, py, vx, vy = _moving_point(row, col, c, s, w)
         col += _POINT_COLUMNS
         X = gx + px
-        yc = gy + py - contact_params[i, L0]
+        yc = gy + py - contact[i, L0]
         Rx = 0.0
         Ry = 0.0
         if yc < 0.0:
-            if touched[i]:
-                xt = x_touch[i]
+            if d.touched[i]:
+                xt = d.anchor_x[i]
             else:
                 # touched during this step: where the compression coordinate crossed zero
-                xt = x0[i] + (X - x0[i]) * yc0[i] / (yc0[i] - yc)
-            Rx, Ry = foot_ground_force(yc, gvy + vy, X - xt, gvx + vx, contact_params[i, S1],
-                                       contact_params[i, D2], contact_params[i, S3], contact_params[i, D4])
+                xt = d.x0[i] + (X - d.x0[i]) * d.yc0[i] / (d.yc0[i] - yc)
+            Rx, Ry = foot_ground_force(yc, gvy + vy, X - xt, gvx + vx, contact[i, S1], contact[i, D2], contact[i, S3],
+                                       contact[i, D4])
         forces[FORCE * i] = Rx
         forces[FORCE * i + 1] = Ry
         fx += Rx
@@ -86,53 +210,55 @@ def _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wo
     for j in range(nw):
         px, py, vx, vy = _moving_point(row, col, c, s, w)
         col += _POINT_COLUMNS
-        k = ROOT_STATE + POINT_STATE * j
-        Rx, Ry = wobbling_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy,
-                                wob_params[j, S5], wob_params[j, D6], wob_law[j])
-        forces[FORCE * (nc + j)] = Rx
-        forces[FORCE * (nc + j) + 1] = Ry
-        dy[k] = y[k + 2]
-        dy[k + 1] = y[k + 3]
-        dy[k + 2] = Rx / wob_mass[j]
-        dy[k + 3] = Ry / wob_mass[j] - g
+        k = m.wobbling_state[j]
+        Rx, Ry = wobbling_force(y[k + PX] - gx - px, y[k + PY] - gy - py, y[k + PVX] - gvx - vx, y[k + PVY] - gvy - vy,
+                                wobbling[j, S5], wobbling[j, D6], m.wobbling_law[j])
+        f = m.wobbling_force[j]
+        forces[f] = Rx
+        forces[f + 1] = Ry
+        dy[k + PX] = y[k + PVX]
+        dy[k + PY] = y[k + PVY]
+        dy[k + PVX] = Rx / m.wobbling_mass[j]
+        dy[k + PVY] = Ry / m.wobbling_mass[j] - g
         fx -= Rx
         fy -= Ry
         # the reaction acts on the fixed part where the mass is (docs/model.md): in the
         # vector reading R is not along v, and the pair then turns nothing as a whole
-        tau -= (y[k] - gx) * Ry - (y[k + 1] - gy) * Rx
-    k = ROOT_STATE + POINT_STATE * nw
+        tau -= (y[k + PX] - gx) * Ry - (y[k + PY] - gy) * Rx
+    k = m.ball_state
     Rx = 0.0
     Ry = 0.0
     if held:
         px, py, vx, vy = _moving_point(row, col, c, s, w)
-        Rx, Ry = implement_force(y[k] - gx - px, y[k + 1] - gy - py, y[k + 2] - gvx - vx, y[k + 3] - gvy - vy, s7, d8,
-                                 ball_law)
+        Rx, Ry = implement_force(y[k + PX] - gx - px, y[k + PY] - gy - py, y[k + PVX] - gvx - vx,
+                                 y[k + PVY] - gvy - vy, m.ball_stiffness, m.ball_damping, m.ball_law)
         fx -= Rx
         fy -= Ry
-        tau -= (y[k] - gx) * Ry - (y[k + 1] - gy) * Rx  # on the hand where the ball is
-    forces[FORCE * (nc + nw)] = Rx
-    forces[FORCE * (nc + nw) + 1] = Ry
-    dy[k] = y[k + 2]
-    dy[k + 1] = y[k + 3]
-    dy[k + 2] = Rx / ball_mass
-    dy[k + 3] = Ry / ball_mass - g
-    dy[0] = gvx
-    dy[1] = gvy
-    dy[2] = w
-    dy[3] = fx / rigid_mass
-    dy[4] = fy / rigid_mass
-    dy[5] = (tau - row[1] * w - row[2]) / row[0]
+        tau -= (y[k + PX] - gx) * Ry - (y[k + PY] - gy) * Rx  # on the hand where the ball is
+    forces[m.ball_force] = Rx
+    forces[m.ball_force + 1] = Ry
+    dy[k + PX] = y[k + PVX]
+    dy[k + PY] = y[k + PVY]
+    dy[k + PVX] = Rx / m.ball_mass
+    dy[k + PVY] = Ry / m.ball_mass - g
+    dy[GX] = gvx
+    dy[GY] = gvy
+    dy[THETA] = w
+    dy[GVX] = fx / m.rigid_mass
+    dy[GVY] = fy / m.rigid_mass
+    dy[OMEGA] = (tau - row[_A_DOT] * w - row[_B_DOT]) / row[_A]
 
 
-def derivatives(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
-                ball_mass, s7, d8, ball_law, g, dy, forces) -> None:
+def derivatives(model: KernelModel, data: KernelData, row: np.ndarray, y: np.ndarray, held: bool,
+                dy: np.ndarray) -> None:
     """The state's derivatives at one instant (the kernel's own right-hand side), into
-    ``dy``; ``forces`` gets each contact's force, each wobbling force on its mass and the
-    force on the ball (N, global). ``row`` is one row of the shape table; ``wob_law`` and
-    ``ball_law`` are the readings of Eq. 5 and 6. For checks and for the accelerations of
-    a given state (:mod:`anglesim.simulation.dynamics`)."""
-    _rhs(row, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
-         ball_mass, s7, d8, ball_law, g, dy, forces)
+    ``dy``; ``data.forces`` gets each contact's force, each wobbling force on its mass and
+    the force on the ball (N, global). ``row`` is one row of the shape table; ``data``'s
+    contact state (``touched``, ``anchor_x``, ``x0``, ``yc0``) is that of the instant; its
+    coefficients are gathered here from ``data.shared``. For checks and for the
+    accelerations of a given state (:mod:`anglesim.simulation.dynamics`)."""
+    _gather(model, data)
+    _rhs(model, data, row, y, held, dy)
 
 
 @njit(cache=True, error_model="numpy")
@@ -160,184 +286,202 @@ def _interpolate_row(table, s, out):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _rk4_step(r0, r_mid, r1, h, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
-              rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp, forces, k1_ready):
-    """One RK4 step; ``k1_ready``: ``k1`` already holds the derivative at ``(r0, y)``."""
+def _rk4_step(m, d, r0, r_mid, r1, h, held, k1_ready):
+    """One RK4 step of ``d.y``; ``k1_ready``: ``d.k1`` already holds the derivative at ``(r0, y)``."""
+    y, k1, k2, k3, k4, tmp = d.y, d.k1, d.k2, d.k3, d.k4, d.tmp
     n = y.shape[0]
     if not k1_ready:
-        _rhs(r0, y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
-             ball_mass, s7, d8, ball_law, g, k1, forces)
+        _rhs(m, d, r0, y, held, k1)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
-         ball_mass, s7, d8, ball_law, g, k2, forces)
+    _rhs(m, d, r_mid, tmp, held, k2)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(r_mid, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
-         ball_mass, s7, d8, ball_law, g, k3, forces)
+    _rhs(m, d, r_mid, tmp, held, k3)
     for i in range(n):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(r1, tmp, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass, rigid_mass,
-         ball_mass, s7, d8, ball_law, g, k4, forces)
+    _rhs(m, d, r1, tmp, held, k4)
     for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _contact_coordinates(row, y, contact_params, i, c, s):
+def _contact_coordinates(row, y, contact, i, c, s):
     """Global X of contact point ``i`` and its compression coordinate, given the root's
     orientation (cos, sin)."""
     col = _point_column(i)
     px = c * row[col] - s * row[col + 1]
     py = s * row[col] + c * row[col + 1]
-    return y[0] + px, y[1] + py - contact_params[i, L0]
+    return y[GX] + px, y[GY] + py - contact[i, L0]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _gather(m, d):
+    """The run's coefficients from its shared vector, by the model's index arrays."""
+    for i in range(d.contact.shape[0]):
+        for c in range(d.contact.shape[1]):
+            d.contact[i, c] = d.shared[m.contact_parameter[i, c]]
+    for j in range(d.wobbling.shape[0]):
+        for c in range(d.wobbling.shape[1]):
+            d.wobbling[j, c] = d.shared[m.wobbling_parameter[j, c]]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _start_contacts(m, d):
+    """Each contact point's state at the first row: a point already compressed touched there."""
+    y = d.y
+    for i in range(d.contact.shape[0]):
+        d.touch_x[i] = np.nan
+        d.touch_time[i] = np.nan
+        d.contact_starts[i] = 0
+        d.touched[i] = False
+        d.in_contact[i] = False
+        d.anchor_x[i] = 0.0
+        X, yc = _contact_coordinates(d.table[0], y, d.contact, i, math.cos(y[THETA]), math.sin(y[THETA]))
+        d.x0[i], d.yc0[i] = X, yc
+        if yc < 0.0:
+            d.touched[i] = True
+            d.in_contact[i] = True
+            d.anchor_x[i] = X
+            d.touch_x[i] = X
+            d.touch_time[i] = 0.0
+            d.contact_starts[i] = 1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _end_step_contacts(d, row, t, h):
+    """Each contact point after a step ending at ``row`` (``t`` the step's start, s): a
+    point that crossed into compression touched where and when the crossing was."""
+    y = d.y
+    c = math.cos(y[THETA])
+    s = math.sin(y[THETA])
+    for i in range(d.contact.shape[0]):
+        X, yc = _contact_coordinates(row, y, d.contact, i, c, s)
+        if yc < 0.0 and not d.touched[i]:
+            f = d.yc0[i] / (d.yc0[i] - yc)
+            d.touched[i] = True
+            d.anchor_x[i] = d.x0[i] + (X - d.x0[i]) * f
+            d.touch_x[i] = d.anchor_x[i]
+            d.touch_time[i] = t + f * h
+        now = d.touched[i] and yc < 0.0
+        if now and not d.in_contact[i]:
+            d.contact_starts[i] += 1
+        d.in_contact[i] = now
+        d.x0[i], d.yc0[i] = X, yc  # where the next step starts
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _write_output(d, r):
+    """Output row ``r``: the state, its rate (in ``k1``), the forces and the contacts."""
+    for i in range(d.y.shape[0]):
+        d.out_y[r, i] = d.y[i]
+        d.out_dy[r, i] = d.k1[i]
+    for i in range(d.forces.shape[0]):
+        d.out_forces[r, i] = d.forces[i]
+    for i in range(d.in_contact.shape[0]):
+        d.out_touched[r, i] = d.in_contact[i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _diverged(y):
+    """The state left the bounds (``_POSITION_LIMIT_M``, ``_ANGULAR_VELOCITY_LIMIT``) or is not finite."""
+    for i in range(y.shape[0]):
+        if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M:
+            return True
+    return abs(y[OMEGA]) > _ANGULAR_VELOCITY_LIMIT
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def integrate(table, h, n_steps, out_every, y0, contact_params, wob_params, wob_law, wob_mass, rigid_mass, ball_mass,
-              s7, d8, ball_law, release_offset, g, out_y, out_dy, out_forces, out_touched, touch_x, touch_time, contact_starts):
-    """Integrate from row 0 for ``n_steps`` steps of ``h`` seconds.
+def integrate(m, d, h, n_steps, out_every):
+    """Integrate run ``d`` of model ``m`` from row 0 of ``d.table`` for ``n_steps`` steps
+    of ``h`` seconds, then derive its outputs (:func:`derive`).
 
-    ``release_offset`` is the ball release time from the first row, s. Every
-    ``out_every`` steps the state, its derivative and the forces are written to the
-    next row of ``out_y``, ``out_dy``, ``out_forces`` and ``out_touched``. Returns
-    ``(status, rows_written)``; a diverged run leaves NaN in the rows it did not reach.
+    Every ``out_every`` steps the state, its derivative, the forces and the contacts are
+    written to the next row of ``d.out_y``, ``d.out_dy``, ``d.out_forces`` and
+    ``d.out_touched``. Returns ``(status, rows_written)`` (also in ``d.outcome``); a
+    diverged run leaves NaN in the rows it did not reach.
     """
-    n = y0.shape[0]
-    nc = contact_params.shape[0]
-    y = y0.copy()
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    tmp = np.empty(n)
-    forces = np.empty(out_forces.shape[1])
-    touched = np.zeros(nc, dtype=np.bool_)
-    in_contact = np.zeros(nc, dtype=np.bool_)
-    x_touch = np.zeros(nc)
-    x0 = np.zeros(nc)
-    yc0 = np.zeros(nc)
-    row_a = np.empty(table.shape[1])
-    row_b = np.empty(table.shape[1])
-    row_c = np.empty(table.shape[1])
-    for i in range(nc):
-        touch_x[i] = np.nan
-        touch_time[i] = np.nan
-        contact_starts[i] = 0
-        X, yc = _contact_coordinates(table[0], y, contact_params, i, math.cos(y[2]), math.sin(y[2]))
-        x0[i], yc0[i] = X, yc
-        if yc < 0.0:  # already compressed at the start: it touched here
-            touched[i] = True
-            in_contact[i] = True
-            x_touch[i] = X
-            touch_x[i] = X
-            touch_time[i] = 0.0
-            contact_starts[i] = 1
-    n_out = out_y.shape[0]
+    table, y, rows = d.table, d.y, d.rows
+    _gather(m, d)
+    _start_contacts(m, d)
+    n_out = d.out_y.shape[0]
+    release = d.release
     written = 0
     status = COMPLETED
     for step in range(n_steps + 1):
         t = step * h
         k1_ready = False
         if step % out_every == 0 and written < n_out:
-            held = t < release_offset
-            _rhs(table[2 * step], y, held, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
-                 rigid_mass, ball_mass, s7, d8, ball_law, g, k1, forces)
-            for i in range(n):
-                out_y[written, i] = y[i]
-                out_dy[written, i] = k1[i]
-            for i in range(forces.shape[0]):
-                out_forces[written, i] = forces[i]
-            for i in range(nc):
-                out_touched[written, i] = in_contact[i]
+            _rhs(m, d, table[2 * step], y, t < release, d.k1)
+            _write_output(d, written)
             written += 1
             k1_ready = True  # the output's derivative is the step's first stage
         if step == n_steps:
             break
         t_next = t + h
-        if t < release_offset < t_next:
+        if t < release < t_next:
             # split the step at release so that the ball's force switches off exactly then
-            h1 = release_offset - t
+            h1 = release - t
             s0 = 2.0 * step
-            _interpolate_row(table, s0 + h1 / h, row_a)
-            _interpolate_row(table, s0 + 2.0 * h1 / h, row_b)
-            _rk4_step(table[2 * step], row_a, row_b, h1, y, True, contact_params, touched, x_touch, x0, yc0,
-                      wob_params, wob_law, wob_mass, rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp,
-                      forces, k1_ready)
+            _interpolate_row(table, s0 + h1 / h, rows[0])
+            _interpolate_row(table, s0 + 2.0 * h1 / h, rows[1])
+            _rk4_step(m, d, table[2 * step], rows[0], rows[1], h1, True, k1_ready)
             h2 = h - h1
-            _interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, row_c)
-            _rk4_step(row_b, row_c, table[2 * step + 2], h2, y, False, contact_params, touched, x_touch, x0,
-                      yc0, wob_params, wob_law, wob_mass, rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4,
-                      tmp, forces, False)
+            _interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, rows[2])
+            _rk4_step(m, d, rows[1], rows[2], table[2 * step + 2], h2, False, False)
         else:
-            _rk4_step(table[2 * step], table[2 * step + 1], table[2 * step + 2], h, y,
-                      t < release_offset, contact_params, touched, x_touch, x0, yc0, wob_params, wob_law, wob_mass,
-                      rigid_mass, ball_mass, s7, d8, ball_law, g, k1, k2, k3, k4, tmp, forces, k1_ready)
-        ok = True
-        for i in range(n):
-            if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M:
-                ok = False
-        if abs(y[5]) > _ANGULAR_VELOCITY_LIMIT:
-            ok = False
-        if not ok:
+            _rk4_step(m, d, table[2 * step], table[2 * step + 1], table[2 * step + 2], h, t < release, k1_ready)
+        if _diverged(y):
             status = DIVERGED
             break
-        c = math.cos(y[2])
-        s = math.sin(y[2])
-        for i in range(nc):
-            X, yc = _contact_coordinates(table[2 * step + 2], y, contact_params, i, c, s)
-            if yc < 0.0 and not touched[i]:
-                f = yc0[i] / (yc0[i] - yc)
-                touched[i] = True
-                x_touch[i] = x0[i] + (X - x0[i]) * f
-                touch_x[i] = x_touch[i]
-                touch_time[i] = t + f * h
-            now = touched[i] and yc < 0.0
-            if now and not in_contact[i]:
-                contact_starts[i] += 1
-            in_contact[i] = now
-            x0[i], yc0[i] = X, yc  # where the next step starts
+        _end_step_contacts(d, table[2 * step + 2], t, h)
     for r in range(written, n_out):
-        for i in range(n):
-            out_y[r, i] = np.nan
-            out_dy[r, i] = np.nan
-        for i in range(out_forces.shape[1]):
-            out_forces[r, i] = np.nan
+        for i in range(y.shape[0]):
+            d.out_y[r, i] = np.nan
+            d.out_dy[r, i] = np.nan
+        for i in range(d.out_forces.shape[1]):
+            d.out_forces[r, i] = np.nan
+    derive(m, d)
+    d.outcome[0] = status
+    d.outcome[1] = written
     return status, written
 
 
-@njit(cache=True, error_model="numpy")  # a few microseconds: keeping the GIL spares a wait for it
-def derive(out_table, y, dy, forces, nc, natural_length, touch_x, wob_mass, rigid_mass, total_mass, com, wob_disp,
-           contact_disp, seat, grf):
+@njit(cache=True, error_model="numpy")
+def derive(m, d):
     """What the output samples say beside the state, from the state, its rate and the
-    shape at the output times (``out_table``: a row per sample, the shape table's columns).
+    shape at the output times (``d.output_table``: a row per sample, the shape table's columns).
 
-    Writes ``com`` (the athlete's mass centre: position, velocity, acceleration, each x, y;
-    m, m/s, m/s²), ``wob_disp`` (each wobbling mass centre from its attachment, m),
-    ``contact_disp`` (each contact point: x from where it first touched, and its
-    compression coordinate, m), ``seat`` (the implement's point: x, y, vx, vy; m, m/s)
-    and ``grf`` (the total ground force, N). The arithmetic is that of the numpy
-    expressions it replaced, operation for operation (no fast-math licence here), so the
-    values are the same to the bit. Rows the run did not reach come out NaN.
+    Writes ``d.com`` (the athlete's mass centre: position, velocity, acceleration, each x,
+    y; m, m/s, m/s²), ``d.wobbling_displacement`` (each wobbling mass centre from its
+    attachment, m), ``d.contact_displacement`` (each contact point: x from where it first
+    touched, and its compression coordinate, m), ``d.seat`` (the implement's point: x, y,
+    vx, vy; m, m/s) and ``d.grf`` (the total ground force, N). The arithmetic is that of
+    the numpy expressions it replaced, operation for operation (no fast-math licence
+    here), so the values are the same to the bit. Rows the run did not reach come out NaN.
     """
-    nw = wob_mass.shape[0]
+    y, dy, forces = d.out_y, d.out_dy, d.out_forces
+    com, wob_disp, contact_disp, seat, grf = d.com, d.wobbling_displacement, d.contact_displacement, d.seat, d.grf
+    nc = d.contact.shape[0]
+    nw = m.wobbling_mass.shape[0]
+    rigid_mass, total_mass = m.rigid_mass, m.total_mass
     for r in range(y.shape[0]):
-        row = out_table[r]
-        gx, gy, gvx, gvy, w = y[r, 0], y[r, 1], y[r, 3], y[r, 4], y[r, 5]
-        c = math.cos(y[r, 2])
-        s = math.sin(y[r, 2])
+        row = d.output_table[r]
+        gx, gy, gvx, gvy, w = y[r, GX], y[r, GY], y[r, GVX], y[r, GVY], y[r, OMEGA]
+        c = math.cos(y[r, THETA])
+        s = math.sin(y[r, THETA])
         px, py = rigid_mass * gx, rigid_mass * gy
         vx, vy = rigid_mass * gvx, rigid_mass * gvy
-        ax, ay = rigid_mass * dy[r, 3], rigid_mass * dy[r, 4]
+        ax, ay = rigid_mass * dy[r, GVX], rigid_mass * dy[r, GVY]
         for j in range(nw):
-            k = ROOT_STATE + POINT_STATE * j
-            m = wob_mass[j]
-            px, py = px + m * y[r, k], py + m * y[r, k + 1]
-            vx, vy = vx + m * y[r, k + 2], vy + m * y[r, k + 3]
-            ax, ay = ax + m * dy[r, k + 2], ay + m * dy[r, k + 3]
+            k = m.wobbling_state[j]
+            mj = m.wobbling_mass[j]
+            px, py = px + mj * y[r, k + PX], py + mj * y[r, k + PY]
+            vx, vy = vx + mj * y[r, k + PVX], vy + mj * y[r, k + PVY]
+            ax, ay = ax + mj * dy[r, k + PVX], ay + mj * dy[r, k + PVY]
             col = _point_column(nc + j)
-            wob_disp[r, j, 0] = y[r, k] - (gx + (c * row[col] - s * row[col + 1]))
-            wob_disp[r, j, 1] = y[r, k + 1] - (gy + (s * row[col] + c * row[col + 1]))
+            wob_disp[r, j, 0] = y[r, k + PX] - (gx + (c * row[col] - s * row[col + 1]))
+            wob_disp[r, j, 1] = y[r, k + PY] - (gy + (s * row[col] + c * row[col + 1]))
         com[r, 0], com[r, 1] = px / total_mass, py / total_mass
         com[r, 2], com[r, 3] = vx / total_mass, vy / total_mass
         com[r, 4], com[r, 5] = ax / total_mass, ay / total_mass
@@ -345,8 +489,8 @@ def derive(out_table, y, dy, forces, nc, natural_length, touch_x, wob_mass, rigi
         fy = 0.0
         for i in range(nc):
             col = _point_column(i)
-            contact_disp[r, i, 0] = gx + c * row[col] - s * row[col + 1] - touch_x[i]
-            contact_disp[r, i, 1] = gy + s * row[col] + c * row[col + 1] - natural_length[i]
+            contact_disp[r, i, 0] = gx + c * row[col] - s * row[col + 1] - d.touch_x[i]
+            contact_disp[r, i, 1] = gy + s * row[col] + c * row[col + 1] - d.contact[i, L0]
             fx = fx + forces[r, FORCE * i]
             fy = fy + forces[r, FORCE * i + 1]
         grf[r, 0], grf[r, 1] = fx, fy

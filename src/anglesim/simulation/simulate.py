@@ -23,10 +23,10 @@ import numba
 import numpy as np
 from numba import njit
 
-from anglesim.model.compiled import compile_model
+from anglesim.model.compiled import compile_model, kernel_model, wobbling_masses_kg
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.drive import Drive
-from anglesim.model.parameters import D6, L0, ParameterError
+from anglesim.model.parameters import D6, ParameterError
 from anglesim.model.trial import (START_FORCE_TOLERANCE_BW, InitialConditions, RecordedTrial, TrialValues,
                                   contact_point_heights)
 from anglesim.simulation import engine
@@ -182,6 +182,15 @@ def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
     return np.ascontiguousarray(np.stack(cols, axis=1))
 
 
+class PreparedRun(NamedTuple):
+    """One run's inputs, checked (:meth:`Simulator.prepare`)."""
+
+    substeps: int  # RK4 steps per output interval
+    values: TrialValues
+    release_s: float  # drive time; inf: held throughout
+    shared: np.ndarray  # the shared vector (``ParameterSchema.vector``), SI
+
+
 def _release(values: TrialValues) -> float:
     """The release time a run uses, s: a model without a ball has none (inf)."""
     return math.inf if math.isnan(values.ball_release_time) else float(values.ball_release_time)
@@ -261,14 +270,13 @@ class Simulator:
         self._group: SimulatorGroup | None = None
         self._start_cache = None
         self.base_substeps = max(1, math.ceil(self.output_interval_s / self.max_step_s - 1e-9))
-        imp = model.implement
-        self.ball_mass = imp.mass_kg if imp is not None else 1.0
-        self.s7 = imp.stiffness_N_per_m if imp is not None else 0.0
-        self.d8 = imp.damping_N_s_per_m if imp is not None else 0.0
-        self.wobbling_mass = np.array([model.segments[w.segment].mass_kg * w.fraction for w in model.wobbling_masses])
+        self.wobbling_mass = wobbling_masses_kg(model)
         self.output_shape = shape(model, variant, drive, self.output_times)
         self.rigid_mass = self.output_shape.rigid_mass
-        self.total_mass = self.rigid_mass + self.wobbling_mass.sum()
+        #: The engine's constants (``anglesim.model.compiled.KernelModel``), shared by every run.
+        self.kernel = kernel_model(self.compiled, self.rigid_mass)
+        self.total_mass = self.kernel.total_mass
+        self.ball_mass, self.s7, self.d8 = self.kernel.ball_mass, self.kernel.ball_stiffness, self.kernel.ball_damping
         # the shape at the output times, for the derived outputs (engine.derive)
         self.output_table = shape_table(model, self.output_shape)
         self._table(self.base_substeps)
@@ -308,11 +316,12 @@ class Simulator:
 
     def substeps_for(self, shared: Mapping[str, float]) -> int:
         """The number of RK4 steps per output interval that this parameter set needs."""
-        return self._substeps(self.compiled.engine_arrays(shared)[1])
+        return self._substeps(self.compiled.parameters.vector(shared))
 
-    def _substeps(self, wobbling: np.ndarray) -> int:
-        """:meth:`substeps_for` from the engine's wobbling array (a row per mass)."""
-        rates = [self.d8 / self.ball_mass, math.sqrt(self.s7 / self.ball_mass), *(wobbling[:, D6] / self.wobbling_mass)]
+    def _substeps(self, shared: np.ndarray) -> int:
+        """:meth:`substeps_for` from the shared vector."""
+        damping = shared[self.kernel.wobbling_parameter[:, D6]]
+        rates = [self.d8 / self.ball_mass, math.sqrt(self.s7 / self.ball_mass), *(damping / self.wobbling_mass)]
         needed = math.ceil(self.output_interval_s * max(rates) / _STABLE_H_LAMBDA - 1e-9)
         return max(self.base_substeps, needed)
 
@@ -411,14 +420,15 @@ class Simulator:
                                  "throughout), or build the simulator with Simulator.for_trial")
         return out
 
-    def run(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
+    def run(self, shared: Mapping[str, float] | np.ndarray, trial: Mapping[str, float] | None = None,
             substeps: int | None = None) -> SimulationResult:
         """Simulate one parameter set.
 
         Parameters
         ----------
-        shared : mapping
-            The shared viscoelastic parameters (``anglesim.model.parameters``).
+        shared : mapping or array
+            The shared viscoelastic parameters (``anglesim.model.parameters``), by name or
+            as the shared vector (:meth:`~anglesim.model.parameters.ParameterSchema.vector`).
         trial : TrialValues or mapping, optional
             The per-trial values (:meth:`trial_values`): ``initial_com_velocity_x``,
             ``initial_com_velocity_y`` (m/s), ``initial_trunk_angular_velocity`` (rad/s),
@@ -428,40 +438,31 @@ class Simulator:
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
         """
-        k, values, release, contact, wob = self.prepare(self.compiled.parameters.check(shared), trial, substeps)
-        return self._result(*self._simulate(k, values, release, contact, wob), k, release, contact[:, L0])
+        run = self.prepare(self._shared_vector(shared), trial, substeps)
+        return self._result(run, self._simulate(run))
 
-    def _simulate(self, k: int, values: TrialValues, release: float, contact: np.ndarray, wob: np.ndarray) -> tuple:
-        """The compiled integration and its derived outputs for prepared inputs (:meth:`prepare`):
-        ``(outputs, touch_x, touch_time, contact_starts, status, rows_written)``. Holds
-        the GIL only to enter the compiled code, so that threads can run several at once
-        (and builds the initial state here, on the thread that integrates)."""
+    def _shared_vector(self, shared: Mapping[str, float] | np.ndarray) -> np.ndarray:
+        schema = self.compiled.parameters
+        return schema.check_vector(shared) if isinstance(shared, np.ndarray) else schema.vector(shared)
+
+    def _simulate(self, run: PreparedRun) -> engine.KernelData:
+        """The compiled integration and its derived outputs for a prepared run (:meth:`prepare`).
+        Holds the GIL only to enter the compiled code, so that threads can run several at
+        once (and builds the initial state here, on the thread that integrates)."""
+        values, k = run.values, run.substeps
         y0 = self.initial_state((values.initial_com_velocity_x, values.initial_com_velocity_y),
                                 values.initial_trunk_angular_velocity)
         table, _ = self._table(k)
-        o = _outputs(self.n_out, y0.size, self.compiled.state)
-        nc = contact.shape[0]
-        touch_x, touch_time, starts = np.empty(nc), np.empty(nc), np.zeros(nc, dtype=np.int64)
-        laws = self.compiled
-        status, written = engine.integrate(table, self.output_interval_s / k, k * (self.n_out - 1), k, y0, contact, wob,
-                                           laws.wobbling_laws, self.wobbling_mass, self.rigid_mass, self.ball_mass,
-                                           self.s7, self.d8, laws.implement_law, release - self.t_start,
-                                           self.model.gravity_m_per_s2, o["y"], o["dy"], o["forces"], o["touched"],
-                                           touch_x, touch_time, starts)
-        engine.derive(self.output_table, o["y"], o["dy"], o["forces"], nc, contact[:, L0], touch_x, self.wobbling_mass,
-                      self.rigid_mass, self.total_mass, o["com"], o["wob_disp"], o["contact_disp"], o["seat"], o["grf"])
-        return o, touch_x, touch_time, starts, status, written
+        data = engine.kernel_data(self.kernel, table, self.output_table, run.shared, y0, run.release_s - self.t_start)
+        engine.integrate(self.kernel, data, self.output_interval_s / k, k * (self.n_out - 1), k)
+        return data
 
-    def prepare(self, shared: Mapping[str, float], trial: Mapping[str, float] | None = None,
-                substeps: int | None = None, arrays: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
-        """The engine's inputs for one run of checked shared values (``compiled.parameters.check``):
-        ``(substeps, per-trial values, release_s, contact, wobbling)``. ``arrays``: the shared values'
-        ``compiled.engine_arrays`` where the caller has them (the trials of one objective
-        evaluation share one set)."""
+    def prepare(self, shared: np.ndarray, trial: Mapping[str, float] | None = None,
+                substeps: int | None = None) -> PreparedRun:
+        """The inputs of one run (:class:`PreparedRun`) of a checked shared vector
+        (``compiled.parameters.vector`` or ``check_vector``)."""
         values = self.trial_values(trial)
-        contact, wob = self.compiled.engine_arrays(shared) if arrays is None else arrays
-        k = substeps or self._substeps(wob)
-        return k, values, _release(values), contact, wob
+        return PreparedRun(substeps or self._substeps(shared), values, _release(values), shared)
 
     def run_many(self, shared_sets: Sequence[Mapping[str, float]],
                  trials: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
@@ -478,20 +479,21 @@ class Simulator:
 
     # -- output -----------------------------------------------------------------------
 
-    def _result(self, o: dict[str, np.ndarray], touch_x, touch_time, starts, status, written, k, release,
-                natural_length) -> SimulationResult:
+    def _result(self, run: PreparedRun, d: engine.KernelData) -> SimulationResult:
         model = self.model
         at = self.compiled.state
         t = self.output_times
-        y, dy, forces, com = o["y"], o["dy"], o["forces"], o["com"]
-        touched = o["touched"]
+        y, dy, forces, com = d.out_y, d.out_dy, d.out_forces, d.com
+        touched = d.out_touched
+        status, written = int(d.outcome[0]), int(d.outcome[1])
+        k, release, touch_time, starts = run.substeps, run.release_s, d.touch_time, d.contact_starts
         if model.implement is not None:
-            seat, seat_v = o["seat"][:, 0:2], o["seat"][:, 2:4]
+            seat, seat_v = d.seat[:, 0:2], d.seat[:, 2:4]
         else:
             seat = seat_v = np.full((t.size, 2), np.nan)
         contact_grf = {c.name: forces[:, at.contact_force(i)] for i, c in enumerate(model.contact_points)}
-        displacement = {c.name: o["contact_disp"][:, i] for i, c in enumerate(model.contact_points)}
-        grf = o["grf"]
+        displacement = {c.name: d.contact_displacement[:, i] for i, c in enumerate(model.contact_points)}
+        grf = d.grf
         ball_v = y[:, at.ball_velocity]
         release_v = self._release_velocity(ball_v, release)
         if status == engine.DIVERGED:
@@ -513,28 +515,29 @@ class Simulator:
             in_contact={c.name: touched[:, i] for i, c in enumerate(model.contact_points)},
             touch_down_time_s={c.name: float(self.t_start + touch_time[i]) for i, c in enumerate(model.contact_points)},
             contact_starts={c.name: int(starts[i]) for i, c in enumerate(model.contact_points)},
-            wobbling_displacement_m={w.name: o["wob_disp"][:, j] for j, w in enumerate(model.wobbling_masses)},
+            wobbling_displacement_m={w.name: d.wobbling_displacement[:, j]
+                                     for j, w in enumerate(model.wobbling_masses)},
             ball_position_m=y[:, at.ball_position], ball_velocity_m_per_s=ball_v,
             ball_force_N=forces[:, at.ball_force], ball_seat_position_m=seat, ball_seat_velocity_m_per_s=seat_v,
             ball_release_time_s=release,
             ball_release_velocity_m_per_s=release_v, athlete_mass_kg=self.total_mass, ball_mass_kg=self.ball_mass,
             state=y, state_rate=dy, notes=notes,
-            stacked={"contact_displacement_m": o["contact_disp"], "in_contact": touched,
-                     "wobbling_displacement_m": o["wob_disp"]},
+            stacked={"contact_displacement_m": d.contact_displacement, "in_contact": touched,
+                     "wobbling_displacement_m": d.wobbling_displacement},
         )
 
-    def _series(self, o: dict[str, np.ndarray], touch_x, touch_time, starts, status, written, k,
-                release) -> ScoredSeries:
+    def _series(self, run: PreparedRun, d: engine.KernelData) -> ScoredSeries:
         """:meth:`SimulationResult.scored_series` of the result :meth:`_result` would make
         of the same outputs, without making it."""
         at = self.compiled.state
         t = self.output_times
-        y = o["y"]
+        y = d.out_y
         ball_v = y[:, at.ball_velocity]
-        return ScoredSeries(status == engine.COMPLETED, t, o["grf"], y[:, at.root_orientation], o["com"][:, 2:4],
-                            o["com"][:, 4:6], ball_v, float(release), self._release_velocity(ball_v, release),
-                            o["contact_disp"], o["touched"], o["wob_disp"], self._wobbling_names,
-                            bool((starts > 1).any()))
+        release = run.release_s
+        return ScoredSeries(int(d.outcome[0]) == engine.COMPLETED, t, d.grf, y[:, at.root_orientation], d.com[:, 2:4],
+                            d.com[:, 4:6], ball_v, float(release), self._release_velocity(ball_v, release),
+                            d.contact_displacement, d.out_touched, d.wobbling_displacement, self._wobbling_names,
+                            bool((d.contact_starts > 1).any()))
 
     def _release_velocity(self, ball_v: np.ndarray, release: float) -> np.ndarray:
         """The ball's release velocity from its sampled velocity (:func:`release_velocity`), m/s;
@@ -563,15 +566,6 @@ class Simulator:
                  else "a natural length above the contact point's height at contact")
         return [f"starts compressed ({', '.join(deep)}): {grf[0, 1] / body_weight_N:.2f} BW at the first sample "
                 f"against {self.recorded_start_force_N / body_weight_N:.2f} BW recorded ({cause})"]
-
-
-def _outputs(rows: int, ny: int, at) -> dict[str, np.ndarray]:
-    """The engine's output arrays for ``rows`` samples (state layout ``at``)."""
-    nc, nw = at.n_contacts, at.n_wobbling
-    return {"y": np.empty((rows, ny)), "dy": np.empty((rows, ny)), "forces": np.empty((rows, at.n_forces)),
-            "touched": np.zeros((rows, nc), dtype=np.bool_), "com": np.empty((rows, 6)),
-            "wob_disp": np.empty((rows, nw, 2)), "contact_disp": np.empty((rows, nc, 2)),
-            "seat": np.empty((rows, 4)), "grf": np.empty((rows, 2))}
 
 
 #: The interpreter's thread switch interval while a group's threads run, s.
@@ -618,9 +612,10 @@ class SimulatorGroup:
             self._pool.shutdown()
             self._pool = None
 
-    def prepare(self, tasks: Sequence[tuple[int, Mapping[str, float], Mapping[str, float] | None]]) -> list[tuple]:
-        """Each task's engine inputs (:meth:`Simulator.prepare`); tasks that share one
-        ``shared`` mapping have it checked once.
+    def prepare(self, tasks: Sequence[tuple[int, Mapping[str, float] | np.ndarray, Mapping[str, float] | None]]
+                ) -> list[tuple[int, PreparedRun]]:
+        """Each task's engine inputs (:meth:`Simulator.prepare`); ``shared`` by name or as
+        the shared vector. Tasks that share one ``shared`` object have it checked once.
 
         Raises
         ------
@@ -628,14 +623,12 @@ class SimulatorGroup:
             A task's values are refused (as :meth:`Simulator.run` would).
         """
         first = self.simulators[0]
-        checked: dict[int, tuple] = {}
+        checked: dict[int, np.ndarray] = {}
         prepared = []
         for index, shared, trial in tasks:
             if id(shared) not in checked:
-                values = first.compiled.parameters.check(shared)
-                checked[id(shared)] = (values, first.compiled.engine_arrays(values))
-            values, arrays = checked[id(shared)]
-            prepared.append((index, self.simulators[index].prepare(values, trial, arrays=arrays)))
+                checked[id(shared)] = first._shared_vector(shared)
+            prepared.append((index, self.simulators[index].prepare(checked[id(shared)], trial)))
         return prepared
 
     def results(self, prepared: Sequence[tuple], threads: int | None = None,
@@ -649,7 +642,7 @@ class SimulatorGroup:
         for index, p in prepared:
             # tabulated before the threads start, so that they only read the tables (called on
             # one of them, for one point's trials, a new table is made there, under the GIL)
-            self.simulators[index]._table(p[0])
+            self.simulators[index]._table(p.substeps)
         return self.map(lambda task: self._task(task[0], task[1], then, series), prepared, threads)
 
     def map(self, work: Callable[[Any], Any], items: Sequence[Any], threads: int | None = None) -> list[Any]:
@@ -697,15 +690,12 @@ class SimulatorGroup:
             raise failed[0]
         return out
 
-    def _task(self, index: int, p: tuple, then: Callable[[int, Any], Any] | None, series: bool = False) -> Any:
+    def _task(self, index: int, run: PreparedRun, then: Callable[[int, Any], Any] | None,
+              series: bool = False) -> Any:
         sim = self.simulators[index]
-        simulated = sim._simulate(*p)
-        result = sim._series(*simulated, p[0], p[2]) if series else self._finish(index, p, simulated)
+        data = sim._simulate(run)
+        result = sim._series(run, data) if series else sim._result(run, data)
         return result if then is None else then(index, result)
-
-    def _finish(self, index: int, p: tuple, simulated: tuple) -> SimulationResult:
-        k, _, release, contact, _ = p
-        return self.simulators[index]._result(*simulated, k, release, contact[:, L0])
 
     def run(self, tasks: Sequence[tuple[int, Mapping[str, float], Mapping[str, float] | None]],
             threads: int | None = None) -> list[SimulationResult]:
