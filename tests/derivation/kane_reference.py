@@ -77,8 +77,14 @@ Forces (applied as equal and opposite point forces)
     * gravity ``-m g`` along Y on every mass (the dumbbell's halves included);
     * foot-ground (paper Eq. 1-2): on each contact point;
     * wobbling (paper Eq. 5): on the wobbling mass centre, and the reaction on the
-      attachment point of the host segment's fixed part;
-    * ball (paper Eq. 6) while held: on the ball, and the reaction on the hand point.
+      host segment's material point where the mass is (:func:`_material_point_at`);
+    * ball (paper Eq. 6) while held: on the ball, and the reaction on the hand's
+      material point where the ball is.
+
+    The dampers of Eq. 5 and 6 act on the rate the host segment sees, ``vdot - omega x v``
+    (:func:`seen_from`), with ``omega`` the host frame's angular velocity in ``N`` from
+    the SymPy kinematics (``host_rates``), so that with the reaction where it is their
+    power is ``-d |rate|^2``.
 
     The forces enter Kane's method as symbolic point forces ``F`` (two components per
     force), so ``f`` is linear in them; their values are computed at run time by the laws
@@ -126,9 +132,16 @@ def contact_force(position: np.ndarray, velocity: np.ndarray, touch_x: float, s1
     return np.array([rx, ry])
 
 
+def seen_from(v: np.ndarray, vdot: np.ndarray, omega: float) -> np.ndarray:
+    """The rate of ``v`` (from a segment's point to the attached mass) that the segment,
+    turning at ``omega`` (rad/s), sees: ``vdot - omega x v`` (docs/model.md), m/s."""
+    return np.asarray(vdot, dtype=float) - np.cross([0.0, 0.0, omega], [v[0], v[1], 0.0])[:2]
+
+
 def spring_damper(v: np.ndarray, vdot: np.ndarray, s: float, n: int, d: float, reading: str) -> np.ndarray:
     """Paper Eq. 5 (n = 3) and 6 (n = 1) in the model's reading, on the attached body, N.
 
+    ``vdot`` is the rate the segment of the attachment sees (:func:`seen_from`).
     ``radial``: ``-(s |v|^n + d d|v|/dt) v_hat``, zero at ``v = 0``;
     ``vector``: ``-s |v|^n v_hat - d vdot``.
     """
@@ -169,6 +182,7 @@ class KaneReference:
     mass_matrix: Callable
     forcing: Callable
     kinematics: Callable
+    host_rates: Callable
     point_names: tuple[str, ...]
     force_names: tuple[str, ...]
     derivation_seconds: float = 0.0
@@ -193,6 +207,8 @@ class KaneReference:
         u = [float(v) for v in u]
         kin = np.asarray(self.kinematics(q, u, d0, d1), dtype=float).reshape(-1, 4)
         pts = {name: (kin[i, :2], kin[i, 2:]) for i, name in enumerate(self.point_names)}
+        # the angular velocity of each wobbling mass's segment, then of the hand
+        omega = np.asarray(self.host_rates(q, u, d0, d1), dtype=float).reshape(-1)
         forces: dict[str, np.ndarray] = {}
         contact = {}
         for c in model.contact_points:
@@ -203,18 +219,20 @@ class KaneReference:
                               shared[f"{c.name}.natural_length"])
             forces[f"contact:{c.name}"] = f
             contact[c.name] = f
-        for wm in model.wobbling_masses:
+        for j, wm in enumerate(model.wobbling_masses):
             a, va = pts[f"attachment:{wm.name}"]
             w = np.asarray(state.wobbling_position[wm.name], float)
             vw = np.asarray(state.wobbling_velocity[wm.name], float)
-            forces[f"wobbling:{wm.name}"] = wobbling_force(w - a, vw - va, shared[f"{wm.group}.wobbling_stiffness"],
+            forces[f"wobbling:{wm.name}"] = wobbling_force(w - a, seen_from(w - a, vw - va, omega[j]),
+                                                           shared[f"{wm.group}.wobbling_stiffness"],
                                                            shared[f"{wm.group}.wobbling_damping"], wm.law)
         if model.implement is not None:
             h, vh = pts["implement"]
             if state.ball_held:
                 b = np.asarray(state.ball_position, float)
                 vb = np.asarray(state.ball_velocity, float)
-                forces["implement"] = ball_force(b - h, vb - vh, model.implement.stiffness_N_per_m,
+                forces["implement"] = ball_force(b - h, seen_from(b - h, vb - vh, omega[-1]),
+                                                 model.implement.stiffness_N_per_m,
                                                  model.implement.damping_N_s_per_m, model.implement.law)
             else:
                 forces["implement"] = np.zeros(2)
@@ -476,11 +494,15 @@ def build_reference(model: ModelDescription, variant: str,
         v = P.vel(N).to_matrix(N)
         kin_rows += [p[0], p[1], v[0], v[1]]
     kin = plain(sp.Matrix(kin_rows))
+    hosts = [wm.segment for wm in model.wobbling_masses]
+    hosts += [model.implement.segment] if model.implement is not None else []
+    host_rates = plain(sp.Matrix([frames[h].ang_vel_in(N).dot(N.z) for h in hosts] or [0]))
 
     mass_matrix = sp.lambdify([qs, c0], MMp, modules="numpy", cse=True)
     forcing = sp.lambdify([qs, us, c0, c1, c2, force_syms], ffp, modules="numpy", cse=True)
     kinematics = sp.lambdify([qs, us, c0, c1], kin, modules="numpy", cse=True)
+    host_rates = sp.lambdify([qs, us, c0, c1], host_rates, modules="numpy", cse=True)
     return KaneReference(model=model, variant=variant, coordinates=tuple(names), channels=channels,
-                         mass_matrix=mass_matrix, forcing=forcing, kinematics=kinematics,
+                         mass_matrix=mass_matrix, forcing=forcing, kinematics=kinematics, host_rates=host_rates,
                          point_names=tuple(point_names), force_names=tuple(force_names),
                          derivation_seconds=time.perf_counter() - start)

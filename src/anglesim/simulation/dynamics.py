@@ -35,10 +35,11 @@ class PhysicalState:
     ball_position, ball_velocity : (2,)
     ball_held : bool
     touch_x : dict contact name -> float
-        Where each contact point first touched (X, m). NaN for a point that has not:
-        above its spring's natural length it feels no force; below it, it is taken to
-        touch at this instant, at its current X (what the integrator does within the step
-        in which a point first crosses).
+        Where each contact point's horizontal spring is anchored: where it last touched
+        down (X, m). NaN for a point not in contact since a touch-down: above its spring's
+        natural length it feels no force; below it, it is taken to touch at this instant,
+        at its current X (what the integrator does within the step in which a point
+        crosses).
     """
 
     root_position: np.ndarray
@@ -85,7 +86,7 @@ def accelerations(model: ModelDescription, variant: str, drive: Drive, t: float,
     data = engine.kernel_data(kernel, table, table, compiled.parameters.vector(shared), y, math.inf)
     # an untouched point is treated as touching where it is now (zero horizontal spring)
     x_now = np.array([G[0] + (rot @ sh.points[f"contact:{c.name}"][0][0])[0] for c in model.contact_points])
-    data.touched[:], data.anchor_x[:], data.x0[:], data.yc0[:] = touched, np.where(touched, touch, 0.0), x_now, 0.0
+    data.in_contact[:], data.anchor_x[:], data.x0[:], data.yc0[:] = touched, np.where(touched, touch, 0.0), x_now, 0.0
     dy = np.empty_like(y)
     engine.derivatives(kernel, data, table[0], y, bool(state.ball_held), dy)
     forces = data.forces

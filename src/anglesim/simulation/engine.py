@@ -15,9 +15,11 @@ implement (always present; a model without one carries a massless dummy that fee
 force).
 
 The shape table holds one row per half step (the RK4 stage times) with columns
-``A, Adot, Bdot`` and, for every force point, ``rho_x, rho_y, rhodot_x, rhodot_y``
+``A, Adot, Bdot``; for every force point, ``rho_x, rho_y, rhodot_x, rhodot_y``
 (root frame, relative to G): contact points first, then wobbling attachments, then the
-implement's point. The laws are in :mod:`anglesim.simulation.laws`.
+implement's point; then the angular velocity relative to the root of each wobbling
+mass's segment and of the implement's (its dampers act on the rate that segment sees).
+The laws are in :mod:`anglesim.simulation.laws`.
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ from numba import njit
 
 from anglesim.model.compiled import FORCE, GVX, GVY, GX, GY, OMEGA, PVX, PVY, PX, PY, THETA, KernelModel
 from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5  # the columns of the parameter arrays
-from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_force, wobbling_force
+from anglesim.simulation.laws import (FASTMATH, foot_ground_force, implement_force, rate_seen, touch_down_fraction,
+                                     touch_down_x, wobbling_force)
 
 # Status codes of a run.
 COMPLETED, DIVERGED = 0, 1
@@ -71,10 +74,10 @@ class KernelData(NamedTuple):
     rows : (3, columns) array
         The shape interpolated within a step split at release.
     touched, in_contact : (nc,) bool arrays
-        Whether a point has touched; whether it is in contact at the step's start.
+        Whether a point has touched; whether it is in contact (compressed) at the step's start.
     anchor_x, x0, yc0 : (nc,) arrays
-        Where each point's horizontal spring is anchored, m; its X and compression
-        coordinate at the step's start, m.
+        Where each point's horizontal spring is anchored (where it last touched down,
+        ``laws.touch_down_x``), m; its X and compression coordinate at the step's start, m.
     out_y, out_dy, out_forces : (n_out, ...) arrays
         The state, its rate and the forces at each output sample.
     out_touched : (n_out, nc) bool array
@@ -159,6 +162,13 @@ def _point_column(k):
     return _FIRST_POINT_COLUMN + _POINT_COLUMNS * k
 
 
+@njit(cache=True, inline="always")
+def _host_rate_column(nc, nw, j):
+    """The shape-table column of the relative angular velocity of the segment of wobbling
+    mass ``j`` (``j = nw``: the implement's)."""
+    return _FIRST_POINT_COLUMN + _POINT_COLUMNS * (nc + nw + 1) + j
+
+
 @njit(cache=True, fastmath=FASTMATH, inline="always", error_model="numpy")
 def _moving_point(row, col, c, s, w):
     """A force point's position and velocity relative to G, global, from its table
@@ -195,11 +205,8 @@ def _rhs(m, d, row, y, held, dy):
         Rx = 0.0
         Ry = 0.0
         if yc < 0.0:
-            if d.touched[i]:
-                xt = d.anchor_x[i]
-            else:
-                # touched during this step: where the compression coordinate crossed zero
-                xt = d.x0[i] + (X - d.x0[i]) * d.yc0[i] / (d.yc0[i] - yc)
+            # in contact since the step began: its anchor; else it touches down in this step
+            xt = d.anchor_x[i] if d.in_contact[i] else touch_down_x(d.x0[i], d.yc0[i], X, yc)
             Rx, Ry = foot_ground_force(yc, gvy + vy, X - xt, gvx + vx, contact[i, S1], contact[i, D2], contact[i, S3],
                                        contact[i, D4])
         forces[FORCE * i] = Rx
@@ -211,8 +218,10 @@ def _rhs(m, d, row, y, held, dy):
         px, py, vx, vy = _moving_point(row, col, c, s, w)
         col += _POINT_COLUMNS
         k = m.wobbling_state[j]
-        Rx, Ry = wobbling_force(y[k + PX] - gx - px, y[k + PY] - gy - py, y[k + PVX] - gvx - vx, y[k + PVY] - gvy - vy,
-                                wobbling[j, S5], wobbling[j, D6], m.wobbling_law[j])
+        ux, uy = y[k + PX] - gx - px, y[k + PY] - gy - py
+        host = w + row[_host_rate_column(nc, nw, j)]  # the segment's angular velocity
+        udx, udy = rate_seen(ux, uy, y[k + PVX] - gvx - vx, y[k + PVY] - gvy - vy, host)
+        Rx, Ry = wobbling_force(ux, uy, udx, udy, wobbling[j, S5], wobbling[j, D6], m.wobbling_law[j])
         f = m.wobbling_force[j]
         forces[f] = Rx
         forces[f + 1] = Ry
@@ -222,16 +231,18 @@ def _rhs(m, d, row, y, held, dy):
         dy[k + PVY] = Ry / m.wobbling_mass[j] - g
         fx -= Rx
         fy -= Ry
-        # the reaction acts on the fixed part where the mass is (docs/model.md): in the
-        # vector reading R is not along v, and the pair then turns nothing as a whole
+        # the reaction acts on the segment's material point where the mass is, whose velocity
+        # the damper's rate is taken from: the pair turns nothing and does no positive work
         tau -= (y[k + PX] - gx) * Ry - (y[k + PY] - gy) * Rx
     k = m.ball_state
     Rx = 0.0
     Ry = 0.0
     if held:
         px, py, vx, vy = _moving_point(row, col, c, s, w)
-        Rx, Ry = implement_force(y[k + PX] - gx - px, y[k + PY] - gy - py, y[k + PVX] - gvx - vx,
-                                 y[k + PVY] - gvy - vy, m.ball_stiffness, m.ball_damping, m.ball_law)
+        ux, uy = y[k + PX] - gx - px, y[k + PY] - gy - py
+        hand = w + row[_host_rate_column(nc, nw, nw)]
+        udx, udy = rate_seen(ux, uy, y[k + PVX] - gvx - vx, y[k + PVY] - gvy - vy, hand)
+        Rx, Ry = implement_force(ux, uy, udx, udy, m.ball_stiffness, m.ball_damping, m.ball_law)
         fx -= Rx
         fy -= Ry
         tau -= (y[k + PX] - gx) * Ry - (y[k + PY] - gy) * Rx  # on the hand where the ball is
@@ -254,7 +265,7 @@ def derivatives(model: KernelModel, data: KernelData, row: np.ndarray, y: np.nda
     """The state's derivatives at one instant (the kernel's own right-hand side), into
     ``dy``; ``data.forces`` gets each contact's force, each wobbling force on its mass and
     the force on the ball (N, global). ``row`` is one row of the shape table; ``data``'s
-    contact state (``touched``, ``anchor_x``, ``x0``, ``yc0``) is that of the instant; its
+    contact state (``in_contact``, ``anchor_x``, ``x0``, ``yc0``) is that of the instant; its
     coefficients are gathered here from ``data.shared``. For checks and for the
     accelerations of a given state (:mod:`anglesim.simulation.dynamics`)."""
     _gather(model, data)
@@ -285,7 +296,7 @@ def _interpolate_row(table, s, out):
             out[c] += wi * table[base + i, c]
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _rk4_step(m, d, r0, r_mid, r1, h, held, k1_ready):
     """One RK4 step of ``d.y``; ``k1_ready``: ``d.k1`` already holds the derivative at ``(r0, y)``."""
     y, k1, k2, k3, k4, tmp = d.y, d.k1, d.k2, d.k3, d.k4, d.tmp
@@ -351,21 +362,22 @@ def _start_contacts(m, d):
 @njit(cache=True, error_model="numpy", inline="always")
 def _end_step_contacts(d, row, t, h):
     """Each contact point after a step ending at ``row`` (``t`` the step's start, s): a
-    point that crossed into compression touched where and when the crossing was."""
+    point that crossed into compression touched down where and when the crossing was, and
+    its horizontal spring is anchored there (the first touch-down is kept apart: the
+    penalty's displacement is from it)."""
     y = d.y
     c = math.cos(y[THETA])
     s = math.sin(y[THETA])
     for i in range(d.contact.shape[0]):
         X, yc = _contact_coordinates(row, y, d.contact, i, c, s)
-        if yc < 0.0 and not d.touched[i]:
-            f = d.yc0[i] / (d.yc0[i] - yc)
-            d.touched[i] = True
-            d.anchor_x[i] = d.x0[i] + (X - d.x0[i]) * f
-            d.touch_x[i] = d.anchor_x[i]
-            d.touch_time[i] = t + f * h
-        now = d.touched[i] and yc < 0.0
+        now = yc < 0.0
         if now and not d.in_contact[i]:
+            d.anchor_x[i] = touch_down_x(d.x0[i], d.yc0[i], X, yc)
             d.contact_starts[i] += 1
+            if not d.touched[i]:
+                d.touched[i] = True
+                d.touch_x[i] = d.anchor_x[i]
+                d.touch_time[i] = t + touch_down_fraction(d.yc0[i], yc) * h
         d.in_contact[i] = now
         d.x0[i], d.yc0[i] = X, yc  # where the next step starts
 
@@ -391,19 +403,11 @@ def _diverged(y):
     return abs(y[OMEGA]) > _ANGULAR_VELOCITY_LIMIT
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def integrate(m, d, h, n_steps, out_every):
-    """Integrate run ``d`` of model ``m`` from row 0 of ``d.table`` for ``n_steps`` steps
-    of ``h`` seconds, then derive its outputs (:func:`derive`).
-
-    Every ``out_every`` steps the state, its derivative, the forces and the contacts are
-    written to the next row of ``d.out_y``, ``d.out_dy``, ``d.out_forces`` and
-    ``d.out_touched``. Returns ``(status, rows_written)`` (also in ``d.outcome``); a
-    diverged run leaves NaN in the rows it did not reach.
-    """
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _steps(m, d, h, n_steps, out_every):
+    """:func:`integrate`'s steps, under the laws' licences (the inlined RK4 step and its
+    right-hand sides take their caller's): ``(status, rows_written)``."""
     table, y, rows = d.table, d.y, d.rows
-    _gather(m, d)
-    _start_contacts(m, d)
     n_out = d.out_y.shape[0]
     release = d.release
     written = 0
@@ -418,24 +422,48 @@ def integrate(m, d, h, n_steps, out_every):
             k1_ready = True  # the output's derivative is the step's first stage
         if step == n_steps:
             break
-        t_next = t + h
-        if t < release < t_next:
-            # split the step at release so that the ball's force switches off exactly then
+        # a step over the release is split there so that the ball's force switches off
+        # exactly then: two RK4 steps on rows interpolated within it. One call site, so
+        # that the step (with its four right-hand sides) is inlined once, its tuples unpacked
+        split = t < release < t + h
+        h1 = h
+        if split:
             h1 = release - t
+            h2 = h - h1
             s0 = 2.0 * step
             _interpolate_row(table, s0 + h1 / h, rows[0])
             _interpolate_row(table, s0 + 2.0 * h1 / h, rows[1])
-            _rk4_step(m, d, table[2 * step], rows[0], rows[1], h1, True, k1_ready)
-            h2 = h - h1
             _interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, rows[2])
-            _rk4_step(m, d, rows[1], rows[2], table[2 * step + 2], h2, False, False)
-        else:
-            _rk4_step(m, d, table[2 * step], table[2 * step + 1], table[2 * step + 2], h, t < release, k1_ready)
+        for part in range(2 if split else 1):
+            if not split:
+                r0, r_mid, r1, hp, held = table[2 * step], table[2 * step + 1], table[2 * step + 2], h, t < release
+            elif part == 0:
+                r0, r_mid, r1, hp, held = table[2 * step], rows[0], rows[1], h1, True
+            else:
+                r0, r_mid, r1, hp, held = rows[1], rows[2], table[2 * step + 2], h - h1, False
+            _rk4_step(m, d, r0, r_mid, r1, hp, held, k1_ready and part == 0)
         if _diverged(y):
             status = DIVERGED
             break
         _end_step_contacts(d, table[2 * step + 2], t, h)
-    for r in range(written, n_out):
+    return status, written
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def integrate(m, d, h, n_steps, out_every):
+    """Integrate run ``d`` of model ``m`` from row 0 of ``d.table`` for ``n_steps`` steps
+    of ``h`` seconds, then derive its outputs (:func:`derive`).
+
+    Every ``out_every`` steps the state, its derivative, the forces and the contacts are
+    written to the next row of ``d.out_y``, ``d.out_dy``, ``d.out_forces`` and
+    ``d.out_touched``. Returns ``(status, rows_written)`` (also in ``d.outcome``); a
+    diverged run leaves NaN in the rows it did not reach.
+    """
+    _gather(m, d)
+    _start_contacts(m, d)
+    status, written = _steps(m, d, h, n_steps, out_every)
+    y = d.y
+    for r in range(written, d.out_y.shape[0]):
         for i in range(y.shape[0]):
             d.out_y[r, i] = np.nan
             d.out_dy[r, i] = np.nan

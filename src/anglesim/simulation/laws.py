@@ -16,6 +16,24 @@ FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
+def touch_down_fraction(y0: float, y1: float) -> float:
+    """Where in a step a contact point's compression coordinate crossed zero, from its
+    values at the step's start ``y0 >= 0`` and end ``y1 < 0`` (m): the fraction of the step
+    (linear interpolation)."""
+    return y0 / (y0 - y1)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def touch_down_x(x0: float, y0: float, x1: float, y1: float) -> float:
+    """Where a contact point touches down within a step, m: its X where its compression
+    coordinate crossed zero between ``(x0, y0)`` at the step's start and ``(x1, y1)``
+    (:func:`touch_down_fraction`). Its horizontal spring (Eq. 2) is anchored there, at
+    every touch-down: a point that leaves the ground and lands again is anchored where it
+    lands again (docs/model.md)."""
+    return x0 + (x1 - x0) * touch_down_fraction(y0, y1)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def foot_ground_force(y: float, ydot: float, x: float, xdot: float, s1: float, d2: float, s3: float,
                       d4: float) -> tuple[float, float]:
     """Ground reaction at one contact point, paper Eq. 1 and 2.
@@ -26,7 +44,8 @@ def foot_ground_force(y: float, ydot: float, x: float, xdot: float, s1: float, d
         Vertical compression coordinate (point height less the spring's natural length;
         negative in contact), m, and its rate, m/s.
     x, xdot : float
-        Horizontal displacement from where the point first touched, m, and its rate, m/s.
+        Horizontal displacement from where the point touched down (its spring's anchor,
+        :func:`touch_down_x`), m, and its rate, m/s.
     s1, d2 : float
         Vertical stiffness (N/m) and damping (N s/m²), Eq. 1.
     s3, d4 : float
@@ -44,6 +63,20 @@ def foot_ground_force(y: float, ydot: float, x: float, xdot: float, s1: float, d
         return 0.0, 0.0
     rx = (-s3 * x - d4 * xdot) * ry  # Eq. 2
     return rx, ry
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def rate_seen(ux: float, uy: float, udx: float, udy: float, omega: float) -> tuple[float, float]:
+    """The rate of ``u`` (from a point of a body to an attached mass, m) that the body sees,
+    m/s: ``udot - omega x u``, with ``udot`` its rate in the global frame (m/s) and
+    ``omega`` the body's angular velocity (rad/s); in the plane ``omega x u = omega (-uy, ux)``.
+
+    It is the mass's velocity relative to the body's material point where the mass is. A
+    damper of Eq. 5 or 6 on this rate, its reaction on the body at that point, has power
+    ``-d |rate|^2 <= 0`` at every instant (the spring's share is ``-d/dt`` of its energy, as
+    ``omega x u`` is across ``u``), and the pair, on one line of action, turns nothing:
+    angular momentum is kept (docs/model.md)."""
+    return udx + omega * uy, udy - omega * ux
 
 
 # The readings of Eq. 5 and 6 (docs/model.md): the engine's codes, in the order of
@@ -70,7 +103,7 @@ def spring_damper(vx: float, vy: float, vdx: float, vdy: float, stiffness: float
     vx, vy : float
         From the attachment point to the attached body, m.
     vdx, vdy : float
-        Its rate, m/s.
+        Its rate as the body of the attachment sees it (:func:`rate_seen`), m/s.
     stiffness, damping : float
         ``s`` (N/m^n) and ``d`` (N s/m).
     exponent : int

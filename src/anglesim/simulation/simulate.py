@@ -179,6 +179,9 @@ def shape_table(model: ModelDescription, sh: Shape) -> np.ndarray:
         cols += [v[:, 0], v[:, 1], dv[:, 0], dv[:, 1]]
     if model.implement is None:
         cols += [np.zeros_like(sh.A)] * 4
+    # the angular velocity relative to the root of each wobbling mass's segment and the hand
+    cols += [sh.angles[w.segment][1] for w in model.wobbling_masses]
+    cols.append(sh.angles[model.implement.segment][1] if model.implement is not None else np.zeros_like(sh.A))
     return np.ascontiguousarray(np.stack(cols, axis=1))
 
 
