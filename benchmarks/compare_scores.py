@@ -57,7 +57,8 @@ def dump(path: str, n_points: int) -> None:
 def compare(a_path: str, b_path: str) -> None:
     a, b = np.load(a_path), np.load(b_path)
     for key in a.files:
-        x, y = a[key], b[key]
+        rows = min(a[key].shape[0], b[key].shape[0])  # the common points (each dump's first ones)
+        x, y = a[key][:rows], b[key][:rows]
         same = (x == y) | (np.isnan(x) & np.isnan(y))
         scale = np.maximum(np.abs(x), np.abs(y))
         rel = np.where(same, 0.0, np.abs(x - y) / np.where(scale > 0, scale, 1.0))

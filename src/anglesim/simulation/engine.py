@@ -184,9 +184,15 @@ def _rhs(m, d, row, y, held, dy):
     """Derivatives of the state ``y`` at shape ``row`` into ``dy``; ``d.forces`` gets each
     contact's (Rx, Ry), each wobbling force on its mass, and the force on the ball (all N,
     global). The readings of Eq. 5 and 6 are the model's codes (``laws.RADIAL``, ``laws.VECTOR``)."""
-    contact = d.contact
-    wobbling = d.wobbling
-    forces = d.forces
+    _rates(m, row, y, held, dy, d.contact, d.wobbling, d.forces, d.in_contact, d.anchor_x, d.x0, d.yc0)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always", error_model="numpy")
+def _rates(m, row, y, held, dy, contact, wobbling, forces, in_contact, anchor_x, x0, yc0):
+    """:func:`_rhs` on the arrays of the run's data it reads: the RK4 step passes them,
+    unpacked once a step, because an inlined call with the whole data tuple costs time
+    (measured against the previous kernel on a loaded machine: 1.32 times its run time
+    with ``d`` passed to each right-hand side, 1.14-1.19 times with the arrays)."""
     nc = contact.shape[0]
     nw = m.wobbling_mass.shape[0]
     g = m.gravity
@@ -206,7 +212,7 @@ def _rhs(m, d, row, y, held, dy):
         Ry = 0.0
         if yc < 0.0:
             # in contact since the step began: its anchor; else it touches down in this step
-            xt = d.anchor_x[i] if d.in_contact[i] else touch_down_x(d.x0[i], d.yc0[i], X, yc)
+            xt = anchor_x[i] if in_contact[i] else touch_down_x(x0[i], yc0[i], X, yc)
             Rx, Ry = foot_ground_force(yc, gvy + vy, X - xt, gvx + vx, contact[i, S1], contact[i, D2], contact[i, S3],
                                        contact[i, D4])
         forces[FORCE * i] = Rx
@@ -300,18 +306,19 @@ def _interpolate_row(table, s, out):
 def _rk4_step(m, d, r0, r_mid, r1, h, held, k1_ready):
     """One RK4 step of ``d.y``; ``k1_ready``: ``d.k1`` already holds the derivative at ``(r0, y)``."""
     y, k1, k2, k3, k4, tmp = d.y, d.k1, d.k2, d.k3, d.k4, d.tmp
+    c, w, f, on, anchor, x0, yc0 = d.contact, d.wobbling, d.forces, d.in_contact, d.anchor_x, d.x0, d.yc0
     n = y.shape[0]
     if not k1_ready:
-        _rhs(m, d, r0, y, held, k1)
+        _rates(m, r0, y, held, k1, c, w, f, on, anchor, x0, yc0)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(m, d, r_mid, tmp, held, k2)
+    _rates(m, r_mid, tmp, held, k2, c, w, f, on, anchor, x0, yc0)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(m, d, r_mid, tmp, held, k3)
+    _rates(m, r_mid, tmp, held, k3, c, w, f, on, anchor, x0, yc0)
     for i in range(n):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(m, d, r1, tmp, held, k4)
+    _rates(m, r1, tmp, held, k4, c, w, f, on, anchor, x0, yc0)
     for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
