@@ -3,8 +3,9 @@
 Read from the source (AST), every import counted, those inside functions too (a lazy
 import still ties two modules): the order is files -> model -> recording -> simulation
 -> score -> search -> study -> cli; within a step any direction, but no circle; the 3D
-reference bowler imports nothing of the analysis side, and only the command line imports
-it; no module reaches into another's private (``_name``) definitions.
+reference bowler imports nothing of the analysis side but the shared segment regrouping
+(``anglesim.model.segments``, which imports nothing of anglesim), and only the command line
+imports it; no module reaches into another's private (``_name``) definitions.
 """
 
 from __future__ import annotations
@@ -22,6 +23,12 @@ LAYERS = ["files", "model", "recording", "simulation", "score", "search", "study
 PLACE = {"anglesim": "files", "anglesim.files": "files", "anglesim.plots": "simulation",
          "anglesim.__main__": "cli"}
 REFERENCE = "reference"
+#: The one module of the analysis side the reference bowler may import, and why: the
+#: MuJoCo athlete and the recording's model must be one body, so both take their
+#: segments' mass, mass centre and inertia from the same regrouping of yeadon's solids
+#: (issue 18); it imports nothing of anglesim itself.
+SHARED_WITH_REFERENCE = {"anglesim.model.segments": "one body: the segments both the 3D bowler and the "
+                                                    "recording's model are built from"}
 
 
 def _module_name(path: Path) -> str:
@@ -90,6 +97,8 @@ def test_no_module_imports_a_later_step():
             if theirs is None or target == "anglesim" and mine != "files":
                 continue  # the face is read for its version only (checked below)
             if mine == REFERENCE or theirs == REFERENCE:
+                if mine == REFERENCE and target in SHARED_WITH_REFERENCE:
+                    continue
                 if (mine == REFERENCE) != (theirs == REFERENCE) and not (theirs == REFERENCE and mine == "cli"):
                     wrong.append(f"{path.relative_to(PACKAGE)}:{line} {module} -> {target} (the reference bowler "
                                  "and the analysis side are apart; only the command line runs the reference build)")
@@ -197,3 +206,13 @@ def test_the_checks_can_fail(rule, tmp_path):
             check()
     finally:
         globals()["PACKAGE"] = saved
+
+
+def test_the_module_shared_with_the_reference_imports_nothing_of_anglesim():
+    """The exception stays narrow: what the reference bowler may import from the analysis
+    side must itself import no anglesim module (so nothing else comes in with it)."""
+    modules = _modules()
+    known = set(modules)
+    for module in SHARED_WITH_REFERENCE:
+        assert module in modules, f"{module} is named as shared but does not exist"
+        assert not _imports(module, modules[module], known), f"{module} imports anglesim modules"

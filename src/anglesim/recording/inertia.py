@@ -56,7 +56,7 @@ import contextlib
 import copy
 import io
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 from types import MappingProxyType
@@ -66,6 +66,7 @@ import yeadon
 from numpy.typing import ArrayLike
 
 from anglesim.model.description import ModelDescription
+from anglesim.model.segments import SegmentGroup, segment_groups
 from anglesim.recording.errors import RecordingError
 from anglesim.recording.plane import SIDES, Layout, add_mid_points, segment_ends
 
@@ -210,65 +211,16 @@ def yeadon_to_plane(point: ArrayLike) -> np.ndarray:
     return np.stack([-p[..., 1], p[..., 2]], axis=-1)
 
 
-def _vector(column: np.ndarray) -> np.ndarray:
-    return np.asarray(column, dtype=float).reshape(3)
+#: The named points each planar segment keeps from its group (the model file's points).
+_SEGMENT_POINTS = {"trunk": ("hip_mid", "shoulder_mid", "head_top"), "upper_arm": ("elbow",),
+                   "forearm": ("wrist",), "hand": ("hand_end",), "forearm_hand": ("hand_end",),
+                   "thigh": ("knee",), "shank": ("ankle",), "rearfoot": ("mtp",), "forefoot": ("toe",)}
 
 
-@dataclass(frozen=True)
-class _Group:
-    """Solids of yeadon regrouped into one planar segment, with its points (yeadon frame)."""
-
-    solids: tuple
-    proximal: np.ndarray
-    distal: np.ndarray
-    points: dict[str, np.ndarray] = field(default_factory=dict)
-
-
-def _arm_groups(human: yeadon.Human, bowling_arm: str) -> dict[str, _Group]:
-    groups: dict[str, _Group] = {}
-    for side, upper, lower in (("left", human.A1, human.A2), ("right", human.B1, human.B2)):
-        elbow = _vector(upper.end_pos)
-        groups[f"{side}_upper_arm"] = _Group(tuple(upper.solids), _vector(upper.pos), elbow, {"elbow": elbow})
-        hand_end = _vector(lower.end_pos)
-        if side == bowling_arm:
-            # lower.solids: elbow->max forearm, ->wrist, ->base of thumb, ->knuckles, ->nails;
-            # arm solids are stacked downwards, so a solid's .pos is its distal end.
-            wrist = _vector(lower.solids[1].pos)
-            groups[f"{side}_forearm"] = _Group(tuple(lower.solids[:2]), elbow, wrist, {"wrist": wrist})
-            groups[f"{side}_hand"] = _Group(tuple(lower.solids[2:]), wrist, hand_end, {"hand_end": hand_end})
-        else:
-            groups[f"{side}_forearm_hand"] = _Group(tuple(lower.solids), elbow, hand_end, {"hand_end": hand_end})
-    return groups
-
-
-def _leg_groups(human: yeadon.Human) -> dict[str, _Group]:
-    groups: dict[str, _Group] = {}
-    for side, thigh, shank_foot in (("left", human.J1, human.J2), ("right", human.K1, human.K2)):
-        knee = _vector(thigh.end_pos)
-        # shank_foot.solids: knee->max calf, ->ankle, ->heel, ->arch, ->ball, ->toe nails.
-        ankle = _vector(shank_foot.solids[1].pos)
-        mtp = _vector(shank_foot.solids[4].pos)
-        toe = _vector(shank_foot.solids[5].pos)
-        groups[f"{side}_thigh"] = _Group(tuple(thigh.solids), _vector(thigh.pos), knee, {"knee": knee})
-        groups[f"{side}_shank"] = _Group(tuple(shank_foot.solids[:2]), knee, ankle, {"ankle": ankle})
-        groups[f"{side}_rearfoot"] = _Group(tuple(shank_foot.solids[2:5]), ankle, mtp, {"mtp": mtp})
-        groups[f"{side}_forefoot"] = _Group(tuple(shank_foot.solids[5:]), mtp, toe, {"toe": toe})
-    return groups
-
-
-def _trunk_group(human: yeadon.Human) -> _Group:
-    hip_mid = _vector(human.P.pos)
-    # C.solids[0] runs from the nipple level to the shoulder-joint-centre level (Ls4);
-    # torso solids are stacked upwards, so its .end_pos is at Ls4.
-    shoulder_mid = _vector(human.C.solids[0].end_pos)
-    head_top = _vector(human.C.end_pos)
-    solids = tuple(human.P.solids) + tuple(human.T.solids) + tuple(human.C.solids)
-    return _Group(solids, hip_mid, head_top, {"hip_mid": hip_mid, "shoulder_mid": shoulder_mid, "head_top": head_top})
-
-
-def _groups(human: yeadon.Human, bowling_arm: str) -> dict[str, _Group]:
-    groups = {"trunk": _trunk_group(human), **_arm_groups(human, bowling_arm), **_leg_groups(human)}
-    # In the model file's order (that of plane.segment_ends).
+def _groups(human: yeadon.Human, bowling_arm: str) -> dict[str, SegmentGroup]:
+    """The planar model's groups, from the one regrouping both bodies use
+    (:func:`anglesim.model.segments.segment_groups`), in the model file's order."""
+    groups = segment_groups(human)
     return {name: groups[name] for name in segment_ends(bowling_arm)}
 
 
@@ -298,16 +250,11 @@ def yeadon_joint_centres(human: yeadon.Human, bowling_arm: str = "right") -> dic
     return centres
 
 
-def _planar(name: str, group: _Group, ends: tuple[str, str]) -> PlanarSegment:
-    masses = np.array([s.mass for s in group.solids])
-    centres = np.array([_vector(s.center_of_mass) for s in group.solids])
-    mass = float(masses.sum())
-    com = masses @ centres / mass
-    # About the x axis (perpendicular to yeadon's sagittal y-z plane) through the
-    # segment's mass centre: each solid's own Ixx (global frame, about its centre) plus
-    # the parallel-axis term of its y-z offset.
-    offsets = centres[:, 1:] - com[1:]
-    inertia = float(sum(s.inertia[0, 0] for s in group.solids) + masses @ np.sum(offsets**2, axis=1))
+def _planar(name: str, group: SegmentGroup, ends: tuple[str, str]) -> PlanarSegment:
+    mass = group.mass_kg
+    com = group.proximal + group.com_m
+    # About the x axis (perpendicular to yeadon's sagittal y-z plane) through the mass centre.
+    inertia = float(group.inertia_kg_m2[0, 0])
 
     proximal, distal = yeadon_to_plane(group.proximal), yeadon_to_plane(group.distal)
     axis = distal - proximal
@@ -319,7 +266,8 @@ def _planar(name: str, group: _Group, ends: tuple[str, str]) -> PlanarSegment:
         d = yeadon_to_plane(point3) - proximal
         return (float(d @ e), float(d @ n))
 
-    points = {key: frame(p) for key, p in group.points.items()}
+    kind = name.removeprefix("left_").removeprefix("right_")
+    points = {key: frame(group.points[key]) for key in _SEGMENT_POINTS[kind]}
     return PlanarSegment(
         name=name,
         mass_kg=mass,

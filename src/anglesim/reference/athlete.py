@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from anglesim.model.segments import SegmentGroup, segment_groups
+
 #: Target athlete (the study's bowler).
 TARGET_MASS_KG = 85.0
 TARGET_HEIGHT_M = 1.94
@@ -149,12 +151,13 @@ def write_scaled_file(source: str | Path, out: str | Path) -> tuple[float, float
 
 @dataclass(frozen=True)
 class Body:
-    """Mass properties of one 3D segment (SI).
+    """Mass properties of one 3D segment (SI), from :func:`anglesim.model.segments.segment_groups`.
 
     ``com_along`` is the distance (m) of the mass centre from the proximal joint
     along the segment's long axis; ``inertia`` the principal moments (kg m^2) about
-    the mass centre as ``(I_long_axis_perpendicular_1, I_perp_2, I_long)`` in the
-    Yeadon solid frame (x, y across, z along); ``length`` proximal to distal (m).
+    the mass centre as ``(I_x, I_y, I_z)`` in yeadon's axes (x lateral to the left, y
+    backwards, z up: for a limb hanging in the zero pose, z is the long axis);
+    ``length`` proximal to distal (m).
     """
 
     mass: float
@@ -163,21 +166,29 @@ class Body:
     length: float
 
 
-def _combine(solids: list) -> Body:
-    """Combine consecutive Yeadon solids stacked along one axis."""
-    z0 = 0.0
-    masses, coms, inertias = [], [], []
-    for sol in solids:
-        masses.append(sol.mass)
-        coms.append(z0 + float(sol.rel_center_of_mass[2, 0]))
-        inertias.append(np.diag(np.asarray(sol.rel_inertia)))
-        z0 += sol.height
-    m = float(np.sum(masses))
-    c = float(np.dot(masses, coms) / m)
-    ixx = sum(i[0] + mi * (ci - c) ** 2 for i, mi, ci in zip(inertias, masses, coms))
-    iyy = sum(i[1] + mi * (ci - c) ** 2 for i, mi, ci in zip(inertias, masses, coms))
-    izz = sum(i[2] for i in inertias)
-    return Body(m, c, (float(ixx), float(iyy), float(izz)), float(z0))
+#: Off-diagonal inertia (relative to the largest moment) above which a group is not
+#: principal in yeadon's axes (Yeadon's solids are symmetric about their stack's axis,
+#: so each group's tensor is diagonal to rounding).
+_PRINCIPAL_TOLERANCE = 1e-9
+
+
+def body_from_group(group: SegmentGroup) -> Body:
+    """A MuJoCo segment's mass properties from the shared regrouping of yeadon's solids.
+
+    Raises
+    ------
+    ValueError
+        If the group's mass centre is off its proximal -> distal axis or its inertia
+        tensor is not diagonal in yeadon's axes (the MJCF places both on the axis).
+    """
+    tensor = group.inertia_kg_m2
+    off = tensor - np.diag(np.diag(tensor))
+    if np.abs(off).max() > _PRINCIPAL_TOLERANCE * np.abs(tensor).max():
+        raise ValueError(f"{group.name}: the inertia tensor is not diagonal in yeadon's axes")
+    axis = (group.distal - group.proximal) / group.length_m
+    if np.linalg.norm(group.com_m - group.com_along_m * axis) > 1e-9:
+        raise ValueError(f"{group.name}: the mass centre is off the segment's axis")
+    return Body(group.mass_kg, group.com_along_m, tuple(float(v) for v in np.diag(tensor)), group.length_m)
 
 
 @dataclass(frozen=True)
@@ -189,6 +200,8 @@ class Athlete:
     bodies: dict[str, Body]
     hip_half_width: float
     shoulder_half_width: float
+    shoulder_height: float
+    head_top_height: float
     ankle_height: float
     hand_length: float
     foot_length: float
@@ -198,7 +211,8 @@ class Athlete:
 def load_athlete(path: str | Path | None = None) -> Athlete:
     """Segment parameters from a yeadon measurement file (default: the bundled one).
 
-    Left and right limbs are kept as measured. The pelvis is Yeadon's P (hip centres
+    Left and right limbs are averaged (yeadon's symmetric default, as the recording's
+    model). The pelvis is Yeadon's P (hip centres
     to lowest rib), the thorax Yeadon's T + C (lowest rib to vertex, head included).
     The forearm is solids a2-a3, the hand a4-a6; the rearfoot is j5-j7 (ankle to
     ball of the foot, i.e. MTP), the forefoot j8 (MTP to toe).
@@ -210,24 +224,77 @@ def load_athlete(path: str | Path | None = None) -> Athlete:
         warnings.simplefilter("ignore")
         h = yeadon.Human(str(path))
     meas, conv, _ = read_measurements(path)
-    bodies: dict[str, Body] = {
-        "pelvis": _combine(h.P.solids),
-        "thorax": _combine(list(h.T.solids) + list(h.C.solids)),
-    }
-    for side, a1, a2, leg1, leg2 in (("l", h.A1, h.A2, h.J1, h.J2), ("r", h.B1, h.B2, h.K1, h.K2)):
-        bodies[f"upperarm_{side}"] = _combine(a1.solids)
-        bodies[f"forearm_{side}"] = _combine(a2.solids[:2])
-        bodies[f"hand_{side}"] = _combine(a2.solids[2:])
-        bodies[f"thigh_{side}"] = _combine(leg1.solids)
-        bodies[f"shank_{side}"] = _combine(leg2.solids[:2])
-        bodies[f"rearfoot_{side}"] = _combine(leg2.solids[2:5])
-        bodies[f"forefoot_{side}"] = _combine(leg2.solids[5:])
+    groups = segment_groups(h)
+    bodies: dict[str, Body] = {"pelvis": body_from_group(groups["pelvis"]),
+                               "thorax": body_from_group(groups["thorax_head"])}
+    for side, name in (("l", "left"), ("r", "right")):
+        for mine, shared in (("upperarm", "upper_arm"), ("forearm", "forearm"), ("hand", "hand"),
+                             ("thigh", "thigh"), ("shank", "shank"), ("rearfoot", "rearfoot"),
+                             ("forefoot", "forefoot")):
+            bodies[f"{mine}_{side}"] = body_from_group(groups[f"{name}_{shared}"])
+    torso = groups["trunk"].points
     height = stature_m(meas, conv)
     return Athlete(
         mass=float(h.mass), height=height, bodies=bodies,
         hip_half_width=float(h.J1.pos[0, 0]), shoulder_half_width=float(h.A1.pos[0, 0]),
+        shoulder_height=float(torso["shoulder_mid"][2] - torso["hip_mid"][2]),
+        head_top_height=float(torso["head_top"][2] - torso["hip_mid"][2]),
         ankle_height=ANKLE_HEIGHT_FRACTION * height,
         hand_length=float(meas["Lb7L"] * conv),
         foot_length=float(meas["Lj9L"] * conv),
         meas={k: v * conv for k, v in meas.items()},
     )
+
+
+#: The recording's landmark model of the athlete: each planar segment's C3D markers at its
+#: proximal and distal ends (a tuple is their mid-point) and its group in
+#: :func:`anglesim.model.segments.segment_groups`; the paper's one-piece trunk, or
+#: (``two_segment_trunk``) the pelvis and thorax + head split at the spine landmark.
+_LIMB_LANDMARKS = (
+    ("left_upper_arm", "LSJC", "LEJC"), ("right_upper_arm", "RSJC", "REJC"),
+    ("left_forearm_hand", "LEJC", "LHND"), ("right_forearm", "REJC", "RWJC"), ("right_hand", "RWJC", "RHND"),
+    ("left_thigh", "LHJC", "LKJC"), ("right_thigh", "RHJC", "RKJC"),
+    ("left_shank", "LKJC", "LAJC"), ("right_shank", "RKJC", "RAJC"),
+    ("left_rearfoot", "LAJC", "LMTP"), ("right_rearfoot", "RAJC", "RMTP"),
+    ("left_forefoot", "LMTP", "LTOE"), ("right_forefoot", "RMTP", "RTOE"),
+)
+_HIP_MID = ("LHJC", "RHJC")
+
+
+@dataclass(frozen=True)
+class LandmarkSegment:
+    """One segment of the landmark model: mass (kg) and mass centre as a fraction of the
+    way from its proximal to its distal landmark (-)."""
+
+    name: str
+    proximal: tuple[str, ...]
+    distal: tuple[str, ...]
+    mass: float
+    fraction: float
+
+
+def landmark_model(two_segment_trunk: bool = False, path: str | Path | None = None,
+                   lumbar_marker: str = "LJC") -> list[LandmarkSegment]:
+    """The recording's landmark model of the athlete (right-arm bowler), from the same
+    regrouping of yeadon's solids as the MuJoCo bodies, so that with the lumbar joint
+    straight and the wobbling masses at rest its mass centre is the athlete's."""
+    import yeadon
+
+    path = bundled_measurements_path() if path is None else Path(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        groups = segment_groups(yeadon.Human(str(path)))
+    trunk = ([("pelvis", _HIP_MID, (lumbar_marker,)), ("thorax_head", (lumbar_marker,), ("HEADTOP",))]
+             if two_segment_trunk else [("trunk", _HIP_MID, ("HEADTOP",))])
+    limbs = [(name, (p,), (d,)) for name, p, d in _LIMB_LANDMARKS]
+    return [LandmarkSegment(name, p, d, groups[name].mass_kg, groups[name].com_along_m / groups[name].length_m)
+            for name, p, d in trunk + limbs]
+
+
+def landmark_mass_centre(markers: dict[str, np.ndarray], segments: list[LandmarkSegment]) -> np.ndarray:
+    """Mass centre (n, 3) of a landmark model from marker trajectories (n, 3) (m)."""
+    def at(names: tuple[str, ...]) -> np.ndarray:
+        return sum(markers[n] for n in names) / len(names)
+
+    total = sum(s.mass for s in segments)
+    return sum(s.mass * (at(s.proximal) + s.fraction * (at(s.distal) - at(s.proximal))) for s in segments) / total

@@ -44,6 +44,14 @@ SCREEN = {
     "free_moment_max": (0.0, 150.0), "ffc_to_release": (0.09, 0.12),
     "hip_sep_change": (0.10, 1.0), "shoulder_sep_change": (0.15, 1.0),
     "compression": (0.0, 0.048), "slide": (0.0, 0.075),
+    # issue 18: the foot loaded from the end of the landing to release; a trunk that bends
+    # as bowlers do (rad; rad/s), and its consequence for the landmark mass centre
+    "fz_min_loaded_bw": (0.5, 20.0),
+    "thorax_tilt_change": (0.6981317007977318, 0.9599310885968813),  # 40-55 deg
+    "pelvis_tilt_change": (0.17453292519943295, 1.0),  # >= 10 deg: the pelvis carries a share
+    "lumbar_rate_max": (0.0, 10.471975511965976),  # < 600 deg/s
+    "landmark_demand_min_bw": (0.0, 20.0), "landmark_impulse_gap": (0.0, 0.5),
+    "landmark2_impulse_gap": (0.0, 0.3),
 }
 
 

@@ -4,9 +4,106 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simulate import TrialResult
+from .athlete import LandmarkSegment, landmark_mass_centre, landmark_model
+from .simulate import POINT_RATE_HZ, TrialResult
 
 G = 9.81
+#: The spine landmark's C3D label (:data:`anglesim.reference.model.LUMBAR_MARKER`).
+LUMBAR = "LJC"
+#: The vertical force is screened from this long after the true contact (s): the foot
+#: loaded from the end of the landing to release.
+LOADED_FROM_S = 0.010
+
+
+def trunk_angles(markers: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Pelvis and thorax tilts from the lab vertical and the lumbar flexion (rad, per frame).
+
+    The pelvis's long axis is mid-hip -> lumbar joint centre, the thorax's lumbar joint
+    centre -> mid-shoulder; tilt is each axis's 3D angle from the vertical; lumbar
+    flexion is the thorax axis's angle from the pelvis axis in the pelvis's sagittal
+    plane (the plane normal to the hip line), positive forwards.
+    """
+    hip_mid = 0.5 * (markers["LHJC"] + markers["RHJC"])
+    sho_mid = 0.5 * (markers["LSJC"] + markers["RSJC"])
+    lum = markers[LUMBAR]
+
+    def unit(v: np.ndarray) -> np.ndarray:
+        return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+    p, u = unit(lum - hip_mid), unit(sho_mid - lum)
+    lateral = unit(markers["LHJC"] - markers["RHJC"])
+    anterior = unit(np.cross(lateral, p))
+    up = unit(np.cross(anterior, lateral))  # the pelvis axis made normal to the hip line
+    return {"pelvis_tilt": np.arccos(np.clip(p[:, 2], -1.0, 1.0)),
+            "thorax_tilt": np.arccos(np.clip(u[:, 2], -1.0, 1.0)),
+            "lumbar_flexion": np.unwrap(np.arctan2(np.sum(u * anterior, axis=1), np.sum(u * up, axis=1)))}
+
+
+def impulse_velocity(t_points: np.ndarray, com_vel: np.ndarray, t_analog: np.ndarray, force: np.ndarray,
+                     mass: float, ffc_time: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mass centre's velocity from the plate's impulse, at the frames from contact on.
+
+    From the truth's velocity at the last frame before the true contact, the ground
+    reaction ``force`` (n_analog, 3; N, analog samples aligned with the frames, four per
+    frame) integrated by the trapezoid rule with gravity: ``v(t) = v(t0) + int (F/m - g)``.
+
+    Returns
+    -------
+    frames : ndarray of int
+        Frame indices from the frame before contact to the end.
+    velocity : ndarray, shape (len(frames), 3)
+        m/s.
+    """
+    per = int(round((t_points[1] - t_points[0]) / (t_analog[1] - t_analog[0])))
+    k0 = int(np.searchsorted(t_points, ffc_time, side="right")) - 1
+    acc = force / mass - np.array([0.0, 0.0, G])
+    dt = t_analog[1] - t_analog[0]
+    seg = acc[k0 * per:]
+    cum = np.vstack([np.zeros(3), np.cumsum(0.5 * (seg[1:] + seg[:-1]) * dt, axis=0)])
+    frames = np.arange(k0, min(len(t_points), k0 + (len(cum) - 1) // per + 1))
+    return frames, com_vel[k0] + cum[(frames - k0) * per]
+
+
+def delivery_plane(com: np.ndarray, t_points: np.ndarray, ffc_time: float, release_time: float) -> np.ndarray:
+    """The plane of the delivery's in-plane axes (2, 3): the horizontal direction of the
+    mass centre's path from the true contact to the true release, and the vertical."""
+    c0, c1 = (np.array([np.interp(t, t_points, com[:, i]) for i in range(3)]) for t in (ffc_time, release_time))
+    d = np.array([c1[0] - c0[0], c1[1] - c0[1], 0.0])
+    return np.vstack([d / np.linalg.norm(d), [0.0, 0.0, 1.0]])
+
+
+def landmark_figures(markers: dict[str, np.ndarray], t_points: np.ndarray, com: np.ndarray, com_vel: np.ndarray,
+                     t_analog: np.ndarray, force: np.ndarray, mass: float, ffc_time: float,
+                     release_time: float, models: dict[str, list[LandmarkSegment]]) -> dict[str, float]:
+    """The landmark mass centre's demands against the plate, contact to release.
+
+    For each landmark model (``models``: name -> segments), ``<name>_demand_min_bw``, the
+    least vertical ground force its mass centre implies, ``m (a_z + g)`` (BW), and
+    ``<name>_impulse_gap``, its velocity's largest distance (m/s) from the plate's impulse
+    (:func:`impulse_velocity`) in the plane of the delivery (:func:`delivery_plane`, the
+    plane the recording projects onto); derivatives by central differences of the frames.
+    """
+    dt = float(t_points[1] - t_points[0])
+    frames, v_imp = impulse_velocity(t_points, com_vel, t_analog, force, mass, ffc_time)
+    ph = (t_points >= ffc_time) & (t_points <= release_time)
+    in_imp = ph[frames]
+    plane = delivery_plane(com, t_points, ffc_time, release_time)
+    out = {}
+    for name, segments in models.items():
+        c = landmark_mass_centre(markers, segments)
+        v = np.gradient(c, dt, axis=0)
+        a_z = np.gradient(v[:, 2], dt)
+        out[f"{name}_demand_min_bw"] = float(((a_z[ph] + G) / G).min())
+        out[f"{name}_impulse_gap"] = float(np.linalg.norm((v[frames[in_imp]] - v_imp[in_imp]) @ plane.T, axis=1).max())
+    return out
+
+
+def landmark_models() -> dict[str, list[LandmarkSegment]]:
+    """The one-piece-trunk (``landmark``) and the two-segment-trunk (``landmark2``) models."""
+    return {"landmark": _LANDMARK_MODELS[0], "landmark2": _LANDMARK_MODELS[1]}
+
+
+_LANDMARK_MODELS = (landmark_model(False), landmark_model(True))
 
 
 def projected_separation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -96,7 +193,19 @@ def trial_metrics(r: TrialResult) -> dict[str, float]:
     brake = -F[:, 0]
     tz = plate_free_moment(r.point_forces, r.point_pos, r.point_torques)
     on = F[:, 2] > 25.0
-    return {
+    trunk = trunk_angles(mk)
+    k_ffc, k_rel = np.nonzero(ph)[0][[0, -1]]
+    loaded = (r.t_analog >= r.ffc_time + LOADED_FROM_S) & (r.t_analog <= r.release_time + 1e-9)
+    rate = np.gradient(trunk["lumbar_flexion"], 1.0 / POINT_RATE_HZ)
+    figures = landmark_figures(mk, r.t_points, r.com, r.com_vel, r.t_analog, F, r.mass, r.ffc_time, r.release_time,
+                               landmark_models())
+    return {**figures,
+        "fz_min_loaded_bw": float(F[loaded, 2].min() / bw),
+        "thorax_tilt_ffc": float(trunk["thorax_tilt"][k_ffc]),
+        "thorax_tilt_change": float(trunk["thorax_tilt"][k_rel] - trunk["thorax_tilt"][k_ffc]),
+        "pelvis_tilt_change": float(trunk["pelvis_tilt"][k_rel] - trunk["pelvis_tilt"][k_ffc]),
+        "lumbar_flexion_change": float(trunk["lumbar_flexion"][k_rel] - trunk["lumbar_flexion"][k_ffc]),
+        "lumbar_rate_max": float(np.abs(rate[ph]).max()),
         "fz_release_bw": fz_rel / bw, "fz_min_phase": float(F[loaded_phase, 2].min()),
         "unload_margin": first_unload - (r.release_time - r.ffc_time),
         "ffc_rule_lag": float(r.t_analog[i25] - r.ffc_time), "release_rule_lag": rule_release - r.release_time,

@@ -45,6 +45,11 @@ HEEL_BEHIND_M = 0.055
 #: natural lengths in Felton et al.'s Table 2 (heel 5.1-6.1, MTP 6.0, toe 2.6 cm).
 LANDMARK_HEIGHT_M = {"HEE": 0.056, "MT1": 0.060, "HLX": 0.026}
 
+#: C3D label of the lumbar joint centre, the spine landmark: "LJC" as Dumas, Cheze &
+#: Verriest (2007, J Biomech 40:543-553) name the lumbar joint centre; here it is the
+#: joint of Yeadon's pelvis P and thorax T (the lowest front rib level), not L5/S1.
+LUMBAR_MARKER = "LJC"
+
 _AXIS = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
 
 
@@ -60,6 +65,11 @@ class BodyVariant:
 
     hip_scale: float = 1.0
     shoulder_scale: float = 1.0
+    #: A check's body, not a bowler's: the lumbar joint welded straight (the pelvis and
+    #: thorax one rigid trunk) and the wobbling masses welded at rest to their hosts, so
+    #: that the athlete is exactly the recording's rigid landmark model.
+    lock_lumbar: bool = False
+    rigid_wobble: bool = False
 
 
 @dataclass
@@ -96,8 +106,9 @@ def _hinges(name: str, seq: str) -> str:
         for ax in seq)
 
 
-def _wobble(host: str, b: Body, kind: str, com: np.ndarray, geo: Geometry) -> tuple[str, str]:
-    """Return (host inertial, wobbling child body) MJCF for a segment with a wobbling mass."""
+def _wobble(host: str, b: Body, kind: str, com: np.ndarray, geo: Geometry, rigid: bool = False) -> tuple[str, str]:
+    """Return (host inertial, wobbling child body) MJCF for a segment with a wobbling mass
+    (``rigid``: the wobbling mass welded at rest to its host)."""
     f = WOBBLE_FRACTION[kind]
     m_w = f * b.mass
     omega = 2 * np.pi * WOBBLE_FREQ_HZ[kind]
@@ -106,8 +117,9 @@ def _wobble(host: str, b: Body, kind: str, com: np.ndarray, geo: Geometry) -> tu
     pos = " ".join(f"{v:.6f}" for v in com)
     joints = "".join(
         f'<joint name="{host}_wob_{ax}" type="slide" axis="{_AXIS[ax]}" stiffness="{k:.3f}" '
-        f'damping="{c:.4f}"/>' for ax in "xyz")
-    geo.wobble_joints += [f"{host}_wob_{ax}" for ax in "xyz"]
+        f'damping="{c:.4f}"/>' for ax in "xyz") if not rigid else ""
+    if not rigid:
+        geo.wobble_joints += [f"{host}_wob_{ax}" for ax in "xyz"]
     child = (f'<body name="{host}_wob" pos="{pos}">{joints}'
              f'{_inertial(b, m_w, np.zeros(3), "z", f)}'
              f'<geom type="sphere" size="0.03" rgba="0.9 0.5 0.5 0.4"/></body>')
@@ -134,13 +146,12 @@ def build_mjcf(ath: Athlete, timestep: float, body: BodyVariant = BodyVariant())
         Named points (body, offset in m) used for markers and contacts.
     """
     B = ath.bodies
-    meas = ath.meas
     geo = Geometry()
     scale = ath.height / 1.94
     hw, sw = body.hip_scale * ath.hip_half_width, body.shoulder_scale * ath.shoulder_half_width
     l_pelvis = B["pelvis"].length  # hip centres to lowest rib: the lumbar joint
-    shoulder_z = meas["Ls4L"]  # hip centres to shoulder centres
-    head_top_z = meas["Ls5L"] + meas["Ls8L"]
+    shoulder_z = ath.shoulder_height  # hip centres to shoulder centres
+    head_top_z = ath.head_top_height
     ha = ath.ankle_height
     geo.lengths.update(ankle_height=ha, lumbar_z=l_pelvis, shoulder_z=shoulder_z)
 
@@ -148,7 +159,7 @@ def build_mjcf(ath: Athlete, timestep: float, body: BodyVariant = BodyVariant())
         com = np.array([0.0, 0.0, -b.com_along])
         if wob is None:
             return _inertial(b, b.mass, com, "z"), ""
-        return _wobble(name, b, wob, com, geo)
+        return _wobble(name, b, wob, com, geo, body.rigid_wobble)
 
     # -- legs ---------------------------------------------------------------------
     def leg(side: str, y: float) -> str:
@@ -202,13 +213,11 @@ def build_mjcf(ath: Athlete, timestep: float, body: BodyVariant = BodyVariant())
     def arm(side: str, y: float) -> str:
         ua, fa, ha_ = B[f"upperarm_{side}"], B[f"forearm_{side}"], B[f"hand_{side}"]
         S = side.upper()
-        key = "Lb" if side == "r" else "La"
-        knuckle = (meas[f"{key}6L"]) if f"{key}6L" in meas else 0.6 * ha_.length
+        # the hand marker where the planar model's hand ends: Yeadon's fingernail level
         geo.points.update({
             f"{S}SJC": (f"upperarm_{side}", np.zeros(3)), f"{S}EJC": (f"forearm_{side}", np.zeros(3)),
-            f"{S}WJC": (f"hand_{side}", np.zeros(3)), f"{S}HND": (f"hand_{side}", np.array([0, 0, -knuckle])),
+            f"{S}WJC": (f"hand_{side}", np.zeros(3)), f"{S}HND": (f"hand_{side}", np.array([0, 0, -ha_.length])),
         })
-        geo.lengths[f"knuckle_{side}"] = knuckle
         geo.joints += [f"shoulder_{side}_{a}" for a in SEQ_SHOULDER] + [f"elbow_{side}", f"wrist_{side}"]
         cap = 'type="capsule" size="0.035" rgba="0.8 0.6 0.3 1"'
         return (
@@ -224,10 +233,12 @@ def build_mjcf(ath: Athlete, timestep: float, body: BodyVariant = BodyVariant())
             f'</body></body></body>')
 
     pel, tho = B["pelvis"], B["thorax"]
-    pel_in, pel_w = _wobble("pelvis", pel, "pelvis", np.array([0, 0, pel.com_along]), geo)
-    tho_in, tho_w = _wobble("thorax", tho, "thorax", np.array([0, 0, tho.com_along]), geo)
+    pel_in, pel_w = _wobble("pelvis", pel, "pelvis", np.array([0, 0, pel.com_along]), geo, body.rigid_wobble)
+    tho_in, tho_w = _wobble("thorax", tho, "thorax", np.array([0, 0, tho.com_along]), geo, body.rigid_wobble)
     geo.points["HEADTOP"] = ("thorax", np.array([0, 0, head_top_z - l_pelvis]))
-    geo.joints = [f"lumbar_{a}" for a in SEQ_DEFAULT]
+    # the joint of Yeadon's pelvis and thorax (the lumbar hinges' centre)
+    geo.points[LUMBAR_MARKER] = ("thorax", np.zeros(3))
+    geo.joints = [] if body.lock_lumbar else [f"lumbar_{a}" for a in SEQ_DEFAULT]
     legs = leg("l", hw) + leg("r", -hw)
     arms = arm("l", sw) + arm("r", -sw)
     xml = f"""<mujoco model="reference_bowler">
@@ -241,7 +252,7 @@ def build_mjcf(ath: Athlete, timestep: float, body: BodyVariant = BodyVariant())
 <body name="pelvis" pos="0 0 1">
 <freejoint name="root"/>{pel_in}
 <geom type="capsule" size="0.06" fromto="0 {max(hw, 0.01):.4f} 0 0 {-max(hw, 0.01):.4f} 0" rgba="0.5 0.7 0.5 1"/>{pel_w}
-<body name="thorax" pos="0 0 {l_pelvis:.6f}">{_hinges("lumbar", SEQ_DEFAULT)}{tho_in}
+<body name="thorax" pos="0 0 {l_pelvis:.6f}">{"" if body.lock_lumbar else _hinges("lumbar", SEQ_DEFAULT)}{tho_in}
 <geom type="capsule" size="0.08" fromto="0 0 0 0 0 {shoulder_z - l_pelvis:.4f}" rgba="0.5 0.7 0.5 1"/>
 <geom type="sphere" size="0.1" pos="0 0 {head_top_z - l_pelvis - 0.11:.4f}" rgba="0.5 0.7 0.5 1"/>
 {tho_w}{arms}

@@ -204,9 +204,28 @@ def write_trial(r: TrialResult, meas: Measured, c3d_path: str | Path, truth_path
         joint_labels=np.array(r.joint_names), qpos_labels=np.array(r.qpos_labels),
         release_velocity=r.release_velocity, release_velocity_10frame_mean=r.release_velocity_10,
         ffc_time=r.ffc_time, release_time=r.release_time, hand_length=r.hand_length,
+        wobble_masses=np.array(r.wobble_masses), **_landmark_arrays(),
         summary=np.array(json.dumps(truth)),
     )
     return truth
+
+
+def _landmark_arrays() -> dict[str, np.ndarray]:
+    """The recording's landmark models as arrays, so that a check reading the files with
+    numpy alone can rebuild the landmark mass centre: per model (``landmark``: the paper's
+    one-piece trunk; ``landmark2``: the trunk split at the spine landmark) each segment's
+    name, proximal and distal markers (``A+B`` a mid-point), mass (kg) and mass-centre
+    fraction from proximal to distal."""
+    from .metrics import landmark_models
+
+    out = {}
+    for key, segments in landmark_models().items():
+        out[f"{key}_segments"] = np.array([s.name for s in segments])
+        out[f"{key}_proximal"] = np.array(["+".join(s.proximal) for s in segments])
+        out[f"{key}_distal"] = np.array(["+".join(s.distal) for s in segments])
+        out[f"{key}_mass"] = np.array([s.mass for s in segments])
+        out[f"{key}_fraction"] = np.array([s.fraction for s in segments])
+    return out
 
 
 def save_npz_deterministic(path: str | Path, **arrays: np.ndarray) -> None:

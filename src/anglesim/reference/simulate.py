@@ -100,7 +100,7 @@ SEAT_ROLL_S = 0.015
 CONTACT_POINTS = ("L_heel_contact", "L_mtp_contact", "L_toe_contact")
 MARKERS = ("LTOE", "LMTP", "LAJC", "LKJC", "LHJC", "LSJC", "LEJC", "LWJC", "LHND",
            "RTOE", "RMTP", "RAJC", "RKJC", "RHJC", "RSJC", "REJC", "RWJC", "RHND",
-           "HEADTOP", "BALL", "LHEE", "LMT1", "LHLX", "RHEE", "RMT1", "RHLX")
+           "HEADTOP", "BALL", "LHEE", "LMT1", "LHLX", "RHEE", "RMT1", "RHLX", "LJC")
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -183,6 +183,8 @@ class TrialResult:
     height: float = 0.0
     hand_length: float = 0.0
     qpos_labels: list[str] = field(default_factory=list)
+    #: Mass (kg) of the wobbling mass of each of ``wobble_names``' slide joints.
+    wobble_masses: list[float] = field(default_factory=list)
 
 
 class _Runner:
@@ -209,7 +211,7 @@ class _Runner:
         self.qd_ref = np.column_stack([spl[j](t, 1) for j in self.joints])
         self.qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.joints])
         self.dadr = np.array([m.jnt_dofadr[m.joint(j).id] for j in self.joints])
-        self.wob_qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.geo.wobble_joints])
+        self.wob_qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.geo.wobble_joints], dtype=int)
         self.pts = [(m.body(self.geo.points[n][0]).id, self.geo.points[n][1]) for n in CONTACT_POINTS]
         self.hand = m.body("hand_r").id
         s1 = float(np.sqrt((self.ath.hand_length - SEAT_GAP_M) ** 2 - BALL_PALMAR_M**2))
@@ -479,4 +481,5 @@ def simulate_trial(p: TrialParameters, plate_target_xy: np.ndarray,
         wobble=wob, joint_names=run.joints, wobble_names=list(run.geo.wobble_joints),
         design_t=run.tech.t - t0, design_angles=run.tech.angles, mass=run.ath.mass,
         height=run.ath.height, hand_length=run.ath.hand_length, qpos_labels=qpos_labels(run.m),
+        wobble_masses=[float(run.m.body_mass[run.m.jnt_bodyid[run.m.joint(j).id]]) for j in run.geo.wobble_joints],
     )

@@ -78,6 +78,10 @@ class TrialParameters:
     front_leg_across: float = 12.396
     pelvis_lead: float = 29.657
     pelvis_obliquity_ffc: float = 0.0
+    pelvis_obliquity_release: float = -3.0
+    pelvis_tilt_ffc: float = 11.0
+    pelvis_tilt_release: float = 20.0
+    trunk_flex_ffc: float = -5.0
     toe_up_ffc: float = 16.088
     foot_flat_time: float = 0.025471
     heel_rise: float = 6.9106
@@ -242,14 +246,16 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTur
     dp = py1 - py0
     pel = _zyx(key([T0, 0.0, 0.02, 0.5 * tr, tr, T1],
                    [py0 - p.pelvis_lead, py0, py0 + 0.5 * p.pelvis_lead, py0 + 0.66 * dp, py1, py1 + 3]),
-               key([T0, 0.0, tr, T1], [10, 11, 20, 23]),
-               key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, -3, -4]))
+               key([T0, 0.0, tr, T1], [p.pelvis_tilt_ffc - 1, p.pelvis_tilt_ffc, p.pelvis_tilt_release,
+                                       p.pelvis_tilt_release + 3]),
+               key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, p.pelvis_obliquity_release,
+                                       p.pelvis_obliquity_release - 1]))
     sy0, sy1 = p.shoulder_yaw_ffc, p.shoulder_yaw_release
     tho = _zyx(key([T0, 0.0, 0.15 * tr, 0.6 * tr, tr, T1],
                    [sy0 + p.shoulder_counter, sy0, sy0 - p.shoulder_counter,
                     sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
                key([T0, 0.0, 0.35 * tr, 0.8 * tr, tr, T1],
-                   [-6, -5, p.trunk_flex_mid, p.trunk_flex_late_frac * p.trunk_flex_release,
+                   [p.trunk_flex_ffc - 1, p.trunk_flex_ffc, p.trunk_flex_mid, p.trunk_flex_late_frac * p.trunk_flex_release,
                     p.trunk_flex_release, p.trunk_flex_release + p.trunk_flex_follow]),
                key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
                    [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,

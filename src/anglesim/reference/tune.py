@@ -38,6 +38,9 @@ DESIGN: dict[str, tuple[float, float]] = {
     "arm_release": (15.0, 40.0), "t_release": (0.092, 0.112),
     "back_thigh_release": (0.0, 45.0), "back_knee_mid": (60.0, 110.0),
     "trunk_flex_late_frac": (0.4, 0.97), "trunk_flex_follow": (-10.0, 15.0),
+    "trunk_flex_ffc": (-10.0, 15.0), "trunk_lat_release": (-40.0, -15.0),
+    "pelvis_tilt_ffc": (0.0, 20.0), "pelvis_tilt_release": (10.0, 45.0),
+    "pelvis_obliquity_release": (-25.0, 5.0),
 }
 #: Contact-law parameters searched with the technique (:class:`ContactLaw` fields):
 #: the normal stiffness (N m^-1.5) and damping (s/m) of the heel, MTP and toe points.
@@ -49,7 +52,12 @@ SERVO: dict[str, tuple[float, float]] = {"ankle_kp": (2000.0, 40000.0), "ankle_k
 #: Inner target ranges (SI; forces in BW, times in s after contact) and the scale of a
 #: unit violation; ``None`` is an open end.
 TARGETS: dict[str, tuple[float | None, float | None, float]] = {
-    "fz_release_bw": (0.8, None, 0.3), "fz_min_phase": (80.0, None, 100.0),
+    "fz_release_bw": (0.8, None, 0.3), "fz_min_loaded_bw": (0.65, None, 0.1),
+    "thorax_tilt_change": (math.radians(43.0), math.radians(52.0), math.radians(2.0)),
+    "pelvis_tilt_change": (math.radians(15.0), None, math.radians(3.0)),
+    "lumbar_rate_max": (None, math.radians(450.0), math.radians(50.0)),
+    "landmark_demand_min_bw": (0.15, None, 0.1), "landmark_impulse_gap": (None, 0.4, 0.05),
+    "landmark2_impulse_gap": (None, 0.22, 0.03),
     "com_vz_release": (None, -0.05, 0.1), "unload_margin": (0.005, None, 0.01),
     "peak_vertical_bw": (5.9, 7.5, 0.4), "peak_vertical_time": (0.024, 0.036, 0.004),
     "peak_braking_bw": (4.0, 5.0, 0.3), "peak_braking_time": (0.024, 0.036, 0.004),
