@@ -146,8 +146,8 @@ def delivery_plane(trial: Trial) -> np.ndarray:
     """In-plane axes (2, 3): the mass centre's horizontal path from true contact to true
     release, and the vertical (the plane the recording projects onto)."""
     com, t = trial.truth["com"], trial.truth["t_points"]
-    c0, c1 = (np.array([np.interp(x, t, com[:, i]) for i in range(3)]) for x in (trial.ffc, trial.release))
-    d = np.array([c1[0] - c0[0], c1[1] - c0[1], 0.0])
+    i, j = np.searchsorted(t, [trial.ffc - 1e-9, trial.release - 1e-9])  # the frames at or after them
+    d = np.array([com[j, 0] - com[i, 0], com[j, 1] - com[i, 1], 0.0])
     return np.vstack([d / np.linalg.norm(d), [0.0, 0.0, 1.0]])
 
 
@@ -295,17 +295,16 @@ def check_member(member: Trial, reference: Trial, k: float) -> tuple[dict[str, f
            "mean_vertical_diff_bw": fm["mean_vertical_40_80_bw"] - fr["mean_vertical_40_80_bw"],
            "v_ffc_diff": float(np.linalg.norm(fm["v_ffc"] - fr["v_ffc"])),
            "v_release_diff": float(np.linalg.norm(fm["v_release"] - fr["v_release"]))}
-    t_rel = np.arange(-0.0, reference.release - reference.ffc, 1.0 / 300.0)
-
-    def on_phase(tr: Trial, y: np.ndarray) -> np.ndarray:
-        return np.interp(tr.ffc + t_rel, tr.truth["t_points"], y)
-
-    out["trunk_angle_rms_deg"] = float(np.sqrt(np.mean((on_phase(member, trunk_angle_in_plane(member))
-                                                        - on_phase(reference, trunk_angle_in_plane(reference))) ** 2)))
+    # at the reference's frames from contact to release, the member's angle at the same time after contact
+    t_ref = reference.truth["t_points"]
+    frames = phase(reference, t_ref)
+    at_member = np.interp(t_ref[frames] - reference.ffc, member.truth["t_points"] - member.ffc,
+                          trunk_angle_in_plane(member))
+    out["trunk_angle_rms_deg"] = float(np.sqrt(np.mean((at_member - trunk_angle_in_plane(reference)[frames]) ** 2)))
     for label, sm, sr in zip(("hip", "shoulder"), separations(member), separations(reference)):
         pm, pr = phase(member, member.truth["t_points"]), phase(reference, reference.truth["t_points"])
         out[f"{label}_range_ratio"] = float(np.ptp(sm[pm]) / np.ptp(sr[pr]))
-        out[f"{label}_max_m"] = float(sm[pm].max())
+        out[f"{label}_max_m"] = float(sm.max())
     loaded = foot_loaded(member)
     out["fz_min_loaded_true_bw"] = loaded["fz_min_loaded_true_bw"]
     bounds = {"peak_vertical_ratio": (0.9, 1.1), "peak_braking_ratio": (0.9, 1.1),

@@ -150,3 +150,28 @@ def test_a_family_member_is_built_from_a_sets_manifest(tmp_path: Path) -> None:
     man = json.loads((tmp_path / "k1" / "manifest.json").read_text())
     assert man["separation_scale"] == 1.0
 
+
+
+@pytest.mark.parametrize("k", SCALES)
+@pytest.mark.parametrize("row", FIRST, ids=[t["name"] for t in FIRST])
+def test_what_a_member_holds_of_the_delivery_is_reported_as_the_files_show(family: dict[float, Path], row: dict,
+                                                                          k: float) -> None:
+    """Issue 18 item 5: a member is the K = 1 delivery with the separations changed and
+    nothing else, within the issue's tolerances; a member that misses is reported, not
+    hidden. The manifest's ``family.held`` figures and ``held_misses`` are recomputed
+    from the written files by the standalone check (ezc3d and numpy only) against the
+    bundled delivery: the same figures (to 1e-6; the trunk angle from rad to deg) and
+    the same misses, plus the loaded foot of item 4 on the member itself."""
+    from tests.reference import standalone_check as check
+
+    info = json.loads((family[k] / "manifest.json").read_text())["trials"][0]["family"]
+    member, reference = check.read_trial(family[k], row["name"]), check.read_trial(DATA, row["name"])
+    figures, misses = check.check_member(member, reference, k)
+    for name, value in info["held"].items():
+        mine = figures[name + "_deg"] if name == "trunk_angle_rms" else figures[name]
+        expected = np.degrees(value) if name == "trunk_angle_rms" else value
+        assert mine == pytest.approx(expected, rel=1e-6, abs=1e-6), name
+    reported = {m + "_deg" if m == "trunk_angle_rms" else m for m in info["held_misses"]}
+    assert set(misses) - {"fz_min_loaded_true_bw"} == reported
+    row_k = json.loads((family[k] / "manifest.json").read_text())["trials"][0]
+    assert ("fz_min_loaded_true_bw" in misses) == ("fz_min_loaded_bw" in row_k["screen_failures"])

@@ -20,7 +20,7 @@ ATHLETE = Path(str(resources.files("anglesim.data") / "athletes" / "bowler_measu
 MANIFEST = json.loads((DATA / "manifest.json").read_text())
 TRIALS = [t["name"] for t in MANIFEST["trials"]]
 LABELS = [f"{s}{j}" for s in "LR" for j in ("TOE", "MTP", "AJC", "KJC", "HJC", "SJC", "EJC", "WJC", "HND")]
-LABELS += ["HEADTOP", "BALL", "LHEE", "LMT1", "LHLX", "RHEE", "RMT1", "RHLX"]
+LABELS += ["HEADTOP", "BALL", "LHEE", "LMT1", "LHLX", "RHEE", "RMT1", "RHLX", "LJC"]
 G = 9.81
 
 

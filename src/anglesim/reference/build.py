@@ -32,9 +32,12 @@ HEEL_AIM_M = np.array([-0.12, 0.0])
 #: elite figures, see docs/reference-bowler.md). Forces in body weights (BW) and N,
 #: times in s after the true contact, speeds in m/s, angles in rad, lengths in m, the
 #: free moment in N m; the two ``*_event_lag`` are the C3D's rule events (noisy
-#: recording) minus the true events.
+#: recording) minus the true events. Issue 13's "mass centre not rising at release"
+#: (``com_vz_release <= 0``, no published figure) is no longer screened: it stood for the
+#: foot staying loaded, which ``fz_min_loaded_bw`` now screens directly (issue 18), and
+#: the tuner still aims for it (docs/reference-bowler.md reports it).
 SCREEN = {
-    "fz_release_bw": (0.5, 20.0), "fz_min_phase": (25.0, 1.0e5), "com_vz_release": (-5.0, 0.0),
+    "fz_release_bw": (0.5, 20.0), "fz_min_phase": (25.0, 1.0e5),
     "peak_vertical_bw": (5.3, 8.1), "peak_vertical_time": (0.020, 0.040),
     "peak_braking_bw": (3.7, 5.3), "peak_braking_time": (0.020, 0.040),
     "braking_second_hump_bw": (0.0, 0.5), "propulsive_max_bw": (0.0, 0.02),

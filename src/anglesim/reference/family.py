@@ -151,6 +151,70 @@ def separation_error(lines: tuple[np.ndarray, np.ndarray], targets: tuple[np.nda
     return worst
 
 
+#: Issue 18's tolerances for a member against the same delivery at K = 1: peak forces
+#: (ratio), their times (s), the mean vertical force 40-80 ms after contact (BW), the
+#: projected trunk angle's RMS difference (rad), the mass centre's velocity at contact
+#: and at release (m/s); separations: ranges within K +- 0.05 of K = 1's, under 1 cm at K = 0.
+HOLD_TOLERANCES = {"peak_vertical_ratio": (0.9, 1.1), "peak_braking_ratio": (0.9, 1.1),
+                   "peak_vertical_dt": (-0.003, 0.003), "peak_braking_dt": (-0.003, 0.003),
+                   "mean_vertical_diff_bw": (-0.3, 0.3), "trunk_angle_rms": (0.0, np.radians(2.0)),
+                   "v_ffc_diff": (0.0, 0.1), "v_release_diff": (0.0, 0.1)}
+
+
+def _in_plane(r: TrialResult, v: np.ndarray) -> np.ndarray:
+    """Forward and vertical components (..., 2) of lab vectors in ``r``'s plane of the delivery."""
+    psi = delivery_heading(r)
+    return np.stack([v[..., 0] * np.cos(psi) + v[..., 1] * np.sin(psi), v[..., 2]], axis=-1)
+
+
+def _held_figures(r: TrialResult) -> dict[str, object]:
+    from .metrics import G
+
+    F = r.point_forces.sum(axis=1)
+    ta = r.t_analog - r.ffc_time
+    ph = (ta >= 0.0) & (r.t_analog <= r.release_time + 1e-9)
+    iz, ix = int(np.argmax(np.where(ph, F[:, 2], -np.inf))), int(np.argmax(np.where(ph, -F[:, 0], -np.inf)))
+    bw = r.mass * G
+    mid = (ta >= 0.040) & (ta <= 0.080)
+    mk = r.markers
+    trunk = _in_plane(r, mk["HEADTOP"] - 0.5 * (mk["LHJC"] + mk["RHJC"]))
+    seps = [np.linalg.norm(_in_plane(r, mk[a] - mk[b]), axis=1) for a, b in GIRDLES]
+    fr = (r.t_points >= r.ffc_time) & (r.t_points <= r.release_time)
+
+    def v_at(t: float) -> np.ndarray:
+        return np.array([np.interp(t, r.t_points, r.com_vel[:, i]) for i in range(3)])
+
+    return {"fz": F[iz, 2] / bw, "tz": ta[iz], "fx": -F[ix, 0] / bw, "tx": ta[ix], "mean": F[mid, 2].mean() / bw,
+            "trunk": np.arctan2(trunk[:, 0], trunk[:, 1]), "t": r.t_points - r.ffc_time, "frames": fr,
+            "v0": v_at(r.ffc_time), "v1": v_at(r.release_time), "seps": seps}
+
+
+def held_figures(r: TrialResult, ref: TrialResult, k: float) -> tuple[dict[str, float], list[str]]:
+    """How far a member ``r`` at ``k`` holds the delivery ``ref`` (K = 1) apart from its
+    separations (issue 18 item 5): the figures of :data:`HOLD_TOLERANCES` and the
+    separation ranges' ratios to K = 1's (``hip_range_ratio``, ``shoulder_range_ratio``;
+    at K = 0 the largest separations, ``hip_max_m``, ``shoulder_max_m``), and the names
+    of those outside their tolerances."""
+    a, b = _held_figures(r), _held_figures(ref)
+    t = b["t"][b["frames"]]
+    trunk = np.interp(t, a["t"], a["trunk"]) - b["trunk"][b["frames"]]
+    out = {"peak_vertical_ratio": a["fz"] / b["fz"], "peak_braking_ratio": a["fx"] / b["fx"],
+           "peak_vertical_dt": a["tz"] - b["tz"], "peak_braking_dt": a["tx"] - b["tx"],
+           "mean_vertical_diff_bw": a["mean"] - b["mean"], "trunk_angle_rms": float(np.sqrt(np.mean(trunk**2))),
+           "v_ffc_diff": float(np.linalg.norm(a["v0"] - b["v0"])),
+           "v_release_diff": float(np.linalg.norm(a["v1"] - b["v1"]))}
+    bounds = dict(HOLD_TOLERANCES)
+    for name, sa, sb in zip(("hip", "shoulder"), a["seps"], b["seps"]):
+        out[f"{name}_range_ratio"] = float(np.ptp(sa[a["frames"]]) / np.ptp(sb[b["frames"]]))
+        out[f"{name}_max_m"] = float(sa.max())
+        if k == 0.0:
+            bounds[f"{name}_max_m"] = (0.0, 0.01)
+        else:
+            bounds[f"{name}_range_ratio"] = (k - 0.05, k + 0.05)
+    out = {n: float(v) for n, v in out.items()}
+    return out, [n for n, (lo, hi) in bounds.items() if not lo <= out[n] <= hi]
+
+
 def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: float,
                           law: ContactLaw = ContactLaw(), servo: ServoSettings = ServoSettings(),
                           ) -> tuple[TrialResult, dict[str, float]]:
@@ -176,7 +240,8 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
         largest distance, any frame, hips or shoulders, of a projected separation from its
         target (m); ``heading_deg`` and ``reference_heading_deg``, the planes of the
         member's and of the K = 1 delivery (:func:`delivery_heading`, deg); and
-        ``corrections`` (simulations after the first). The corrections stop at
+        ``corrections`` (simulations after the first); ``held`` and ``held_misses``, how far
+        it holds the K = 1 delivery (:func:`held_figures`). The corrections stop at
         :data:`TOLERANCE_M`, after :data:`MAX_CORRECTIONS` or at a simulation that
         diverges, keeping the closest.
     """
@@ -216,6 +281,8 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
         turn = [_yaw(psi) * Rot.from_rotvec(CORRECTION_GAIN * turn_between(now[i], targets[i]).as_rotvec())
                 * _yaw(-psi) * turn[i] for i in (0, 1)]
     assert best is not None
+    held, misses = held_figures(best[1], ref, k)
     return best[1], {"hip_width_scale": widths[0], "shoulder_width_scale": widths[1],
                      "separation_error_m": best[0], "heading_deg": float(np.degrees(best[3])),
-                     "reference_heading_deg": float(np.degrees(psi1)), "corrections": best[2]}
+                     "reference_heading_deg": float(np.degrees(psi1)), "corrections": best[2],
+                     "held": held, "held_misses": misses}

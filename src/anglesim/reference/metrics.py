@@ -67,8 +67,8 @@ def impulse_velocity(t_points: np.ndarray, com_vel: np.ndarray, t_analog: np.nda
 def delivery_plane(com: np.ndarray, t_points: np.ndarray, ffc_time: float, release_time: float) -> np.ndarray:
     """The plane of the delivery's in-plane axes (2, 3): the horizontal direction of the
     mass centre's path from the true contact to the true release, and the vertical."""
-    c0, c1 = (np.array([np.interp(t, t_points, com[:, i]) for i in range(3)]) for t in (ffc_time, release_time))
-    d = np.array([c1[0] - c0[0], c1[1] - c0[1], 0.0])
+    i, j = np.searchsorted(t_points, [ffc_time - 1e-9, release_time - 1e-9])  # the frames at or after them
+    d = np.array([com[j, 0] - com[i, 0], com[j, 1] - com[i, 1], 0.0])
     return np.vstack([d / np.linalg.norm(d), [0.0, 0.0, 1.0]])
 
 

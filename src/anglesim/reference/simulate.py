@@ -56,8 +56,8 @@ class ContactLaw:
     pressure moving across the sole.
     """
 
-    k: float = 212380.0
-    c: float = 1.3459
+    k: float = 2.4863e+05
+    c: float = 2.356
     mu: float = 1.0
     kt: float = 1.5e5
     ct: float = 600.0
@@ -75,8 +75,8 @@ class ServoSettings:
 
     omega: float = 2 * np.pi * 60.0
     zeta: float = 1.0
-    ankle_kp: float = 6207.2
-    ankle_kd: float = 2.7878
+    ankle_kp: float = 17457
+    ankle_kd: float = 7.4911
     mtp_kp: float = 150.0
     mtp_kd: float = 1.0
     ankle_floor: float = 20000.0
