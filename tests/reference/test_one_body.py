@@ -105,3 +105,27 @@ def test_locked_bowler_is_the_recordings_landmark_model() -> None:
     assert np.abs(err).max() < 1e-3, np.abs(err).max(axis=0)
     err_v = np.gradient(err, r.t_points, axis=0)
     assert np.abs(err_v).max() < 0.01, np.abs(err_v).max(axis=0)
+
+
+def _bundled_names() -> list[str]:
+    import json
+    from importlib import resources
+    from pathlib import Path
+
+    data = Path(str(resources.files("anglesim.data") / "reference"))
+    return [t["name"] for t in json.loads((data / "manifest.json").read_text())["trials"]]
+
+
+@pytest.mark.parametrize("index", range(1, len(_bundled_names()) + 1))
+def test_the_recordings_one_piece_trunk_never_demands_a_pulling_ground(index: int) -> None:
+    """Issue 18 item 3, through the analysis side itself: the recording's landmark mass
+    centre (the paper's one-piece trunk, anglesim.recording's quintic smoothing splines
+    of the projected landmarks) implies a vertical ground force m (a_z + g) >= 0 at every
+    frame from contact to release (a_z: central differences of the spline's velocity at
+    the frames)."""
+    from anglesim.recording.trial import load_recorded_trial
+
+    trial = load_recorded_trial(f"reference:{index}")
+    t, v = trial.times_s, trial.com_velocity_m_per_s
+    demand = (np.gradient(v[:, 1], t) + 9.81) / 9.81
+    assert demand[t <= trial.ball_release_time_s + 1e-9].min() >= 0.0

@@ -69,10 +69,14 @@ def test_front_foot_loaded_through_the_true_release(labs: dict[str, Lab], name: 
     k0 = int(np.searchsorted(lab.ta, lab.events["Front Foot Contact"] - 1e-9))
     loaded = (np.arange(len(fz)) >= k0) & (lab.ta <= lab.t_rel)
     assert fz[loaded].min() >= 25.0 - FORCE_TOL_N
-    # the truth: the same without noise, and the mass centre not rising at release
+    # issue 18: loaded, >= 0.5 BW, from 10 ms after the true contact to the true release
+    from_10ms = (lab.ta >= lab.t_ffc + 0.010) & (lab.ta <= lab.t_rel)
+    assert fz[from_10ms].min() >= 0.5 * lab.bw - FORCE_TOL_N
+    # the truth: the same without noise
     true_fz = lab.truth["point_forces"].sum(axis=1)[:, 2]
-    assert np.interp(lab.t_rel, lab.truth["t_analog"], true_fz) >= 0.5 * lab.bw
-    assert np.interp(lab.t_rel, lab.truth["t_points"], lab.truth["com_vel"][:, 2]) <= 0.0
+    ta = lab.truth["t_analog"]
+    assert np.interp(lab.t_rel, ta, true_fz) >= 0.5 * lab.bw
+    assert true_fz[(ta >= lab.t_ffc + 0.010) & (ta <= lab.t_rel)].min() >= 0.5 * lab.bw
 
 
 @pytest.mark.parametrize("name", TRIALS)
