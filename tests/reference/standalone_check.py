@@ -272,15 +272,16 @@ def force_figures(trial: Trial) -> dict[str, float]:
     tr = trial.truth
     f = tr["point_forces"].sum(axis=1)
     ta = tr["t_analog"]
-    ph = (ta >= trial.ffc) & (ta <= trial.release + 1e-9)
+    rel = ta - trial.ffc  # the same expressions as the build's (anglesim.reference.family), to the bit
+    ph = (rel >= 0.0) & (ta <= trial.release + 1e-9)
     iz, ix = (int(np.argmax(np.where(ph, f[:, 2], -np.inf))), int(np.argmax(np.where(ph, -f[:, 0], -np.inf))))
-    mid = (ta >= trial.ffc + 0.040) & (ta <= trial.ffc + 0.080)
+    mid = (rel >= 0.040) & (rel <= 0.080)
 
     def v_at(t: float) -> np.ndarray:
         return np.array([np.interp(t, tr["t_points"], tr["com_vel"][:, i]) for i in range(3)])
 
-    return {"peak_vertical_bw": float(f[iz, 2] / trial.bw), "peak_vertical_time": float(ta[iz] - trial.ffc),
-            "peak_braking_bw": float(-f[ix, 0] / trial.bw), "peak_braking_time": float(ta[ix] - trial.ffc),
+    return {"peak_vertical_bw": float(f[iz, 2] / trial.bw), "peak_vertical_time": float(rel[iz]),
+            "peak_braking_bw": float(-f[ix, 0] / trial.bw), "peak_braking_time": float(rel[ix]),
             "mean_vertical_40_80_bw": float(f[mid, 2].mean() / trial.bw),
             "v_ffc": v_at(trial.ffc), "v_release": v_at(trial.release)}
 
