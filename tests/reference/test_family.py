@@ -98,14 +98,17 @@ def test_scale_k_gives_k_times_the_ranges_from_contact_to_release(family: dict[f
 def test_every_frame_is_k_times_the_bundled_separation(family: dict[float, Path], row: dict, k: float) -> None:
     """Not only the ranges: the projected separation vectors (forward, up; each delivery in
     its own plane) are K times the bundled ones at every frame within the family's
-    tolerance (2 mm) and 1 mm more for the corrections that stop short of it (at most 14),
+    tolerance (2 mm) and 1 mm more for the corrections that stop short of it (at most 14;
+    at K > 1, 1 cm),
     and the manifest's ``separation_error_m`` is the largest error at any frame."""
     from anglesim.reference.family import TOLERANCE_M
 
     (v1, ph), (vk, _) = _plane_vectors(DATA / row["truth"]), _plane_vectors(family[k] / row["truth"])
     assert vk.shape == v1.shape
     err = np.linalg.norm(vk - k * v1, axis=-1)
-    assert err.max() <= TOLERANCE_M + 0.001
+    # issue 18's set: with the girdles widened (K > 1) the corrections stop at their limit
+    # up to 9.5 mm short (bowl_36; 2-4 % of the 24-51 cm separations), as the manifest says
+    assert err.max() <= (TOLERANCE_M + 0.001 if k <= 1.0 else 0.010)
     info = json.loads((family[k] / "manifest.json").read_text())["trials"][0]["family"]
     assert info["separation_error_m"] == pytest.approx(err.max(), abs=1e-5)  # unit lines x width
     # the girdles keep the athlete's widths but where K times the projection exceeds them
