@@ -136,7 +136,7 @@ def test_a_study_on_recordings_writes_where_each_trials_input_came_from(capsys, 
 
     assert code == expected_exit_code(out), text
     reports = json.loads((out / "recordings.json").read_text())
-    assert [r["trial"] for r in reports] == ["bowl_02", "bowl_09"]
+    assert [r["trial"] for r in reports] == ["bowl_36", "bowl_45"]
     for report in reports:
         assert report["source"].endswith(f"{report['trial']}.c3d")
         assert set(report["events_from"]) == {"front_foot_contact", "ball_release"}

@@ -168,8 +168,8 @@ def test_units_that_make_the_body_too_short_or_too_tall_are_refused(tmp_path):
 
 
 def test_a_point_rate_too_low_for_the_phase_is_refused(tmp_path, capsys):
-    # The bundled delivery at 30 Hz (every tenth frame): front-foot contact to release, 0.107 s,
-    # holds 4 frames, where a quintic spline needs 6, so at least 47 Hz.
+    # The bundled delivery at 30 Hz (every tenth frame): front-foot contact to release
+    # holds 5 frames, where a quintic spline needs 6, so at least 35 Hz.
     from anglesim.recording.trial import PHASE_MIN_FRAMES, minimum_rate_hz
 
     reference = reference_recording(1)
@@ -181,13 +181,14 @@ def test_a_point_rate_too_low_for_the_phase_is_refused(tmp_path, capsys):
     code, text = _inspect(capsys, trc, "--forces", mot, "--vertical-axis", "z")
     assert code == 2, text
     assert re.search(r"slow.trc: series 'point rate' is 30 Hz, too low for the phase: front-foot contact to ball "
-                     r"release holds 4 frame\(s\) at frames 1-4 ", text), text
+                     r"release holds 5 frame\(s\) at frames 1-5 ", text), text
     found = re.search(r"a quintic spline needs (\d+) frames there, where F1 and F3 are scored: this phase, "
                       r"([\d.]+)-([\d.]+) s, needs at least ([\d.]+) Hz", text)
     assert found, text
     contact, release = float(found[2]), float(found[3])
     assert int(found[1]) == PHASE_MIN_FRAMES and float(found[4]) == float(f"{minimum_rate_hz(contact, release):.3g}")
-    assert 40.0 < float(found[4]) < 50.0  # the plate's onset to the hand-length rule's frame, 0.11 s
+    # the plate's onset to the hand-length rule's frame at 30 Hz: 0.11 s and up to a 33 ms frame more
+    assert 30.0 < float(found[4]) < 50.0
 
 
 def test_the_phase_needs_six_frames_from_contact_to_release(tmp_path):

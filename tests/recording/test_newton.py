@@ -45,7 +45,7 @@ def test_the_bundled_bowlers_landmark_mass_centre_departs_from_the_plate_and_is_
     from anglesim.recording.trial import recording_notes, recording_report
 
     report = recording_report(reference_trial)["mass_centre_against_plate"]
-    # measured: 1.5-1.6 m/s some 57 ms after contact on every bundled trial (module docstring)
-    assert report["max_m_per_s"] > 1.0 and 0.03 < report["max_at_s_after_contact"] < 0.08
+    # measured: 0.51-0.63 m/s some 50-53 ms after contact on every bundled trial (module docstring)
+    assert report["max_m_per_s"] > 0.4 and 0.03 < report["max_at_s_after_contact"] < 0.08
     assert any("plate's impulse" in n for n in recording_notes(reference_trial))
     assert report["note_above_m_per_s"] == NEWTON_NOTE_M_PER_S

@@ -57,8 +57,9 @@ def test_the_foot_starts_on_its_recorded_landmarks_and_the_mass_centre_start_is_
     """``front_foot`` placement puts the model's contact points on their recorded heights
     (least squares: the mean miss is zero, each within 5 mm: the model's foot is rigid, its
     points are the trials' median landmarks); ``mass_centre`` puts the athlete's mass centre
-    at its recorded height, and its foot then starts 1-2.5 cm low (the model's limbs keep
-    their Yeadon lengths, the recording's are projections)."""
+    at its recorded height, and its foot then starts 0.5-2.5 cm low (the model's limbs keep
+    their Yeadon lengths, the recording's are projections: 1-2.5 cm on the set before
+    issue 18, from 9.8 mm on its set, whose front leg lands less across the line)."""
     for trial in reference_recordings:
         # the study model's own contact points on the trial's landmarks at contact (its
         # points are its trials' medians, not those the trial was prepared with)
@@ -74,7 +75,7 @@ def test_the_foot_starts_on_its_recorded_landmarks_and_the_mass_centre_start_is_
             assert by_com.start_offset_m == 0.0
             com0 = by_com.run(paper_parameters(variant)).com_position_m[0]
             assert com0 == pytest.approx(trial.initial.com_position_m, abs=1e-9)
-            assert 0.01 < on_foot.start_offset_m < 0.025, (trial.name, variant, on_foot.start_offset_m)
+            assert 0.005 < on_foot.start_offset_m < 0.025, (trial.name, variant, on_foot.start_offset_m)
             lifted = on_foot.run(paper_parameters(variant)).com_position_m[0]
             assert lifted[1] - com0[1] == pytest.approx(on_foot.start_offset_m, abs=1e-12)
             assert lifted[0] == pytest.approx(com0[0], abs=1e-12)

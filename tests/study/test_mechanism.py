@@ -1,7 +1,7 @@
 """The mechanism table: each variant's link system placed on the recorded mid-hip and trunk
 angle, against the 3D truth, with no dynamics (anglesim.study.mechanism).
 
-Physical expectations, on the bundled bowl_02 and on the same delivery rebuilt at
+Physical expectations, on the first bundled delivery (bowl_36) and on the same delivery rebuilt at
 separation scale 0 (about 1 s, needs mujoco):
 
 - PM puts both hips at the mid-hip, so its hip error is half the projected hip
@@ -70,7 +70,7 @@ def test_pm_hip_error_is_half_the_separation_and_hm_places_the_hips() -> None:
     assert rows["PM"]["com_position_mm"] == pytest.approx(rows["HM"]["com_position_mm"], abs=0.1)
     assert all(np.isfinite(rows[v][c]) for v in rows for c in COLUMNS)
     md, csv = mechanism_markdown(list(rows.values())), mechanism_csv(list(rows.values()))
-    assert md.count("| bowl_02 |") == 3 and len(csv.strip().splitlines()) == 4
+    assert md.count("| bowl_36 |") == 3 and len(csv.strip().splitlines()) == 4
 
 
 def test_at_separation_scale_zero_the_variants_agree_on_the_hips(tmp_path: Path) -> None:

@@ -10,11 +10,11 @@ bones (the wobbling masses) and what the planar segments place differently from 
 athlete's own. The residual is what the per-trial initial-velocity bounds of a fit
 must absorb; a residual larger than those bounds is noted (``recording_notes``).
 
-On the bundled reference bowler, whose 3D truth obeys the plate's impulse to 0.08 m/s over the phase (bowl_02),
-the landmark estimate is 0.33 m/s off the truth's at contact and up to 1.3 m/s off 50-60
-ms later (bowl_02); the truth's wobbling masses move the mass centre by at most 0.4 m/s
-against the bones then, so most of it is where the planar segments put the mass. From
-the landmark start the residual reaches 1.5-1.6 m/s at 57 ms on every bundled trial.
+On the bundled reference bowler (issue 18's set: one body for the bowler and the model, a
+trunk that bends mostly at the hips), the one-piece trunk's landmark velocity stays within
+0.38-0.45 m/s of the plate's impulse integrated from the truth's contact velocity (the
+truth's noise-free markers); from the landmark start the residual reaches 0.51-0.63 m/s
+at 50-53 ms after contact on every bundled trial.
 """
 
 from __future__ import annotations
