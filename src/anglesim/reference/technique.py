@@ -255,8 +255,9 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTur
                    [sy0 + p.shoulder_counter, sy0, sy0 - p.shoulder_counter,
                     sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
                key([T0, 0.0, 0.35 * tr, 0.8 * tr, tr, T1],
-                   [p.trunk_flex_ffc - 1, p.trunk_flex_ffc, p.trunk_flex_mid, p.trunk_flex_late_frac * p.trunk_flex_release,
-                    p.trunk_flex_release, p.trunk_flex_release + p.trunk_flex_follow]),
+                   [p.trunk_flex_ffc - 1, p.trunk_flex_ffc, p.trunk_flex_mid,
+                    p.trunk_flex_late_frac * p.trunk_flex_release, p.trunk_flex_release,
+                    p.trunk_flex_release + p.trunk_flex_follow]),
                key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
                    [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
                     p.trunk_lat_release, p.trunk_lat_release]))
