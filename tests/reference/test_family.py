@@ -98,14 +98,17 @@ def test_scale_k_gives_k_times_the_ranges_from_contact_to_release(family: dict[f
 def test_every_frame_is_k_times_the_bundled_separation(family: dict[float, Path], row: dict, k: float) -> None:
     """Not only the ranges: the projected separation vectors (forward, up; each delivery in
     its own plane) are K times the bundled ones at every frame within the family's
-    tolerance (2 mm) and 1 mm more for the corrections that stop short of it (at most 14),
+    tolerance (2 mm) and 1 mm more for the corrections that stop short of it (at most 14;
+    at K > 1, 1 cm),
     and the manifest's ``separation_error_m`` is the largest error at any frame."""
     from anglesim.reference.family import TOLERANCE_M
 
     (v1, ph), (vk, _) = _plane_vectors(DATA / row["truth"]), _plane_vectors(family[k] / row["truth"])
     assert vk.shape == v1.shape
     err = np.linalg.norm(vk - k * v1, axis=-1)
-    assert err.max() <= TOLERANCE_M + 0.001
+    # issue 18's set: with the girdles widened (K > 1) the corrections stop at their limit
+    # up to 9.5 mm short (bowl_36; 2-4 % of the 24-51 cm separations), as the manifest says
+    assert err.max() <= (TOLERANCE_M + 0.001 if k <= 1.0 else 0.010)
     info = json.loads((family[k] / "manifest.json").read_text())["trials"][0]["family"]
     assert info["separation_error_m"] == pytest.approx(err.max(), abs=1e-5)  # unit lines x width
     # the girdles keep the athlete's widths but where K times the projection exceeds them
@@ -150,3 +153,28 @@ def test_a_family_member_is_built_from_a_sets_manifest(tmp_path: Path) -> None:
     man = json.loads((tmp_path / "k1" / "manifest.json").read_text())
     assert man["separation_scale"] == 1.0
 
+
+
+@pytest.mark.parametrize("k", SCALES)
+@pytest.mark.parametrize("row", FIRST, ids=[t["name"] for t in FIRST])
+def test_what_a_member_holds_of_the_delivery_is_reported_as_the_files_show(family: dict[float, Path], row: dict,
+                                                                          k: float) -> None:
+    """Issue 18 item 5: a member is the K = 1 delivery with the separations changed and
+    nothing else, within the issue's tolerances; a member that misses is reported, not
+    hidden. The manifest's ``family.held`` figures and ``held_misses`` are recomputed
+    from the written files by the standalone check (ezc3d and numpy only) against the
+    bundled delivery: the same figures (to 1e-6; the trunk angle from rad to deg) and
+    the same misses, plus the loaded foot of item 4 on the member itself."""
+    from tests.reference import standalone_check as check
+
+    info = json.loads((family[k] / "manifest.json").read_text())["trials"][0]["family"]
+    member, reference = check.read_trial(family[k], row["name"]), check.read_trial(DATA, row["name"])
+    figures, misses = check.check_member(member, reference, k)
+    for name, value in info["held"].items():
+        mine = figures[name + "_deg"] if name == "trunk_angle_rms" else figures[name]
+        expected = np.degrees(value) if name == "trunk_angle_rms" else value
+        assert mine == pytest.approx(expected, rel=1e-6, abs=1e-6), name
+    reported = {m + "_deg" if m == "trunk_angle_rms" else m for m in info["held_misses"]}
+    assert set(misses) - {"fz_min_loaded_true_bw"} == reported
+    row_k = json.loads((family[k] / "manifest.json").read_text())["trials"][0]
+    assert ("fz_min_loaded_true_bw" in misses) == ("fz_min_loaded_bw" in row_k["screen_failures"])

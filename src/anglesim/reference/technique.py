@@ -51,38 +51,42 @@ KNEE_HOLD_RISE = 1.0
 class TrialParameters:
     """Parameters of one trial's technique (angles in degrees, times in s after nominal FFC)."""
 
-    approach_speed: float = 5.2263
-    descent_speed: float = 0.74337
+    approach_speed: float = 5.0811
+    descent_speed: float = 0.83823
     t_start: float = -0.03
-    t_release: float = 0.11193
-    knee_ffc: float = 7.7199
-    knee_peak: float = 14.249
-    knee_peak_time: float = 0.064485
-    knee_release: float = 6.9494
-    thigh_ffc: float = 33.848
-    thigh_mid_frac: float = 0.99608
-    thigh_release: float = 23.334
-    trunk_flex_mid: float = 22.321
-    trunk_flex_late_frac: float = 0.90981
-    trunk_flex_follow: float = 2.2879
-    pelvis_yaw_ffc: float = -56.988
-    pelvis_yaw_release: float = 19.514
-    shoulder_yaw_ffc: float = -106.67
-    shoulder_yaw_release: float = -27.841
-    shoulder_counter: float = 3.9745
-    trunk_flex_release: float = 55.321
-    trunk_lat_release: float = -35.0
-    arm_release: float = 15.014
+    t_release: float = 0.11159
+    knee_ffc: float = 7.7557
+    knee_peak: float = 14.136
+    knee_peak_time: float = 0.054698
+    knee_release: float = 5.5611
+    thigh_ffc: float = 33.352
+    thigh_mid_frac: float = 0.99911
+    thigh_release: float = 20.758
+    trunk_flex_mid: float = 15.785
+    trunk_flex_late_frac: float = 0.7453
+    trunk_flex_follow: float = 6.8914
+    pelvis_yaw_ffc: float = -54.941
+    pelvis_yaw_release: float = 5.5598
+    shoulder_yaw_ffc: float = -88.322
+    shoulder_yaw_release: float = -25.439
+    shoulder_counter: float = 2.1618
+    trunk_flex_release: float = 46.738
+    trunk_lat_release: float = -26.024
+    arm_release: float = 15.074
     wrist_release: float = 5.0
     arm_plane_yaw: float = 27.0
-    front_leg_across: float = 12.396
-    pelvis_lead: float = 29.657
+    front_leg_across: float = 9.118
+    pelvis_lead: float = 29.94
     pelvis_obliquity_ffc: float = 0.0
-    toe_up_ffc: float = 16.088
-    foot_flat_time: float = 0.025471
-    heel_rise: float = 6.9106
-    back_thigh_release: float = 43.366
-    back_knee_mid: float = 104.07
+    pelvis_obliquity_release: float = -8.1557
+    pelvis_tilt_ffc: float = 8.6235
+    pelvis_tilt_release: float = 44.984
+    trunk_flex_ffc: float = -5.6082
+    toe_up_ffc: float = 14.357
+    foot_flat_time: float = 0.029982
+    heel_rise: float = 4.7916
+    back_thigh_release: float = 44.009
+    back_knee_mid: float = 108.3
     plate_target_dx: float = 0.0
     plate_target_dy: float = 0.0
     #: K of the known-answer family: the pelvis and shoulder-girdle rotations are
@@ -242,15 +246,18 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTur
     dp = py1 - py0
     pel = _zyx(key([T0, 0.0, 0.02, 0.5 * tr, tr, T1],
                    [py0 - p.pelvis_lead, py0, py0 + 0.5 * p.pelvis_lead, py0 + 0.66 * dp, py1, py1 + 3]),
-               key([T0, 0.0, tr, T1], [10, 11, 20, 23]),
-               key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, -3, -4]))
+               key([T0, 0.0, tr, T1], [p.pelvis_tilt_ffc - 1, p.pelvis_tilt_ffc, p.pelvis_tilt_release,
+                                       p.pelvis_tilt_release + 3]),
+               key([T0, 0.0, tr, T1], [p.pelvis_obliquity_ffc, p.pelvis_obliquity_ffc, p.pelvis_obliquity_release,
+                                       p.pelvis_obliquity_release - 1]))
     sy0, sy1 = p.shoulder_yaw_ffc, p.shoulder_yaw_release
     tho = _zyx(key([T0, 0.0, 0.15 * tr, 0.6 * tr, tr, T1],
                    [sy0 + p.shoulder_counter, sy0, sy0 - p.shoulder_counter,
                     sy0 + 0.45 * (sy1 - sy0), sy1, sy1 + 15]),
                key([T0, 0.0, 0.35 * tr, 0.8 * tr, tr, T1],
-                   [-6, -5, p.trunk_flex_mid, p.trunk_flex_late_frac * p.trunk_flex_release,
-                    p.trunk_flex_release, p.trunk_flex_release + p.trunk_flex_follow]),
+                   [p.trunk_flex_ffc - 1, p.trunk_flex_ffc, p.trunk_flex_mid,
+                    p.trunk_flex_late_frac * p.trunk_flex_release, p.trunk_flex_release,
+                    p.trunk_flex_release + p.trunk_flex_follow]),
                key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
                    [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
                     p.trunk_lat_release, p.trunk_lat_release]))
