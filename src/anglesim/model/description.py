@@ -552,6 +552,14 @@ def _validate(d: ModelDescription, where: str) -> None:
     if any(s.driven_length for s in seg.values() if s.name != d.root):
         bad = next(s.name for s in seg.values() if s.driven_length and s.name != d.root)
         raise ModelError(f"{where}: segment {bad!r}: only the root may have a driven length")
+    line = d.metadata.get("trunk_line")
+    if line is not None:
+        if not isinstance(line, list) or len(line) != 2:
+            raise ModelError(f"{where}: [model] trunk_line must be two points '<segment>.<point>', not {line!r}")
+        for end in line:
+            name, _, point = str(end).partition(".")
+            if name not in seg or point not in seg[name].points:
+                raise ModelError(f"{where}: [model] trunk_line names {end!r}, which is not a point of a segment")
     ends: dict[str, tuple[str, str]] = {}
     for m in d.massless_segments:
         w = f"{where}: massless_segment {m.name!r}"
@@ -559,8 +567,6 @@ def _validate(d: ModelDescription, where: str) -> None:
             raise ModelError(f"{w}: 'on' names {m.on!r}, which is not a segment")
         if m.at not in seg[m.on].points:
             raise ModelError(f"{w}: 'at' names {m.at!r}, which is not a point of segment {m.on!r}")
-        if m.on != d.root:
-            raise ModelError(f"{w}: a massless segment must sit on the root {d.root!r}")
         for e in m.ends:
             ends[f"{m.name}.{e}"] = (m.name, e)
     names = {j.name for j in d.joints}

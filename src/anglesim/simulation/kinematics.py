@@ -107,6 +107,11 @@ class Shape:
         ``attachment:<wobbling mass>``, ``implement``.
     lengths : dict[str, Scalar]
         Driven lengths used (massless segments and the root), m.
+    segment_points : dict[str, dict[str, Vec]]
+        Every named point of every segment relative to the root origin, root frame.
+    trunk_line_angle : (n,) array or None
+        Where the model declares a ``trunk_line`` other than its root's axis (docs/model.md,
+        "The scored trunk line"), the angle of that line relative to the root, rad.
     """
 
     t: np.ndarray
@@ -122,6 +127,18 @@ class Shape:
     points: dict[str, Vec]
     lengths: dict[str, Scalar]
     segment_points: dict[str, dict[str, Vec]]
+    trunk_line_angle: np.ndarray | None = None
+
+
+def trunk_line(model: ModelDescription) -> tuple[tuple[str, str], tuple[str, str]] | None:
+    """The model's scored trunk line as ((segment, point), (segment, point)), from its
+    ``[model] trunk_line = ["<segment>.<point>", "<segment>.<point>"]``; None where it
+    declares none (the line is then the root's own axis)."""
+    line = model.metadata.get("trunk_line")
+    if line is None:
+        return None
+    first, second = (tuple(str(end).split(".", 1)) for end in line)
+    return (first[0], first[1]), (second[0], second[1])
 
 
 def point_on_segment(model: ModelDescription, segment: str, local: tuple[float, float], origins: dict[str, Vec],
@@ -176,7 +193,9 @@ def shape(model: ModelDescription, variant: str, drive: Drive, t: np.ndarray) ->
         lengths[f"length:{root}"] = root_length
 
     ends: dict[str, Vec] = {}
-    for m in model.massless_segments:
+
+    def place_massless(m) -> None:
+        # its host is placed already: joints are stored parent-first and the host is a parent
         mid = point_on_segment(model, m.on, model.segments[m.on].points[m.at], origins, angles, root_length)
         if model.massless_driven(m, variant):
             L, dL, ddL = channels[f"length:{m.name}"]
@@ -184,16 +203,26 @@ def shape(model: ModelDescription, variant: str, drive: Drive, t: np.ndarray) ->
             lengths[f"length:{m.name}"] = (L, dL, ddL)
             lengths[f"orientation:{m.name}"] = alpha
             half = (np.stack([0.5 * L, zero], -1), np.stack([0.5 * dL, zero], -1), np.stack([0.5 * ddL, zero], -1))
-            offset = rotate(alpha, half)  # root-frame; the segment sits on the root
+            if m.on != root:  # alpha is relative to its host, which turns relative to the root
+                host = angles[m.on]
+                alpha = (alpha[0] + host[0], alpha[1] + host[1], alpha[2] + host[2])
+            offset = rotate(alpha, half)  # root frame
         else:
             offset = (np.zeros((n, 2)),) * 3
         ends[f"{m.name}.{m.ends[0]}"] = (mid[0] - offset[0], mid[1] - offset[1], mid[2] - offset[2])
         ends[f"{m.name}.{m.ends[1]}"] = _add(mid, offset)
 
+    for m in model.massless_segments:
+        if m.on == root:
+            place_massless(m)
+    by_end = {f"{m.name}.{e}": m for m in model.massless_segments for e in m.ends}
+
     for j in model.joints:
         q = channels[f"angle:{j.name}"]
         pa = angles[j.parent]
         angles[j.child] = (pa[0] + q[0], pa[1] + q[1], pa[2] + q[2])
+        if j.at in by_end and j.at not in ends:
+            place_massless(by_end[j.at])
         if j.at in ends:
             origins[j.child] = ends[j.at]
         else:
@@ -257,5 +286,12 @@ def shape(model: ModelDescription, variant: str, drive: Drive, t: np.ndarray) ->
     if model.implement is not None:
         imp = model.implement
         points["implement"] = rel(segment_points[imp.segment][imp.point])
+    line = trunk_line(model)
+    line_angle = None
+    if line is not None:
+        (s0, p0), (s1, p1) = line
+        d = segment_points[s1][p1][0] - segment_points[s0][p0][0]
+        line_angle = np.arctan2(d[:, 1], d[:, 0])
     return Shape(t=t, rigid_mass=rigid_mass, G=G, A=A, A_dot=A_dot, B=B, B_dot=B_dot, bodies=tuple(bodies),
-                 origins=origins, angles=angles, points=points, lengths=lengths, segment_points=segment_points)
+                 origins=origins, angles=angles, points=points, lengths=lengths, segment_points=segment_points,
+                 trunk_line_angle=line_angle)

@@ -150,7 +150,11 @@ def joint_loads(sim: Simulator, result: SimulationResult) -> JointLoads:
             m = next(ms for ms in model.massless_segments if joint.at.startswith(ms.name + "."))
             mid = model.segments[m.on].points[m.at]
             mid_rate = np.zeros((n, 2))
-            if root_len is not None:
+            if m.on != model.root:
+                # the host's material point under the joint centre, turning with the (rigid) host
+                host = sh.origins[m.on]
+                mid_rate = host[1] + sh.angles[m.on][1][:, None] * perp(sh.origins[c][0] - host[0])
+            elif root_len is not None:
                 mid_rate[:, 0] = mid[0] * root_len[1] / model.segments[model.root].length_m
             rel_rate = sh.origins[c][1] - mid_rate
             p = p + dot(F, _rotate(th, rel_rate))

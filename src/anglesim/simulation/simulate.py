@@ -506,7 +506,7 @@ class Simulator:
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
-            trunk_orientation_rad=y[:, at.root_orientation],
+            trunk_orientation_rad=self._trunk_line(y[:, at.root_orientation]),
             trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity],
             com_position_m=com[:, 0:2], com_velocity_m_per_s=com[:, 2:4], com_acceleration_m_per_s2=com[:, 4:6],
             grf_N=grf, contact_grf_N=contact_grf, contact_displacement_m=displacement,
@@ -531,10 +531,17 @@ class Simulator:
         t = self.output_times
         y = o["y"]
         ball_v = y[:, at.ball_velocity]
-        return ScoredSeries(status == engine.COMPLETED, t, o["grf"], y[:, at.root_orientation], o["com"][:, 2:4],
+        return ScoredSeries(status == engine.COMPLETED, t, o["grf"], self._trunk_line(y[:, at.root_orientation]),
+                            o["com"][:, 2:4],
                             o["com"][:, 4:6], ball_v, float(release), self._release_velocity(ball_v, release),
                             o["contact_disp"], o["touched"], o["wob_disp"], self._wobbling_names,
                             bool((starts > 1).any()))
+
+    def _trunk_line(self, root_orientation: np.ndarray) -> np.ndarray:
+        """The scored trunk orientation (rad): the root's, turned by the angle of the model's
+        ``trunk_line`` relative to the root where it declares one (docs/model.md)."""
+        offset = self.output_shape.trunk_line_angle
+        return root_orientation if offset is None else root_orientation + offset
 
     def _release_velocity(self, ball_v: np.ndarray, release: float) -> np.ndarray:
         """The ball's release velocity from its sampled velocity (:func:`release_velocity`), m/s;

@@ -77,8 +77,43 @@ class with_bump:
                 qdd + np.where(inside, a * w * w * (12 * sn**2 * cs**2 - 4 * sn**4), 0.0))
 
 
+@dataclass(frozen=True)
+class less:
+    """``first - second`` of two channel functions (with their derivatives)."""
+
+    first: object
+    second: object
+
+    def __call__(self, t: np.ndarray) -> Triple:
+        a, b = self.first(t), self.second(t)
+        return a[0] - b[0], a[1] - b[1], a[2] - b[2]
+
+
+def _split_trunk(model: ModelDescription, f: dict) -> dict:
+    """The one-piece phase's channels for a model whose trunk is split at a ``lumbar`` joint
+    (anglesim.recording.trunk): the pelvis bends 10 deg against the thorax over the phase;
+    whatever hangs from (or sits on) the pelvis is driven relative to it, so every limb keeps
+    the one-piece phase's global orientation for the same thorax orientation."""
+    lumbar = next(j for j in model.joints if j.name == "lumbar")
+    spine = transition(math.radians(-175.0), math.radians(-185.0), 0.0, PHASE_S)
+    f = dict(f, **{"angle:lumbar": spine})
+    for j in model.joints:
+        if j.parent == lumbar.child:
+            f[f"angle:{j.name}"] = less(f[f"angle:{j.name}"], spine)
+    for m in model.massless_segments:
+        if m.on == lumbar.child and f"orientation:{m.name}" in f:
+            f[f"orientation:{m.name}"] = less(f[f"orientation:{m.name}"], spine)
+    root = model.segments[model.root]
+    if root.driven_length:  # the thorax and head: the one-piece length less the pelvis's
+        pelvis = model.segments[lumbar.child].length_m
+        trunk = f.pop("length:trunk")
+        f[f"length:{model.root}"] = transition(trunk.q0 - pelvis, trunk.q1 - pelvis, trunk.t0, trunk.t1)
+    return f
+
+
 def synthetic_drive(model: ModelDescription, speed_scale: float = 1.0) -> FunctionDrive:
-    """The synthetic phase's drive for the bundled bowler (all channels of TM).
+    """The synthetic phase's drive for the bundled bowler (all channels of TM), or for its
+    two-segment-trunk model (a ``lumbar`` joint; :func:`_split_trunk`).
 
     ``speed_scale`` scales the bowling arm's sweep, for trial-to-trial variation.
     """
@@ -104,6 +139,8 @@ def synthetic_drive(model: ModelDescription, speed_scale: float = 1.0) -> Functi
         "orientation:shoulder_girdle": transition(deg(-90), deg(-80), 0.0, T),
         "length:trunk": transition(0.90, 0.84, 0.0, T),
     }
+    if any(j.name == "lumbar" for j in model.joints):
+        f = _split_trunk(model, f)
     missing = set(model.drive_channels("TM")) - set(f)
     if missing:
         raise ValueError(f"the synthetic phase has no channel for {', '.join(sorted(missing))}")
