@@ -24,6 +24,18 @@ from anglesim.simulation.run import Simulation  # noqa: E402
 from anglesim.simulation.simulate import SimulationResult, Simulator  # noqa: E402
 
 VARIANT_COLOURS = {"PM": "#d95f02", "HM": "#7570b3", "TM": "#1b9e77"}
+# A study of several models labels a variant "<variant> <model>": the paper's one-piece
+# model keeps the variants' colours, another model takes darker ones of the same hue.
+_OTHER_MODEL_COLOURS = {"PM": "#8c3a00", "HM": "#3f3a7a", "TM": "#0b5c44"}
+_PAPER_MODEL = "fast_bowler"
+
+
+def variant_colour(label: str) -> str | None:
+    """The colour of a variant label (``PM``, or ``PM <model>`` in a study of several models)."""
+    variant, _, model = label.partition(" ")
+    if not model or model == _PAPER_MODEL:
+        return VARIANT_COLOURS.get(variant)
+    return _OTHER_MODEL_COLOURS.get(variant)
 
 
 def _save(fig, path: str | Path) -> Path:
@@ -57,7 +69,7 @@ def plot_ground_reaction(results: Mapping[str, SimulationResult], path: str | Pa
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharex=True)
     for variant, r in results.items():
         bw = _body_weight_N(r.athlete_mass_kg, gravity_m_per_s2)
-        colour = VARIANT_COLOURS.get(variant)
+        colour = variant_colour(variant)
         for k, ax in enumerate(axes):
             ax.plot(r.time_s * 1000, r.grf_N[:, k] / bw, color=colour, label=f"{variant} simulated")
     if recorded is not None:
@@ -123,7 +135,7 @@ def plot_kinematics(results: Mapping[str, SimulationResult], path: str | Path,
     """
     fig, axes = plt.subplots(1, 3, figsize=(15, 4), sharex=True)
     for variant, r in results.items():
-        c = VARIANT_COLOURS.get(variant)
+        c = variant_colour(variant)
         t = r.time_s * 1000
         axes[0].plot(t, np.degrees(r.trunk_orientation_rad), color=c, label=variant)
         axes[1].plot(t, r.com_velocity_m_per_s[:, 0], color=c, label=f"{variant} horizontal")
@@ -222,7 +234,7 @@ def plot_figure4(per_variant: Mapping[str, tuple[SimulationResult, object]], pat
     fig, axes = plt.subplots(n, 2, figsize=(11, 3.2 * n), sharex=True, squeeze=False)
     for row, (variant, (r, rec)) in enumerate(per_variant.items()):
         bw = _body_weight_N(r.athlete_mass_kg, gravity_m_per_s2)
-        colour = VARIANT_COLOURS.get(variant)
+        colour = variant_colour(variant)
         for k, name in enumerate(("horizontal", "vertical")):
             ax = axes[row, k]
             ax.plot(r.time_s * 1000, r.grf_N[:, k] / bw, color=colour, label=f"{variant} simulated")
@@ -253,11 +265,11 @@ def plot_dose_response(rows: Sequence[Mapping], path: str | Path) -> Path:
         for i, v in enumerate(variants):
             own = sorted((r for r in rows if r["variant"] == v), key=lambda r: r["K"])
             k = np.array([r["K"] for r in own])
-            ax.plot(k, [r[c] for r in own], "o-", color=VARIANT_COLOURS.get(v), label=v)
+            ax.plot(k, [r[c] for r in own], "o-", color=variant_colour(v), label=v)
             if c == "determination_F":
                 dx = 0.015 * (i - 1) * max(1.0, float(np.ptp(k)) if k.size else 1.0)
                 ax.vlines(k + dx, [r["searches_F_min"] for r in own], [r["searches_F_max"] for r in own],
-                          color=VARIANT_COLOURS.get(v), alpha=0.5, linewidth=3)
+                          color=variant_colour(v), alpha=0.5, linewidth=3)
         ax.set_xlabel("separation scale K")
         ax.set_title(label, fontsize=10)
     axes.flat[0].legend(fontsize=8)
@@ -277,7 +289,7 @@ def plot_convergence(histories: Mapping[str, Mapping[str, Sequence[tuple[str, Se
     fig, axes = plt.subplots(1, max(1, len(stages)), figsize=(6 * max(1, len(stages)), 4.2), squeeze=False)
     for ax, stage in zip(axes[0], stages):
         for variant, per in histories.items():
-            colour = VARIANT_COLOURS.get(variant)
+            colour = variant_colour(variant)
             for k, (label, history, trials) in enumerate(per.get(stage, [])):
                 if not history:
                     continue
@@ -310,7 +322,7 @@ def plot_trial_forces(recorded, results: Mapping[str, SimulationResult], path: s
     for k, (ax, name) in enumerate(zip(axes, ("horizontal", "vertical"))):
         ax.plot(recorded.times_s * 1000, recorded.grf_N[:, k] / bw, "k--", label="recorded")
         for variant, r in results.items():
-            colour = VARIANT_COLOURS.get(variant)
+            colour = variant_colour(variant)
             ax.plot(r.time_s * 1000, r.grf_N[:, k] / bw, color=colour, label=f"{variant} simulated")
             if np.isfinite(r.ball_release_time_s):
                 ax.axvline(r.ball_release_time_s * 1000, color=colour, ls=":", lw=1)
@@ -358,7 +370,7 @@ def plot_release_velocities(per_trial: Mapping[str, tuple[np.ndarray, Mapping[st
     fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.6), squeeze=False)
     for ax, (trial, (rec, sims)) in zip(axes[0], per_trial.items()):
         vectors = [("recorded", np.asarray(rec, dtype=float), "k")]
-        vectors += [(v, np.asarray(s, dtype=float), VARIANT_COLOURS.get(v)) for v, s in sims.items()]
+        vectors += [(v, np.asarray(s, dtype=float), variant_colour(v)) for v, s in sims.items()]
         for label, vec, colour in vectors:
             if np.all(np.isfinite(vec)):
                 ax.annotate("", xy=(vec[0], vec[1]), xytext=(0, 0),

@@ -33,12 +33,19 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--budget: {exc}") from None
     changes = {k: v for k, v in (("seed", args.seed), ("optimiser", args.optimiser), ("restarts", args.restarts))
                if v is not None}
+    if args.models:
+        models = tuple(m.strip() for m in args.models.split(",") if m.strip())
+        if len(set(models)) != len(models):
+            raise ValueError(f"--models names a model twice: {args.models}")
+        changes["models"] = models
     if args.trials:
         specs = [s.strip() for s in args.trials.split(",") if s.strip()]
         if len(specs) < 2:
             raise ValueError("--trials needs at least two trials: determination first, evaluation last")
         changes.update(determination=tuple(specs[:-1]), evaluation=specs[-1], name=f"trials {', '.join(specs)}")
     config = replace(config, **changes)
+    if args.sensitivity and len(config.model_specs) > 1:
+        raise ValueError("--sensitivity runs on a study of one model: drop --models (or [study] models)")
     say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
     if args.dose_response:
         return _dose_response(config, args, say)
@@ -111,6 +118,11 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     st.add_argument("--budget", default=None, help="demo (default, < 15 min on 2 cores), paper, tiny, or a number")
     st.add_argument("--trials", default=None,
                     help="comma-separated trials, the last for evaluation (default: the config's)")
+    st.add_argument("--models", default=None,
+                    help="comma-separated models to compare, each with every variant (bundled names or TOML files), "
+                         "e.g. fast_bowler,fast_bowler_two_segment_trunk: Table 1, Figure 4, the mechanism table, "
+                         "results.json and the report show them side by side, with comparison.md (which assumption "
+                         "costs more); default: the config's models, else its one model (the paper's)")
     st.add_argument("--optimiser", default=None, choices=["annealing", "cma-es"])
     st.add_argument("--restarts", type=positive_int, default=None,
                     help="independent searches per variant, each with its own evaluation (default: the budget's, "

@@ -28,7 +28,7 @@ SI: metres, radians.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import numpy as np
@@ -50,6 +50,7 @@ __all__ = [
     "joint_definitions",
     "segment_orientations",
     "trunk_orientation",
+    "scored_trunk_orientation",
     "trunk_length",
     "joint_angles",
     "massless_segments",
@@ -89,6 +90,12 @@ class Layout:
         The implement's landmark (``ball``) and ``implement_segment`` the segment holding it.
     contact_segments : tuple of str
         Segments carrying contact points (the front foot).
+    massless_on : dict of str to str
+        Massless segment -> the segment it sits on (its orientation is relative to that one's).
+    trunk_line : (str, str) or None
+        The landmarks of the scored trunk line where the model declares ``[model] trunk_line``
+        (its points are named after the landmarks they stand for: the mid-hip and the head
+        top); None: the root's own landmarks.
     """
 
     root: str
@@ -99,6 +106,8 @@ class Layout:
     implement: str | None = None
     implement_segment: str | None = None
     contact_segments: tuple[str, ...] = ()
+    massless_on: Mapping[str, str] = field(default_factory=dict)
+    trunk_line: tuple[str, str] | None = None
 
     @classmethod
     def from_model(cls, model: ModelDescription) -> Layout:
@@ -117,6 +126,8 @@ class Layout:
             implement=lm.implement,
             implement_segment=model.implement.segment if model.implement is not None else None,
             contact_segments=tuple(dict.fromkeys(c.segment for c in model.contact_points)),
+            massless_on={m.name: m.on for m in model.massless_segments},
+            trunk_line=_trunk_line_landmarks(model),
         )
 
     @property
@@ -137,6 +148,14 @@ class Layout:
             for name in pair:
                 names += [f"left_{name[:-4]}", f"right_{name[:-4]}"] if name.endswith("_mid") else [name]
         return list(dict.fromkeys(names))
+
+
+def _trunk_line_landmarks(model: ModelDescription) -> tuple[str, str] | None:
+    line = model.metadata.get("trunk_line")
+    if line is None:
+        return None
+    first, second = (str(end).split(".", 1)[1] for end in line)
+    return first, second
 
 
 @lru_cache(maxsize=8)
@@ -440,6 +459,17 @@ def trunk_orientation(projected: Mapping[str, ArrayLike], layout: Layout | str =
     return _continuous(_direction_angle(_root_vector(projected, layout)))
 
 
+def scored_trunk_orientation(projected: Mapping[str, ArrayLike], layout: Layout | str = "right") -> np.ndarray:
+    """Absolute orientation (rad) of the scored trunk line (F3), unwrapped: the model's
+    ``trunk_line`` landmarks (the two-segment trunk's mid-hip -> head top), else the root's."""
+    layout = _layout(layout)
+    if layout.trunk_line is None:
+        return trunk_orientation(projected, layout)
+    points = add_mid_points(projected)
+    first, second = layout.trunk_line
+    return _continuous(_direction_angle(_mid(points, second, 2) - _mid(points, first, 2)))
+
+
 def trunk_length(projected: Mapping[str, ArrayLike], layout: Layout | str = "right") -> np.ndarray:
     """Projected length (m) of the root segment (the head+trunk: channel ``length:trunk``)."""
     return np.linalg.norm(_root_vector(projected, layout), axis=1)
@@ -511,8 +541,9 @@ def massless_segments(
       starts positive);
     * the length is the projection ``L = s . e`` with ``e = (cos phi, sin phi)``; it is
       negative where the centres have crossed over in the projection;
-    * the channel ``orientation:<name>`` is ``phi - root orientation`` (docs/model.md:
-      relative to the trunk), unwrapped and starting in (-pi, pi].
+    * the channel ``orientation:<name>`` is ``phi`` less the orientation of the segment it
+      sits on (docs/model.md; the root for the one-piece trunk, the pelvis for the
+      two-segment trunk's hips), unwrapped and starting in (-pi, pi].
 
     Then ``mid -/+ (L/2) e`` reproduces the two projected centres exactly wherever
     ``|s| >= min_separation_m``. Where the separation is shorter, its direction is noise;
@@ -544,14 +575,20 @@ def massless_segments(
     trunk = trunk_orientation(points, layout)
     out: dict[str, np.ndarray] = {}
     for name, (first, second) in layout.massless.items():
+        host = layout.massless_on.get(name, layout.root)
+        if host == layout.root:
+            base = trunk
+        else:
+            proximal, distal = layout.segments[host]
+            base = _continuous(_direction_angle(_mid(points, distal, 2) - _mid(points, proximal, 2)))
         separation = _mid(points, second, 2) - _mid(points, first, 2)
         phi = _line_orientation(separation, min_separation_m)
         if np.all(np.isnan(phi)):
-            phi = trunk - 0.5 * np.pi
+            phi = base - 0.5 * np.pi
         unit = np.stack([np.cos(phi), np.sin(phi)], axis=1)
         out[f"length:{name}"] = np.einsum("ij,ij->i", separation, unit)
         # Shift by whole turns only: a half-turn would flip the sign of the length.
-        out[f"orientation:{name}"] = _continuous(phi - trunk)
+        out[f"orientation:{name}"] = _continuous(phi - base)
     for name in layout.driven_lengths:
         proximal, distal = layout.segments[name]
         out[f"length:{name}"] = np.linalg.norm(_mid(points, distal, 2) - _mid(points, proximal, 2), axis=1)

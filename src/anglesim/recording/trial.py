@@ -78,6 +78,7 @@ from anglesim.recording.plane import (
     drive_channels,
     movement_plane,
     project,
+    scored_trunk_orientation,
     trunk_orientation,
 )
 from anglesim.recording.read import RecordingOptions, read_recording
@@ -805,17 +806,20 @@ def _splines(window_times: np.ndarray, projected: Mapping[str, np.ndarray], mode
     centre from the projected landmarks, each fitted by a quintic smoothing spline (of its
     own error estimate times ``error_scale``).
 
-    Returns the drive's fits, the trunk orientation (rad) and mass centre (m) per frame,
-    and the fits of those (``trunk_orientation``, ``com_x``, ``com_y``).
+    Returns the drive's fits, the scored trunk orientation (rad, F3's target) and mass
+    centre (m) per frame, and the fits of the root's orientation (``trunk_orientation``,
+    the free coordinate's initial value and rate) and the mass centre (``com_x``, ``com_y``).
     """
     channels = drive_channels(projected, layout)
     fits = fit_many(window_times, channels)
     if error_scale != 1.0:
         fits = fit_many(window_times, channels, {k: error_scale * f.error for k, f in fits.items()})
-    trunk = trunk_orientation(projected, layout)
+    root = trunk_orientation(projected, layout)
+    # F3's target: the scored trunk line (the root's axis unless the model declares another)
+    trunk = root if layout.trunk_line is None else scored_trunk_orientation(projected, layout)
     com = model_mass_centre(model, layout, projected)
     extra = {
-        "trunk_orientation": _fit_scaled(window_times, trunk, "trunk_orientation", error_scale, angle=True),
+        "trunk_orientation": _fit_scaled(window_times, root, "trunk_orientation", error_scale, angle=True),
         "com_x": _fit_scaled(window_times, com[:, 0], "com_x", error_scale),
         "com_y": _fit_scaled(window_times, com[:, 1], "com_y", error_scale),
     }

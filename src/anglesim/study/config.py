@@ -12,6 +12,7 @@ A TOML file::
     restarts = 3             # independent searches per variant (default: the budget's)
     seed = 0
     measurements = ""        # Yeadon file; empty: the bundled athlete's
+    models = ["fast_bowler", "fast_bowler_two_segment_trunk"]  # compare models (default: the one `model`)
     allow_partial_score = false  # compare variants on fewer components than F1-F4 (no plate, no ball)
 
     [study.recording]        # the recording options of every trial (docs/recordings.md)
@@ -87,6 +88,9 @@ class StudyConfig:
     seed: int = 0
     measurements: str | None = None
     model: str | None = None
+    #: The models the study compares (bundled names or TOML files), each with every variant;
+    #: empty: the one ``model`` (the paper's one-piece trunk by default).
+    models: tuple[str, ...] = ()
     allow_partial_score: bool = False
     recording: dict[str, Any] = field(default_factory=dict)
     trial_options: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -96,6 +100,11 @@ class StudyConfig:
     def chosen_optimiser(self) -> str:
         """The optimiser the study runs: the one chosen, else the budget's."""
         return self.optimiser or self.budget.optimiser
+
+    @property
+    def model_specs(self) -> tuple[str | None, ...]:
+        """The model of each part of the study: ``models``, else the one ``model`` (None: the bundled bowler)."""
+        return tuple(self.models) if self.models else (self.model,)
 
     @property
     def searches(self) -> int:
@@ -144,7 +153,7 @@ def load_config(path: str | Path | None) -> StudyConfig:
     path = Path(path)
     raw: dict[str, Any] = read_toml(path, ValueError, "study configuration").get("study", {})
     known = {"name", "determination", "evaluation", "variants", "budget", "optimiser", "restarts", "seed",
-             "measurements", "model", "allow_partial_score", "recording", "trial"}
+             "measurements", "model", "models", "allow_partial_score", "recording", "trial"}
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ValueError(f"{path}: unknown key(s) in [study]: {', '.join(unknown)}")
@@ -157,7 +166,7 @@ def load_config(path: str | Path | None) -> StudyConfig:
             if not isinstance(raw[key], str):
                 raise ValueError(f"{path}: [study] {key} must be a string, not {raw[key]!r}")
             changes[key] = raw[key] or None
-    for key in ("determination", "variants"):
+    for key in ("determination", "variants", "models"):
         if key in raw:
             value = raw[key]
             if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
@@ -192,6 +201,8 @@ def load_config(path: str | Path | None) -> StudyConfig:
         raise ValueError(f"{path}: unknown variant(s) {', '.join(bad)}")
     if not cfg.determination:
         raise ValueError(f"{path}: at least one determination trial is needed")
+    if len(set(cfg.models)) != len(cfg.models):
+        raise ValueError(f"{path}: [study] models names a model twice: {list(cfg.models)}")
     specs = [*cfg.determination, cfg.evaluation]
     stray = [spec for spec in cfg.trial_options if spec not in specs]
     if stray:

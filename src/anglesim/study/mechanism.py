@@ -23,6 +23,7 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription, wobbling_split
 from anglesim.model.trial import RecordedTrial
+from anglesim.recording.plane import Layout, add_mid_points, trunk_orientation
 from anglesim.recording.splines import fit_quintic
 from anglesim.simulation.kinematics import Shape, shape
 
@@ -80,6 +81,19 @@ def phase_frames(trial: RecordedTrial) -> np.ndarray:
     return np.flatnonzero((t >= trial.t_start - half) & (t <= trial.events["ball_release"] + half))
 
 
+def root_placement(model: ModelDescription, trial: RecordedTrial) -> tuple[np.ndarray, np.ndarray]:
+    """The recorded root origin (n, 2) m and root orientation (n,) rad at the trial's frames:
+    the mid-hip and the trunk angle for the one-piece trunk; the root's proximal landmark
+    and its axis's angle where the scored trunk line is not the root's (the two-segment
+    trunk's thorax, from the lumbar landmark)."""
+    if model.metadata.get("trunk_line") is None:
+        return 0.5 * (trial.projected_points["left_hip"] + trial.projected_points["right_hip"]), \
+            trial.trunk_orientation_rad
+    layout = Layout.from_model(model)
+    points = add_mid_points(trial.projected_points)
+    return points[layout.segments[model.root][0]], trunk_orientation(points, layout)
+
+
 def placed_points(model: ModelDescription, variant: str, trial: RecordedTrial) -> dict[str, np.ndarray]:
     """The variant's link system on the recorded mid-hip and trunk angle at the trial's
     frames: ``hips`` and ``shoulders`` (n, 2, 2: left then right), ``front_mtp``,
@@ -87,8 +101,7 @@ def placed_points(model: ModelDescription, variant: str, trial: RecordedTrial) -
     spline the recording fits to its mass centre, differentiated)."""
     t = trial.times_s
     sh = shape(model, variant, trial.drive, t)
-    hip_mid = 0.5 * (trial.projected_points["left_hip"] + trial.projected_points["right_hip"])
-    theta = trial.trunk_orientation_rad
+    hip_mid, theta = root_placement(model, trial)
     front = trial.metadata.get("front_foot", "left")
     imp = model.implement
 

@@ -16,6 +16,7 @@ import numpy as np
 from anglesim import plots
 from anglesim.model.parameters import paper_parameters, parameter_unit, shared_parameter_names
 from anglesim.files import atomic_write_text
+from anglesim.study.compare import assumption_comparison, comparison_markdown
 from anglesim.study.mechanism import mechanism_csv, mechanism_markdown, mechanism_rows
 from anglesim.study.sensitivity import sensitivity_csv, sensitivity_markdown
 from anglesim.study.run import StudyOutcome
@@ -181,7 +182,7 @@ def table2_rows(outcome: StudyOutcome) -> list[dict]:
             row[f"{v}_at_limit"] = det.at_limits.get(name, {}).get("limit")
             lower, upper = det.bounds.get(name, (math.nan, math.nan))
             row[f"{v}_lower"], row[f"{v}_upper"] = lower, upper
-            row[f"{v}_paper"] = _paper_value(v, name)
+            row[f"{v}_paper"] = _paper_value(o.variant, name)
             values = [s[name] for s in det.searches_shared]
             row[f"{v}_searches"] = values
             row[f"{v}_sd"] = float(np.std(values, ddof=1)) if len(values) > 1 else None
@@ -283,9 +284,9 @@ def write_figures(outcome: StudyOutcome, out: Path) -> dict[str, Path]:
         {v: (r, outcome.trials[name]) for v, (name, r) in per_variant.items()}, out / "figure4_ground_reaction_force.png",
         gravity_m_per_s2=outcome.model.gravity_m_per_s2)
     for v, (name, r) in per_variant.items():
-        t = outcome.trials[name]
+        t = outcome.trials_of(v)[name]
         figures[f"kinematics_{v}"] = plots.plot_kinematics(
-            {v: r}, out / f"kinematics_{v}.png",
+            {v: r}, out / f"kinematics_{_file_label(v)}.png",
             recorded={"trunk_orientation_deg": (t.times_s, np.degrees(t.trunk_orientation_rad)),
                       "com_velocity_m_per_s": (t.times_s, t.com_velocity_m_per_s)})
     figures["convergence"] = plots.plot_convergence(convergence_histories(outcome), out / "convergence.png")
@@ -298,13 +299,19 @@ def write_figures(outcome: StudyOutcome, out: Path) -> dict[str, Path]:
         release_vectors[name] = (trial.ball_release_velocity_m_per_s,
                                  {v: r.ball_release_velocity_m_per_s for v, r in sims.items()})
     figures["release_velocity"] = plots.plot_release_velocities(release_vectors, out / "release_velocity.png")
-    v = "TM" if "TM" in per_variant else next(iter(per_variant))
+    v = next((label for label in per_variant if label.split(" ")[0] == "TM"), next(iter(per_variant)))
     name, r = per_variant[v]
     t = outcome.trials[name]
     recorded_points = {k: p for k, p in t.projected_points.items()} if t.projected_points else None
     figures["animation"] = plots.animate_stick_figure(outcome.variants[v].simulators[name], r,
-                                                      out / f"stick_figure_{v}_{name}.gif", recorded=recorded_points)
+                                                      out / f"stick_figure_{_file_label(v)}_{name}.gif",
+                                                      recorded=recorded_points)
     return figures
+
+
+def _file_label(label: str) -> str:
+    """A variant label as part of a file name (``PM fast_bowler`` -> ``PM_fast_bowler``)."""
+    return label.replace(" ", "_")
 
 
 def convergence_histories(outcome: StudyOutcome) -> dict:
@@ -387,7 +394,8 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         "text-align:right}th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}"
         "img{max-width:100%;margin:0.5em 0}.note{color:#555}</style></head><body>",
         f"<h1>Coincident joint centres: {html.escape(cfg.name)}</h1>",
-        f"<p class='note'>Model {html.escape(outcome.model.name)} ({outcome.model.athlete_mass_kg:.1f} kg); "
+        f"<p class='note'>Model {html.escape(', '.join(outcome.models) or outcome.model.name)} "
+        f"({outcome.model.athlete_mass_kg:.1f} kg); "
         f"determination on {html.escape(', '.join(cfg.determination))}, evaluation on {html.escape(cfg.evaluation)}; "
         f"{html.escape(cfg.chosen_optimiser)}, budget {html.escape(cfg.budget.name)}, {cfg.searches} independent "
         f"searches per variant, seeds from {cfg.seed}; "
@@ -395,6 +403,8 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
         "<h2>What it says</h2>",
         f"<p>{html.escape(ranked)} Lower is closer to the recording. By F1 (ground reaction force, best "
         f"searches): <b>{by_f1}</b>. Penalties fired: {html.escape(', '.join(penalties) or 'none')}.</p>",
+        *(["<h2 id='assumptions'>Which assumption costs more: a rigid trunk or coincident centres</h2>",
+           _md_table_html(comparison_markdown(outcome))] if outcome.models else []),
         "<h2>Table 1: score components</h2>", _md_table_html(t1),
         "<h2>Every trial's score (best search)</h2>", _md_table_html(per_trial_markdown(outcome)),
         "<h2>Convergence of every search</h2>",
@@ -420,6 +430,16 @@ def html_report(outcome: StudyOutcome, figures: dict[str, Path], t1: str, t2: st
     return "\n".join(parts)
 
 
+def study_mechanism_rows(outcome: StudyOutcome) -> list[dict]:
+    """The mechanism table's rows for every variant label, each on its own model and the
+    trials as prepared for it (:func:`anglesim.study.mechanism.mechanism_rows`)."""
+    rows = []
+    for label, o in outcome.variants.items():
+        for row in mechanism_rows(outcome.model_of(label), [o.variant], list(outcome.trials_of(label).values())):
+            rows.append({**row, "variant": label})
+    return rows
+
+
 def outcome_json(outcome: StudyOutcome) -> dict:
     """Everything of a study as JSON-ready data (without the time histories).
 
@@ -430,7 +450,7 @@ def outcome_json(outcome: StudyOutcome) -> dict:
         det, ev = o.determination.as_dict(), o.evaluation.as_dict()
         ev["searches"] = o.searches_F("evaluation")  # every search's evaluation, not only the best's
         ev["search_evaluations"] = [e.as_dict() for e in o.evaluations]
-        variants[v] = {"determination": det, "evaluation": ev}
+        variants[v] = {"determination": det, "evaluation": ev, "model": o.model, "variant": o.variant}
     return {
         "study": outcome.config.name,
         "budget": outcome.config.budget.name,
@@ -438,7 +458,9 @@ def outcome_json(outcome: StudyOutcome) -> dict:
         "seed": outcome.config.seed,
         "searches": outcome.config.searches,
         "model": outcome.model.name,
+        "models": list(outcome.models) or [outcome.model.name],
         "athlete_mass_kg": outcome.model.athlete_mass_kg,
+        **({"comparison": assumption_comparison(outcome)} if outcome.models else {}),
         "trials": {"determination": list(outcome.trials)[:-1], "evaluation": list(outcome.trials)[-1]},
         "table1": table1_rows(outcome),
         "table2": table2_rows(outcome),
@@ -479,12 +501,15 @@ def write_report(outcome: StudyOutcome, out: str | Path) -> dict[str, Path]:
         atomic_write_text(paths["sensitivity_md"], sensitivity)
         atomic_write_text(paths["sensitivity_csv"], sensitivity_csv(outcome.sensitivity))
     mechanism = None
-    rows = mechanism_rows(outcome.model, list(outcome.variants), list(outcome.trials.values()))
+    rows = study_mechanism_rows(outcome)
     if rows:  # trials with a 3D truth file (the reference bowler's)
         mechanism = mechanism_markdown(rows)
         paths["mechanism_md"], paths["mechanism_csv"] = out / "mechanism.md", out / "mechanism.csv"
         atomic_write_text(paths["mechanism_md"], mechanism)
         atomic_write_text(paths["mechanism_csv"], mechanism_csv(rows))
+    if outcome.models:
+        paths["comparison_md"] = out / "comparison.md"
+        atomic_write_text(paths["comparison_md"], comparison_markdown(outcome))
     paths["report"] = out / "report.html"
     atomic_write_text(paths["report"], html_report(outcome, figures, t1, t2, sensitivity, mechanism))
     return paths

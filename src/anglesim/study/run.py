@@ -8,7 +8,7 @@ with nothing lost and ends where an uninterrupted one would.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -40,6 +40,7 @@ class VariantOutcome:
     simulators: dict[str, Simulator] = field(default_factory=dict)
     simulations: dict[str, SimulationResult] = field(default_factory=dict)
     evaluations: list[FitResult] = field(default_factory=list)
+    model: str = ""  # the model's name (a study of several models labels its variants by model)
 
     @property
     def scores(self) -> list:
@@ -60,12 +61,31 @@ class VariantOutcome:
 
 @dataclass
 class StudyOutcome:
+    """A study's fits: ``variants`` by label (the variant, or ``"<variant> <model>"`` in a
+    study of several models, :func:`variant_label`); ``model`` and ``trials`` are the first
+    model's, ``models`` and ``model_trials`` every model's by name (its trials carry its drive)."""
+
     config: StudyConfig
     model: ModelDescription
     trials: dict[str, RecordedTrial]
     variants: dict[str, VariantOutcome]
     elapsed_s: float
     sensitivity: list[dict] | None = None  # anglesim.study.sensitivity rows, when asked for
+    models: dict[str, ModelDescription] = field(default_factory=dict)
+    model_trials: dict[str, dict[str, RecordedTrial]] = field(default_factory=dict)
+
+    def model_of(self, label: str) -> ModelDescription:
+        """The model a variant label was fitted on."""
+        return self.models.get(self.variants[label].model, self.model)
+
+    def trials_of(self, label: str) -> dict[str, RecordedTrial]:
+        """The trials as prepared for the model of a variant label."""
+        return self.model_trials.get(self.variants[label].model, self.trials)
+
+
+def variant_label(variant: str, model: ModelDescription, several: bool) -> str:
+    """A variant's column label: ``PM``, or in a study of several models ``PM fast_bowler``."""
+    return f"{variant} {model.name}" if several else variant
 
 
 def study_model(config: StudyConfig) -> ModelDescription:
@@ -103,58 +123,90 @@ def run_study(config: StudyConfig, out: str | Path, *, resume: bool = False, pro
     ``out`` is made and checked writable first. Each fit is written to
     ``out/fits/VARIANT/STAGE`` (a stopped one too, headed partial, before
     :class:`StudyInterrupted`), and each fitted simulation's time series and summary to
-    ``out/simulations/VARIANT/TRIAL``.
+    ``out/simulations/VARIANT/TRIAL``; in a study of several models (``config.models``)
+    under ``MODEL/VARIANT`` and with checkpoints ``MODEL-VARIANT-STAGE.ckpt``.
     """
     t0 = time.monotonic()
     out = prepare_output(out, "--out")
-    model = study_model(config)
+    specs = config.model_specs
+    several = len(specs) > 1
+    models: dict[str, ModelDescription] = {}
+    model_trials: dict[str, dict[str, RecordedTrial]] = {}
+    variants: dict[str, VariantOutcome] = {}
+    for spec in specs:
+        model, trials = _model_and_trials(config, spec, say)
+        if model.name in models:
+            raise ValueError(f"the study names the model {model.name!r} twice")
+        models[model.name], model_trials[model.name] = model, trials
+        for variant in config.variants:
+            label = variant_label(variant, model, several)
+            variants[label] = _run_variant(config, model, variant, trials, out, several, resume, progress, say,
+                                           workers, scheduler)
+    first = next(iter(models))
+    return StudyOutcome(config, models[first], model_trials[first], variants, time.monotonic() - t0,
+                        models=models if several else {}, model_trials=model_trials if several else {})
+
+
+def _model_and_trials(config: StudyConfig, spec: str | None, say: Callable[[str], None]
+                      ) -> tuple[ModelDescription, dict[str, RecordedTrial]]:
+    """One model of the study and the study's trials prepared for it (its drive channels)."""
+    part = replace(config, model=spec) if config.models else config
+    model = study_model(part)
     say(f"model {model.name}: {len(model.segments)} segments, athlete {model.athlete_mass_kg:.1f} kg")
     specs = list(config.determination) + [config.evaluation]
-    trials = {t.name: t for t in load_trials(specs, model=model, options=config.recording_options)}
+    trials = {t.name: t for t in load_trials(specs, model=model, options=part.recording_options)}
     model = model_with_landmarks(model, list(trials.values()))
     refuse_partial_scores(trials.values(), config.allow_partial_score)
     names = list(trials)
+    say(f"trials: determination {', '.join(names[:-1])}; evaluation {names[-1]}")
+    return model, trials
+
+
+def _run_variant(config: StudyConfig, model: ModelDescription, variant: str, trials: dict[str, RecordedTrial],
+                 out: Path, several: bool, resume: bool, progress: bool, say: Callable[[str], None],
+                 workers: int | None, scheduler: str | None) -> VariantOutcome:
+    """One variant of one model: its independent determinations, their evaluations, and the
+    simulations of every trial with the fitted values (written into ``out``)."""
+    names = list(trials)
     det_trials = [trials[n] for n in names[:-1]]
     ev_trial = trials[names[-1]]
-    say(f"trials: determination {', '.join(names[:-1])}; evaluation {names[-1]}")
     checkpoints = out / "checkpoints"
-    variants: dict[str, VariantOutcome] = {}
+    tag = f"{model.name}-{variant}" if several else variant
+    name = f"{model.name} {variant}" if several else variant
+    det_ckpt = checkpoints / f"{tag}-determination.ckpt"
+    ev_ckpt = checkpoints / f"{tag}-evaluation.ckpt"
     b = config.budget
-    for variant in config.variants:
-        det_ckpt = checkpoints / f"{variant}-determination.ckpt"
-        ev_ckpt = checkpoints / f"{variant}-evaluation.ckpt"
-        n = config.searches
-        say(f"{variant}: determination, {n} independent searches x {b.determination_evaluations} evaluations "
-            f"({config.chosen_optimiser}, seeds {config.seed} to {config.seed + n - 1})")
-        det = determine(model, variant, det_trials,
-                        search=SearchSettings(config.chosen_optimiser, b.determination_evaluations, config.seed,
-                                              b.annealing),
-                        parallel=Parallelism(n, workers, scheduler),
-                        checkpoint=Checkpointing(det_ckpt, resume and _exists(det_ckpt, n)),
-                        progress=progress)
-        fit_dir = out / "fits" / variant
-        _stopped(det, "determination", variant, fit_dir)
-        say(f"{variant}: determination F = {det.objective:.2f} (searches: "
-            f"{', '.join(f'{f:.2f}' for f in det.searches_F)}); evaluation on {ev_trial.name}")
-        evs = _evaluations(model, variant, ev_trial, det, config, ev_ckpt, resume, progress, scheduler)
-        for e in evs:
-            _stopped(e, "evaluation", variant, fit_dir)
-        ev = evs[next(k for k, r in enumerate(det.searches) if r is det.search)]
-        outcome = VariantOutcome(variant, det, ev, evaluations=evs)
-        for fit in (det, ev):
-            for name, values in fit.per_trial.items():
-                t = trials[name]
-                sim = Simulator.for_trial(model, variant, t)
-                outcome.simulators[name] = sim
-                outcome.simulations[name] = sim.run(fit.shared, values)
-                write_result(sim, outcome.simulations[name], out / "simulations" / variant / name,
-                             extra={"trial": name, "variant": variant, "stage": fit.stage,
-                                    "parameters": str(fit_dir / fit.stage / "parameters.toml")})
-        variants[variant] = outcome
-        det.write(fit_dir / "determination")
-        ev.write(fit_dir / "evaluation")
-        say(f"{variant}: evaluation F = {ev.objective:.2f}")
-    return StudyOutcome(config, model, trials, variants, time.monotonic() - t0)
+    n = config.searches
+    say(f"{name}: determination, {n} independent searches x {b.determination_evaluations} evaluations "
+        f"({config.chosen_optimiser}, seeds {config.seed} to {config.seed + n - 1})")
+    det = determine(model, variant, det_trials,
+                    search=SearchSettings(config.chosen_optimiser, b.determination_evaluations, config.seed,
+                                          b.annealing),
+                    parallel=Parallelism(n, workers, scheduler),
+                    checkpoint=Checkpointing(det_ckpt, resume and _exists(det_ckpt, n)),
+                    progress=progress)
+    folder = Path(model.name) / variant if several else Path(variant)
+    fit_dir = out / "fits" / folder
+    _stopped(det, "determination", name, fit_dir)
+    say(f"{name}: determination F = {det.objective:.2f} (searches: "
+        f"{', '.join(f'{f:.2f}' for f in det.searches_F)}); evaluation on {ev_trial.name}")
+    evs = _evaluations(model, variant, ev_trial, det, config, ev_ckpt, resume, progress, scheduler)
+    for e in evs:
+        _stopped(e, "evaluation", name, fit_dir)
+    ev = evs[next(k for k, r in enumerate(det.searches) if r is det.search)]
+    outcome = VariantOutcome(variant, det, ev, evaluations=evs, model=model.name)
+    for fit in (det, ev):
+        for trial_name, values in fit.per_trial.items():
+            sim = Simulator.for_trial(model, variant, trials[trial_name])
+            outcome.simulators[trial_name] = sim
+            outcome.simulations[trial_name] = sim.run(fit.shared, values)
+            write_result(sim, outcome.simulations[trial_name], out / "simulations" / folder / trial_name,
+                         extra={"trial": trial_name, "variant": variant, "model": model.name, "stage": fit.stage,
+                                "parameters": str(fit_dir / fit.stage / "parameters.toml")})
+    det.write(fit_dir / "determination")
+    ev.write(fit_dir / "evaluation")
+    say(f"{name}: evaluation F = {ev.objective:.2f}")
+    return outcome
 
 
 def _evaluations(model: ModelDescription, variant: str, trial: RecordedTrial, det: FitResult, config: StudyConfig,
