@@ -450,7 +450,7 @@ def outcome_json(outcome: StudyOutcome) -> dict:
         det, ev = o.determination.as_dict(), o.evaluation.as_dict()
         ev["searches"] = o.searches_F("evaluation")  # every search's evaluation, not only the best's
         ev["search_evaluations"] = [e.as_dict() for e in o.evaluations]
-        variants[v] = {"determination": det, "evaluation": ev, "model": o.model, "variant": o.variant}
+        variants[v] = {"determination": det, "evaluation": ev}
     return {
         "study": outcome.config.name,
         "budget": outcome.config.budget.name,
@@ -459,6 +459,8 @@ def outcome_json(outcome: StudyOutcome) -> dict:
         "searches": outcome.config.searches,
         "model": outcome.model.name,
         "models": list(outcome.models) or [outcome.model.name],
+        "labels": {v: {"model": o.model or outcome.model.name, "variant": o.variant}
+                   for v, o in outcome.variants.items()},
         "athlete_mass_kg": outcome.model.athlete_mass_kg,
         **({"comparison": assumption_comparison(outcome)} if outcome.models else {}),
         "trials": {"determination": list(outcome.trials)[:-1], "evaluation": list(outcome.trials)[-1]},
