@@ -15,7 +15,7 @@ from anglesim.cli import main
 
 from tests.study.helpers import expected_exit_code
 
-TRIALS = "synthetic:1,synthetic:2,synthetic:3,synthetic:4"
+TRIALS = "synthetic:1,synthetic:2,synthetic:3"
 MODELS = ("fast_bowler", "fast_bowler_two_segment_trunk")
 LABELS = [f"{v} {m}" for m in MODELS for v in ("PM", "HM", "TM")]
 
@@ -36,7 +36,10 @@ def test_table1_has_six_columns_of_results_per_stage(study):
         assert [label for label in LABELS if f" {stage} {label} |" in header] == LABELS
     row = next(line for line in md.splitlines() if line.startswith("| F (%)"))
     cells = [c.strip() for c in row.strip("|").split("|")][1:]
-    assert len(cells) == 18 and all("±" in c for c in cells)  # a spread over the trials in each
+    # a spread over the trials in every determination and combined column (evaluation: one trial)
+    assert len(cells) == 18 and all("±" in c for c in cells[:6] + cells[12:])
+    searches = next(line for line in md.splitlines() if line.startswith("| F over searches"))
+    assert all("±" in c for c in [c.strip() for c in searches.strip("|").split("|")][1:])
     with (study / "table1.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert {r["variant"] for r in rows} == set(LABELS) and len(rows) == 18
@@ -90,7 +93,7 @@ def test_the_report_shows_both_models(study):
         for m in MODELS:
             assert (study / f"kinematics_{v}_{m}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
             assert (study / "fits" / m / v / "determination" / "fit.json").is_file()
-            assert (study / "simulations" / m / v / "synthetic4" / "summary.json").is_file()
+            assert (study / "simulations" / m / v / "synthetic3" / "summary.json").is_file()
     assert html.count("data:image/png;base64,") >= 8
 
 

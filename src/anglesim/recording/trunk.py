@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from anglesim.model.description import ModelDescription, description_to_dict, load_model, model_from_dict
+from anglesim.model.segments import SegmentGroup, segment_groups
 from anglesim.recording.inertia import PlanarSegment, load_human, yeadon_to_plane
 
 __all__ = ["LUMBAR_LANDMARK", "TWO_SEGMENT_TRUNK", "trunk_pieces", "two_segment_trunk_model"]
@@ -51,15 +52,10 @@ LUMBAR_LANDMARK = "lumbar"
 TWO_SEGMENT_TRUNK = "fast_bowler_two_segment_trunk"
 
 
-def _piece(name: str, solids: list, proximal3: np.ndarray, distal3: np.ndarray,
-           points3: Mapping[str, np.ndarray], ends: tuple[str, str]) -> PlanarSegment:
-    masses = np.array([float(s.mass) for s in solids])
-    centres = np.array([np.asarray(s.center_of_mass, dtype=float).reshape(3) for s in solids])
-    mass = float(masses.sum())
-    com3 = masses @ centres / mass
-    # about yeadon's x (perpendicular to its sagittal y-z plane) through the piece's mass centre
-    offsets = centres[:, 1:] - com3[1:]
-    inertia = float(sum(float(s.inertia[0, 0]) for s in solids) + masses @ np.sum(offsets**2, axis=1))
+def _piece(name: str, group: SegmentGroup, proximal3: np.ndarray, distal3: np.ndarray, point_names: tuple[str, ...],
+           ends: tuple[str, str]) -> PlanarSegment:
+    """A planar segment of a Yeadon group (:mod:`anglesim.model.segments`) in the frame from
+    ``proximal3`` to ``distal3`` (yeadon frame, m): the pelvis's runs down from the lumbar joint."""
     proximal, distal = yeadon_to_plane(proximal3), yeadon_to_plane(distal3)
     axis = distal - proximal
     length = float(np.linalg.norm(axis))
@@ -70,8 +66,10 @@ def _piece(name: str, solids: list, proximal3: np.ndarray, distal3: np.ndarray,
         d = yeadon_to_plane(p3) - proximal
         return (float(d @ e), float(d @ n))
 
-    return PlanarSegment(name=name, mass_kg=mass, com_m=frame(com3), inertia_kg_m2=inertia, length_m=length,
-                         points={k: frame(v) for k, v in points3.items()}, proximal=ends[0], distal=ends[1])
+    # about yeadon's x (perpendicular to its sagittal y-z plane) through the group's mass centre
+    return PlanarSegment(name=name, mass_kg=group.mass_kg, com_m=frame(group.proximal + group.com_m),
+                         inertia_kg_m2=float(group.inertia_kg_m2[0, 0]), length_m=length,
+                         points={k: frame(group.points[k]) for k in point_names}, proximal=ends[0], distal=ends[1])
 
 
 def trunk_pieces(measurement_file: str | PathLike[str], *, density_set: str = "Dempster") -> dict[str, PlanarSegment]:
@@ -90,17 +88,14 @@ def trunk_pieces(measurement_file: str | PathLike[str], *, density_set: str = "D
         ``lower_trunk`` (lumbar -> mid-hip; point ``hip_mid``) and ``upper_trunk``
         (lumbar -> head top; points ``lumbar``, ``shoulder_mid``, ``head_top``), in the
         standing posture; masses kg, lengths and points m, inertia about the mass centre
-        kg m^2. Their solids partition the one-piece trunk's.
+        kg m^2: the groups ``pelvis`` and ``thorax_head`` of
+        :func:`anglesim.model.segments.segment_groups`, which partition the one-piece trunk.
     """
-    human = load_human(measurement_file, density_set=density_set)
-    v = lambda column: np.asarray(column, dtype=float).reshape(3)  # noqa: E731
-    hip_mid, lumbar, head_top = v(human.P.pos), v(human.P.end_pos), v(human.C.end_pos)
-    # C's first solid runs from the nipple level up to the shoulder-joint-centre level (Ls4)
-    shoulder_mid = v(human.C.solids[0].end_pos)
-    lower = _piece("lower_trunk", list(human.P.solids), lumbar, hip_mid, {"hip_mid": hip_mid},
-                   (LUMBAR_LANDMARK, "hip_mid"))
-    upper = _piece("upper_trunk", list(human.T.solids) + list(human.C.solids), lumbar, head_top,
-                   {"lumbar": lumbar, "shoulder_mid": shoulder_mid, "head_top": head_top},
+    groups = segment_groups(load_human(measurement_file, density_set=density_set))
+    pelvis, thorax = groups["pelvis"], groups["thorax_head"]
+    lumbar = pelvis.points["lumbar"]
+    lower = _piece("lower_trunk", pelvis, lumbar, pelvis.points["hip_mid"], ("hip_mid",), (LUMBAR_LANDMARK, "hip_mid"))
+    upper = _piece("upper_trunk", thorax, lumbar, thorax.points["head_top"], ("lumbar", "shoulder_mid", "head_top"),
                    (LUMBAR_LANDMARK, "head_top"))
     return {"lower_trunk": lower, "upper_trunk": upper}
 
