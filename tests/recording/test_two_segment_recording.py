@@ -89,3 +89,4 @@ def test_root_orientation_trunk_line_and_mass_centre(made):
     assert np.ptp(line - root) > math.radians(1.0)  # the two differ: the spine bends
     com = model_mass_centre(model, layout, points)
     np.testing.assert_allclose(com, place(mass_centre(model, sh)), atol=1e-9)
+

@@ -54,8 +54,8 @@ class SimulationResult:
     message: str
     n_steps: int
     step_s: float
-    trunk_orientation_rad: np.ndarray
-    trunk_angular_velocity_rad_per_s: np.ndarray
+    trunk_orientation_rad: np.ndarray  # F3's line: the root's, or the model's trunk_line (docs/model.md)
+    trunk_angular_velocity_rad_per_s: np.ndarray  # the root's
     com_position_m: np.ndarray
     com_velocity_m_per_s: np.ndarray
     com_acceleration_m_per_s2: np.ndarray

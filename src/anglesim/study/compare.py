@@ -38,7 +38,7 @@ def _searches(outcome: StudyOutcome, model: str, variant: str) -> dict | None:
 def _cost(a: dict | None, b: dict | None) -> dict | None:
     if a is None or b is None:
         return None
-    spread = (a["F_sd"] or 0.0) + (b["F_sd"] or 0.0) if a["F_sd"] is not None and b["F_sd"] is not None else None
+    spread = a["F_sd"] + b["F_sd"] if a["F_sd"] is not None and b["F_sd"] is not None else None
     delta = a["F_mean"] - b["F_mean"]
     return {"cost_F": delta, "spread_F": spread, "beyond_spread": None if spread is None else abs(delta) > spread}
 
@@ -89,8 +89,8 @@ def _verdict(out: dict, models: list[str], variants: list[str]) -> tuple[str | N
                      + ", ".join(models[1:]) + ") costs "
                      + "; ".join(f"{_show(out['rigid_trunk'][m][v])} in {v}" for m in models[1:] for v in variants))
     if c is None or t is None:
-        return None, ("Not priced: " if not parts else "") + "; ".join(parts) + \
-            (" (the comparison needs PM and TM and two models)." if c is None or t is None else ".")
+        measured = ("Measured: " + "; ".join(parts) + ". ") if parts else ""
+        return None, measured + "Which costs more is not priced: that needs PM and TM on at least two models."
     larger = "rigid trunk" if abs(t) > abs(c) else "coincident centres"
     said = {"rigid trunk": "the rigid trunk costs", "coincident centres": "coincident centres cost"}[larger]
     spreads = [x["spread_F"] for m in models for x in [out["coincident_centres"][m]["PM-TM"]] if x] + \
