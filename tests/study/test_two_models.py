@@ -102,3 +102,15 @@ def test_a_model_named_twice_is_refused(tmp_path, capsys):
                  "--out", str(tmp_path / "out"), "--quiet"])
     assert code != 0
     assert "--models names a model twice" in capsys.readouterr().err
+
+
+def test_the_config_names_the_models(tmp_path):
+    from anglesim.study.config import load_config
+
+    path = tmp_path / "study.toml"
+    path.write_text('[study]\nmodels = ["fast_bowler", "fast_bowler_two_segment_trunk"]\n')
+    assert load_config(path).model_specs == MODELS
+    assert load_config(None).model_specs == (None,)  # the paper's one model by default
+    path.write_text('[study]\nmodels = ["fast_bowler", "fast_bowler"]\n')
+    with pytest.raises(ValueError, match="names a model twice"):
+        load_config(path)
