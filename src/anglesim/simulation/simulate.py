@@ -54,8 +54,8 @@ class SimulationResult:
     message: str
     n_steps: int
     step_s: float
-    trunk_orientation_rad: np.ndarray
-    trunk_angular_velocity_rad_per_s: np.ndarray
+    trunk_orientation_rad: np.ndarray  # F3's line: the root's, or the model's trunk_line (docs/model.md)
+    trunk_angular_velocity_rad_per_s: np.ndarray  # the root's
     com_position_m: np.ndarray
     com_velocity_m_per_s: np.ndarray
     com_acceleration_m_per_s2: np.ndarray
@@ -511,7 +511,7 @@ class Simulator:
         return SimulationResult(
             variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
-            trunk_orientation_rad=y[:, at.root_orientation],
+            trunk_orientation_rad=self._trunk_line(y[:, at.root_orientation]),
             trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity],
             com_position_m=com[:, 0:2], com_velocity_m_per_s=com[:, 2:4], com_acceleration_m_per_s2=com[:, 4:6],
             grf_N=grf, contact_grf_N=contact_grf, contact_displacement_m=displacement,
@@ -537,10 +537,16 @@ class Simulator:
         y = d.out_y
         ball_v = y[:, at.ball_velocity]
         release = run.release_s
-        return ScoredSeries(int(d.outcome[0]) == engine.COMPLETED, t, d.grf, y[:, at.root_orientation], d.com[:, 2:4],
-                            d.com[:, 4:6], ball_v, float(release), self._release_velocity(ball_v, release),
-                            d.contact_displacement, d.out_touched, d.wobbling_displacement, self._wobbling_names,
-                            bool((d.contact_starts > 1).any()))
+        return ScoredSeries(int(d.outcome[0]) == engine.COMPLETED, t, d.grf, self._trunk_line(y[:, at.root_orientation]),
+                            d.com[:, 2:4], d.com[:, 4:6], ball_v, float(release),
+                            self._release_velocity(ball_v, release), d.contact_displacement, d.out_touched,
+                            d.wobbling_displacement, self._wobbling_names, bool((d.contact_starts > 1).any()))
+
+    def _trunk_line(self, root_orientation: np.ndarray) -> np.ndarray:
+        """The scored trunk orientation (rad): the root's, turned by the angle of the model's
+        ``trunk_line`` relative to the root where it declares one (docs/model.md)."""
+        offset = self.output_shape.trunk_line_angle
+        return root_orientation if offset is None else root_orientation + offset
 
     def _release_velocity(self, ball_v: np.ndarray, release: float) -> np.ndarray:
         """The ball's release velocity from its sampled velocity (:func:`release_velocity`), m/s;
