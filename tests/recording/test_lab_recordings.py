@@ -93,8 +93,9 @@ def test_events_from_the_c3d_event_group_named_by_the_mapping(tmp_path, referenc
     # The first frame at or after each event (the file stores event times in float32).
     assert -1e-6 <= trial.t_start - contact < period
     assert -1e-6 <= trial.ball_release_time_s - release < period
-    assert trial.metadata["events_from"] == {"front_foot_contact": "the recording's EVENT group",
-                                             "ball_release": "the recording's EVENT group"}
+    assert trial.metadata["events_from"] == {
+        "front_foot_contact": "the recording's EVENT group ('Left Front Foot Contact')",
+        "ball_release": "the recording's EVENT group ('Right Ball Release')"}
     # Without the names the rules (25 N, hand length) date them, as the paper did.
     ruled = prepare_trial(trial_path("reference:1"))
     assert ruled.metadata["events_from"]["front_foot_contact"].startswith("the 25 N rule")

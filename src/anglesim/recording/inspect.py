@@ -86,9 +86,11 @@ def _events(recording: Recording, mapped: bool, options: RecordingOptions, body:
             problems: list[str]) -> dict[str, float | None]:
     """Contact and release, given or found on their own, so that either shows when the other fails."""
     events: dict[str, float | None] = {"front_foot_contact": None, "ball_release": None}
-    labels = load_mapping(options.mapping).events if options.mapping is not None else {}
+    event_mapping = load_mapping(options.mapping) if options.mapping is not None else None
+    labels = event_mapping.events if event_mapping is not None else {}
     try:
-        given, _ = given_events(recording, options, labels)
+        given, _ = given_events(recording, options, labels, event_mapping.source if event_mapping else None,
+                                options.front_foot or "left")
     except (RecordingError, FileNotFoundError) as error:
         problems.append(str(error))
         given = {}

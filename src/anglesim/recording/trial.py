@@ -62,9 +62,8 @@ from anglesim.recording.events import (
     ball_release,
     ball_release_velocity,
     front_foot_contact,
-    named_events,
-    read_events_csv,
 )
+from anglesim.recording.lab_events import given_events as lab_given_events
 from anglesim.recording.inertia import model_mass_centre
 from anglesim.recording.landmarks import contact_landmark, measured_points
 from anglesim.recording.mapping import Mapping as JointCentreMapping
@@ -353,21 +352,12 @@ def _frame_at(recording: Recording, time_s: float, event: str, source_text: str)
     return int(after[0])
 
 
-def given_events(recording: Recording, options: RecordingOptions, labels: Mapping[str, str]
-                  ) -> tuple[dict[str, float], dict[str, str]]:
-    """Event times given by an events file or the file's EVENT group, and where each came from."""
-    found: dict[str, float] = {}
-    origin: dict[str, str] = {}
-    if options.events is not None:
-        from_file = named_events(read_events_csv(options.events), dict(labels))
-        found.update(from_file)
-        origin.update({k: f"events file {Path(options.events).name}" for k in from_file})
-    from_recording = named_events({k: list(v) for k, v in recording.events.items()}, dict(labels))
-    for name, time in from_recording.items():
-        if name not in found:
-            found[name] = time
-            origin[name] = "the recording's EVENT group"
-    return found, origin
+def given_events(recording: Recording, options: RecordingOptions, labels: Mapping[str, str],
+                 mapping_source: Path | None = None, front_foot: str = "left"
+                 ) -> tuple[dict[str, float], dict[str, str]]:
+    """Event times given by an events file or the file's EVENT group, and where each came
+    from (:func:`anglesim.recording.lab_events.given_events`)."""
+    return lab_given_events(recording.events, recording.source, options.events, labels, front_foot, mapping_source)
 
 
 def _hand_length(body_file: Path | None, model: ModelDescription, bowling_arm: str) -> float:
@@ -497,10 +487,11 @@ def prepare_trial(
     up[recording.vertical_axis] = 1.0
     # events, with the plausibility checks before the release rule
     if options.mapping is not None or isinstance(mapping, (str, PathLike)):
-        labels = load_mapping(options.mapping if options.mapping is not None else mapping).events
+        event_mapping = load_mapping(options.mapping if options.mapping is not None else mapping)
     else:
-        labels = mapping.events if isinstance(mapping, JointCentreMapping) else {}
-    given, origin = given_events(recording, options, labels)
+        event_mapping = mapping if isinstance(mapping, JointCentreMapping) else None
+    labels = event_mapping.events if event_mapping is not None else {}
+    given, origin = given_events(recording, options, labels, event_mapping.source if event_mapping else None, foot)
     contact, onset = _contact_event(recording, given, origin)
     tolerance = ({} if options.segment_length_tolerance is None
                  else {"tolerance": float(options.segment_length_tolerance)})
