@@ -79,6 +79,7 @@ from anglesim.recording.plane import (
     project,
     trunk_orientation,
 )
+from anglesim.recording.plates import rear_foot_load
 from anglesim.recording.read import RecordingOptions, read_recording
 from anglesim.recording.series import ForceSeries, PointSeries, Recording
 from anglesim.recording.splines import QUINTIC_DEGREE, QuinticSeries, SplineDrive, fit_many, fit_quintic
@@ -121,6 +122,10 @@ PHASE_MIN_FRAMES = QUINTIC_DEGREE + 1
 MASS_TOLERANCE = 0.05
 
 BALL = "ball"
+
+#: The landmark of a lab's own whole-body mass centre (a mapping's ``mass_centre``): where
+#: given, the plane follows it.
+MASS_CENTRE = "mass_centre"
 
 
 
@@ -576,7 +581,9 @@ def prepare_trial(
         "plane": plane.report(),
         "mid_hip_plane_angle_deg": None if mid_hip_plane is None else float(np.degrees(np.arccos(np.clip(
             abs(float(mid_hip_plane.forward @ plane.forward)), -1.0, 1.0)))),
-        "ground": _ground_report(recording, model, phase, ground, ground_from, at_contact, grf),
+        "ground": _ground_report(recording, model, phase, ground, ground_from, at_contact, grf,
+                                 1.0 + float(extra["com_y"].acceleration(t_start)) / model.gravity_m_per_s2),
+        "rear_foot": rear_foot_load(recording, model, phase.contact, foot),
         "mass_centre_against_plate": impulse_report(phase_times, com_velocity(phase_times), grf, model.athlete_mass_kg,
                                                     model.gravity_m_per_s2, t_release),
         "vertical_axis": "xyz"[recording.vertical_axis],
@@ -753,10 +760,21 @@ def _plane(recording: Recording, model: ModelDescription, layout: Layout, window
     """Plane: the vertical plane of the mass centre's path over the phase (or of a given
     direction), and the mid-hip's, for comparison."""
     in_window = {n: v[in_phase] for n, v in window.items()}
-    com_3d = model_mass_centre(model, layout, in_window)
+    points = recording.points
+    if MASS_CENTRE in points:  # the lab's own whole-body mass centre: its path is the movement's
+        com_3d = np.asarray(points[MASS_CENTRE][phase.contact:phase.end + 1])
+        path_name = f"lab's mass centre ({MASS_CENTRE})"
+        if not np.all(np.isfinite(com_3d)):
+            bad = np.flatnonzero(~np.all(np.isfinite(com_3d), axis=1))
+            raise RecordingError(recording.source, MASS_CENTRE, (points.first_index + phase.contact + int(bad[0]),
+                                                                 points.first_index + phase.contact + int(bad[-1])),
+                                 "has a gap inside the phase", rate_hz=points.rate_hz,
+                                 context="the plane follows the lab's mass centre")
+    else:
+        com_3d, path_name = model_mass_centre(model, layout, in_window), "whole-body mass centre"
     direction = None if options.plane_direction is None else _horizontal_direction(options.plane_direction, up)
     try:
-        plane = movement_plane(in_window, vertical_axis=up, direction=direction, path=com_3d)
+        plane = movement_plane(in_window, vertical_axis=up, direction=direction, path=com_3d, path_name=path_name)
     except ValueError as error:  # the mass centre hardly moves: no direction of movement
         raise RecordingError(recording.source, "whole-body mass centre", (phase.contact, phase.end), str(error),
                              rate_hz=recording.points.rate_hz) from None
@@ -765,13 +783,30 @@ def _plane(recording: Recording, model: ModelDescription, layout: Layout, window
     return plane, mid_hip
 
 
+#: Where the ground without a plate takes the springs' natural lengths from.
+NATURAL_LENGTHS_FROM = "the paper's Table 2 (TM)"
+
+
+def natural_lengths(model: ModelDescription) -> dict[str, float]:
+    """The vertical springs' natural lengths (m) by contact point: the paper's Table 2 (TM)
+    for the points it names, zero (the point at the ground) for any other.
+
+    Without a plate the ground is laid where the lowest spring just touches at contact
+    (:func:`_ground`): a joint centre or a landmark on the shoe stands its natural length
+    above the ground with the foot flat (docs/model.md), so a ground at the lowest
+    landmark would start every spring compressed by its natural length (3-6 cm, 5-8 BW)."""
+    from anglesim.model.parameters import paper_parameters
+
+    table = paper_parameters("TM")
+    return {c.name: float(table.get(f"{c.name}.natural_length", 0.0)) for c in model.contact_points}
+
+
 def _ground(recording: Recording, model: ModelDescription, layout: Layout, window: Mapping[str, np.ndarray],
             plane: MovementPlane, phase: _Phase, lo: int, options: RecordingOptions,
             total: ForceSeries | None) -> tuple[float, str]:
     """The ground's height on the lab's vertical axis, m, and where it came from: given, the
     plates' surface, or the lowest model contact point at contact."""
     at_contact = _contact_points_height(model, layout, project(window, plane), phase.contact - lo)
-    lowest = min(at_contact.values()) if at_contact else None
     if options.ground_height is not None:
         return float(options.ground_height), "given"
     if total is not None:
@@ -784,8 +819,13 @@ def _ground(recording: Recording, model: ModelDescription, layout: Layout, windo
                                  "is never defined in the phase, so the plate's surface is unknown",
                                  context="give the ground height")
         return float(np.median(surface[loaded])), "the plates' surface (centre of pressure)"
-    if lowest is not None:
-        return lowest + plane.ground_height_m, "the front foot's lowest contact point at contact"
+    if at_contact:
+        natural = natural_lengths(model)
+        clearance = {name: h - natural.get(name, 0.0) for name, h in at_contact.items()}
+        lengths = ", ".join(f"{name} {1e3 * natural.get(name, 0.0):.0f} mm" for name in at_contact)
+        return (min(clearance.values()) + plane.ground_height_m,
+                f"the front foot at its natural lengths at contact (the lowest spring just touching; {lengths}, "
+                f"{NATURAL_LENGTHS_FROM})")
     return 0.0, "the lab's zero (the model has no contact point)"
 
 
@@ -838,15 +878,34 @@ def _ball_release_velocity(recording: Recording, model: ModelDescription, layout
     return np.full(2, np.nan), "none (no ball marker and no velocity given)"
 
 
+def landmarks_start_force_N(model: ModelDescription, heights: Mapping[str, float]) -> float:
+    """The vertical force the recorded contact points demand at the first sample (N): each
+    spring (paper's Table 2, TM: its stiffness and natural length) compressed by as much
+    as its point stands below its natural length over the ground, at rest (Eq. 1 without
+    its damping, which needs the compression's rate). Zero with the foot at its natural
+    lengths; what a simulation started on the landmarks then carries, the rest of the
+    recorded body's weight being on the other foot or in the air."""
+    from anglesim.model.parameters import paper_parameters
+
+    table = paper_parameters("TM")
+    natural = natural_lengths(model)
+    return float(sum(table.get(f"{name}.vertical_stiffness", 0.0) * max(0.0, natural.get(name, 0.0) - h)
+                     for name, h in heights.items()))
+
+
 def _ground_report(recording: Recording, model: ModelDescription, phase: _Phase, ground: float, ground_from: str,
-                   at_contact: Mapping[str, float], grf: np.ndarray) -> dict[str, Any]:
-    """The ground as found, and a :class:`GroundWarning` when the model starts compressed
-    beyond what the recorded force explains."""
+                   at_contact: Mapping[str, float], grf: np.ndarray, demand_bw: float) -> dict[str, Any]:
+    """The ground as found, the vertical force the landmarks' mass centre demands at the
+    first sample (``demand_bw``: m (g + a_y) in body weights, from the mass centre's
+    spline), and a :class:`GroundWarning` when the model starts compressed beyond what
+    the recorded force explains."""
     lowest_now = min(at_contact.values()) if at_contact else None
+    weight = model.athlete_mass_kg * model.gravity_m_per_s2
     report: dict[str, Any] = {
         "height_m": ground, "from": ground_from, "contact_points_height_at_contact_m": dict(at_contact),
-        "first_sample_penetration_m": None if lowest_now is None else max(0.0, -lowest_now)}
-    weight = model.athlete_mass_kg * model.gravity_m_per_s2
+        "first_sample_penetration_m": None if lowest_now is None else max(0.0, -lowest_now),
+        "landmarks_start_force_bw": landmarks_start_force_N(model, at_contact) / weight,
+        "mass_centre_start_force_bw": demand_bw}
     if lowest_now is not None and -lowest_now > GROUND_PENETRATION_TOLERANCE_M:
         below = sorted((h, name) for name, h in at_contact.items() if h < 0.0)
         deep = ", ".join(f"{name} {-1e3 * h:.1f} mm" for h, name in below)
@@ -930,7 +989,7 @@ def recording_report(trial: RecordedTrial) -> dict[str, Any]:
         return {}
     return {"trial": trial.name, "source": trial.source, "body": meta["body"], "events_from": meta["events_from"],
             "ball_release_velocity_from": meta["ball_release_velocity_from"], "plane": meta["plane"],
-            "ground": meta["ground"], "mass_centre_against_plate": meta.get("mass_centre_against_plate"),
+            "ground": meta["ground"], "rear_foot": meta.get("rear_foot"), "mass_centre_against_plate": meta.get("mass_centre_against_plate"),
             "score_components_omitted": meta["score_components_omitted"],
             "options": meta["options"]}
 

@@ -250,6 +250,8 @@ class Simulator:
         self.initial = initial
         self.defaults = defaults if defaults is not None else TrialValues.starting_from(initial, math.nan)
         self.recorded_start_force_N = None if recorded_start_force_N is None else float(recorded_start_force_N)
+        #: What ``recorded_start_force_N`` is, for the start note.
+        self.start_force_basis = "recorded"
         self.placement = placement
         self.t_start = float(t_start)
         self.n_out = int(round((t_end - t_start) / output_interval_s)) + 1
@@ -289,10 +291,13 @@ class Simulator:
         heights = contact_point_heights(model, layout, trial.projected_points, 0) if layout else None
         if heights:
             initial = replace(initial, contact_point_heights_m=heights)
-        return cls(model, variant, trial.drive, trial.t_start, trial.t_end, initial,
-                   trial.frame_interval_s if output_interval_s is None else output_interval_s,
-                   max_step_s=max_step_s, defaults=trial.values, recorded_start_force_N=float(trial.grf_N[0, 1]),
-                   placement=placement)
+        simulator = cls(model, variant, trial.drive, trial.t_start, trial.t_end, initial,
+                        trial.frame_interval_s if output_interval_s is None else output_interval_s,
+                        max_step_s=max_step_s, defaults=trial.values,
+                        recorded_start_force_N=_start_force_N(trial, model), placement=placement)
+        if not np.isfinite(trial.grf_N[0, 1]):
+            simulator.start_force_basis = "the recorded contact points demand (no force recorded)"
+        return simulator
 
     # -- tabulation -------------------------------------------------------------------
 
@@ -562,7 +567,19 @@ class Simulator:
         cause = (f"the recording's {', '.join(below)} below the ground at contact: check the ground height" if below
                  else "a natural length above the contact point's height at contact")
         return [f"starts compressed ({', '.join(deep)}): {grf[0, 1] / body_weight_N:.2f} BW at the first sample "
-                f"against {self.recorded_start_force_N / body_weight_N:.2f} BW recorded ({cause})"]
+                f"against {self.recorded_start_force_N / body_weight_N:.2f} BW {self.start_force_basis} ({cause})"]
+
+
+def _start_force_N(trial: RecordedTrial, model: ModelDescription) -> float:
+    """The first sample's vertical force a run is held to (N): the recorded one; with no
+    force recorded, the one the recorded contact points demand over the ground (the
+    recording's ``ground.landmarks_start_force_bw``, zero with the foot laid at its
+    natural lengths), so that the start note fires on the simulated force alone."""
+    recorded = float(trial.grf_N[0, 1])
+    if np.isfinite(recorded):
+        return recorded
+    demand = (trial.metadata or {}).get("ground", {}).get("landmarks_start_force_bw")
+    return float(demand or 0.0) * trial.athlete_mass_kg * model.gravity_m_per_s2
 
 
 def _outputs(rows: int, ny: int, at) -> dict[str, np.ndarray]:
