@@ -212,10 +212,17 @@ def test_without_a_plate_the_ground_is_where_the_front_foot_lands(tmp_path, refe
     options = RecordingOptions(events=str(events), ball_release_velocity=(36.0, -5.0))
     level = prepare_trial(_shifted(reference, 0.0, plates=False), options=options)
     mound = prepare_trial(_shifted(reference, -0.1, plates=False), options=options)  # a mound 0.1 m below zero
-    assert mound.metadata["ground"]["from"] == "the front foot's lowest contact point at contact"
+    assert mound.metadata["ground"]["from"].startswith("the front foot at its natural lengths at contact")
     assert mound.metadata["ground"]["height_m"] == pytest.approx(level.metadata["ground"]["height_m"] - 0.1, abs=1e-9)
     np.testing.assert_allclose(mound.com_position_m, level.com_position_m, atol=1e-9)
-    assert min(mound.metadata["ground"]["contact_points_height_at_contact_m"].values()) == pytest.approx(0.0, abs=1e-9)
+    # The lowest spring just touches: its point stands its natural length over the ground.
+    from anglesim.model.description import load_model
+    from anglesim.recording.trial import natural_lengths
+
+    natural = natural_lengths(load_model())
+    heights = mound.metadata["ground"]["contact_points_height_at_contact_m"]
+    assert min(h - natural[name] for name, h in heights.items()) == pytest.approx(0.0, abs=1e-9)
+    assert mound.metadata["ground"]["landmarks_start_force_bw"] == pytest.approx(0.0, abs=1e-9)
     given = prepare_trial(_shifted(reference, -0.1, plates=False), options=replace(options, ground_height=-0.1))
     assert given.metadata["ground"] == {**given.metadata["ground"], "height_m": -0.1, "from": "given"}
     at_zero = prepare_trial(_shifted(reference, 0.0, plates=False), options=replace(options, ground_height=0.0))
@@ -345,10 +352,12 @@ def test_a_real_serve_with_markers_only_is_inspected_on_what_it_has(tennis_path,
     summary, trial = inspect_file(tennis_path, options=options)
     assert trial is None
     assert "series 'left_upper_arm length (left_shoulder to left_elbow)' is not constant" in summary["problems"][0]
-    summary, trial = inspect_file(tennis_path, options=replace(options, segment_length_tolerance=0.2))
+    # Over the scored phase (contact to release) the right forearm's markers move by 21 %
+    # against the phase's median at the release frame (the racket arm at full speed).
+    summary, trial = inspect_file(tennis_path, options=replace(options, segment_length_tolerance=0.25))
     assert trial is not None, summary["problems"]
     assert summary["score_components_omitted"] == ["F1"]
-    assert summary["ground"]["from"] == "the front foot's lowest contact point at contact"
+    assert summary["ground"]["from"].startswith("the front foot at its natural lengths at contact")
     assert summary["ball_release_speed_m_per_s"] == pytest.approx(50.0)
     # The server moves along the lab's -y: the plane says so, against each lab axis.
     angles = summary["plane"]["forward_angle_to_lab_axes_deg"]

@@ -52,7 +52,7 @@ def test_inspect_a_recording_without_plate_or_ball(lab_files):
     assert summary["plates"] == [] and summary["peak_grf_N"] is None
     assert summary["score_components_omitted"] == ["F1"]
     assert summary["events"]["front_foot_contact"] == full.t_start
-    assert summary["ground"]["from"] == "the front foot's lowest contact point at contact"
+    assert summary["ground"]["from"].startswith("the front foot at its natural lengths at contact")
     assert summary["ball_release_speed_m_per_s"] == pytest.approx(speed, rel=1e-12)
     # Its direction is the bowling hand's at release: within a few degrees of the ball's own
     # (the mean over ten frames after release: the ball flies straight).

@@ -9,12 +9,16 @@ the splines are fitted to (the phase and its margins). Each failure is a
 =========================  ==================================================================
 check                      refused when
 =========================  ==================================================================
-segment lengths            a rigid segment's 3D length (its two landmarks' distance) differs
-                           from its median over the frames by more than
+segment lengths            over the scored phase (front-foot contact to ball release, the
+                           frames of F1 and F3), a rigid segment's 3D length (its two
+                           landmarks' distance) differs from its median there by more than
                            ``SEGMENT_LENGTH_TOLERANCE`` (10 %) of that median, or
                            ``SEGMENT_LENGTH_FLOOR_M`` (20 mm) on short segments (markers on a
                            foot move by a centimetre against each other); driven-length
-                           segments (the trunk) are exempt
+                           segments (the trunk) are exempt. Frames outside the phase (the
+                           splines' margins) are reported, never refused: a lab's filtered
+                           joint centres of the releasing arm lengthen by 12-33 % some 25
+                           frames after release, where nothing is scored
 vertical axis              the head is not above the feet along the declared vertical: the
                            mean of (top landmark - feet) . up is below ``UPRIGHT_FRACTION``
                            (0.5) of their mean distance (an axis that points down, or two
@@ -63,6 +67,7 @@ __all__ = [
     "check_stature",
     "check_vertical",
     "leg_segments",
+    "segment_length_changes",
     "median_lengths",
     "stature_estimate",
 ]
@@ -147,6 +152,32 @@ def check_segment_lengths(points: Mapping[str, np.ndarray], layout: Layout, sour
                 context=f"{bad.size} frame(s); swapped or mislabelled markers, or a marker jumping",
             )
     return lengths
+
+
+def segment_length_changes(points: Mapping[str, np.ndarray], layout: Layout, medians: Mapping[str, float],
+                           first_frame: int = 0, tolerance: float = SEGMENT_LENGTH_TOLERANCE
+                           ) -> dict[str, dict[str, float | int]]:
+    """Rigid segments whose length departs from ``medians`` (the scored phase's, m) beyond
+    the tolerance of :func:`check_segment_lengths` in frames outside the phase: reported,
+    never refused (the model does not use those frames but at the splines' margins).
+
+    Returns
+    -------
+    dict
+        Segment -> ``largest_change`` (fraction of the median), ``frame`` (file frame),
+        ``length_m``, ``median_m``.
+    """
+    out: dict[str, dict[str, float | int]] = {}
+    for segment, (length, _, _) in _lengths(points, layout).items():
+        median = medians.get(segment)
+        if segment in layout.driven_lengths or median is None or not median > 0 or not np.isfinite(length).any():
+            continue
+        deviation = np.abs(length - median) / median
+        worst = int(np.nanargmax(deviation))
+        if deviation[worst] > max(tolerance, SEGMENT_LENGTH_FLOOR_M / median):
+            out[segment] = {"largest_change": float(deviation[worst]), "frame": first_frame + worst,
+                            "length_m": float(length[worst]), "median_m": float(median)}
+    return out
 
 
 def check_frozen(points: Mapping[str, np.ndarray], names: Sequence[str], source: Path | None,

@@ -53,6 +53,7 @@ from anglesim.recording.checks import (
     check_frozen,
     check_segment_lengths,
     check_stature,
+    segment_length_changes,
     check_vertical,
     median_lengths,
 )
@@ -513,7 +514,8 @@ def prepare_trial(
     lo, hi = _spline_window(complete, phase.contact, phase.end, spline_margin_frames)
     window = {name: np.asarray(points[name][lo:hi + 1]) for name in names}
     in_phase = slice(phase.contact - lo, phase.end - lo + 1)
-    lengths = _check_markers(recording, layout, window, ball_name if has_ball else None, lo, hi, tolerance)
+    lengths, length_changes = _check_markers(recording, layout, window, ball_name if has_ball else None, lo, phase,
+                                             tolerance)
     plane, mid_hip_plane = _plane(recording, model, layout, window, in_phase, phase, options, up)
     ground, ground_from = _ground(recording, model, layout, window, plane, phase, lo, options, total)
     plane = plane.at_ground(ground)
@@ -593,6 +595,7 @@ def prepare_trial(
         "mass_check": mass_check,
         "front_foot_check": front_foot_check,
         "segment_lengths_m": lengths,
+        "segment_lengths_outside_phase": length_changes,
         "stature_estimate_m": stature[0],
         "stature_check": stature[1],
         "file_events": {k: list(v) for k, v in recording.events.items()},
@@ -677,18 +680,36 @@ def _check_axes_and_units(recording: Recording, layout: Layout, names: list[str]
     around = {name: np.asarray(points[name][start:stop]) for name in names}
     check_vertical(around, layout, up, "xyz"[recording.vertical_axis], source, recording.plates,
                    points.first_index + start)
-    check_segment_lengths(around, layout, source, points.first_index + start, **tolerance)
+    # Swapped labels lengthen segments at once: judged before the stature (which they would
+    # fail as wrong units) over the phase's first frames, from contact (the release unknown yet).
+    first = {name: values[contact - start:] for name, values in around.items()}
+    check_segment_lengths(first, layout, source, points.first_index + contact, **tolerance)
     return front_foot_check, check_stature(median_lengths(around, layout), layout, source, points.units_note)
 
 
 def _check_markers(recording: Recording, layout: Layout, window: Mapping[str, np.ndarray], ball_name: str | None,
-                   lo: int, hi: int, tolerance: Mapping[str, float]) -> dict[str, float]:
-    """Checks of markers and segments over the frames the splines are fitted to: no frozen
-    marker, segment lengths steady. Returns the segment lengths, m."""
+                   lo: int, phase: _Phase, tolerance: Mapping[str, float]
+                   ) -> tuple[dict[str, float], dict[str, dict[str, float | int]]]:
+    """Checks of markers and segments over what the model uses: no frozen marker over the
+    simulated phase, segment lengths steady over the scored phase (contact to release).
+    Returns the segment lengths (m, the scored phase's medians) and the segments whose
+    length departs from them beyond the tolerance in the window's other frames (reported,
+    never refused: :func:`anglesim.recording.checks.segment_length_changes`)."""
     points, source = recording.points, recording.source
-    checked = dict(window, **({ball_name: np.asarray(points[ball_name][lo:hi + 1])} if ball_name else {}))
-    check_frozen(checked, list(checked), source, points.first_index + lo)
-    return check_segment_lengths(window, layout, source, points.first_index + lo, **tolerance)
+    simulated = slice(phase.contact - lo, phase.end - lo + 1)
+    checked = {n: v[simulated] for n, v in window.items()}
+    if ball_name:
+        checked[ball_name] = np.asarray(points[ball_name][phase.contact:phase.end + 1])
+    check_frozen(checked, list(checked), source, points.first_index + phase.contact)
+    scored = {n: v[phase.contact - lo:phase.release - lo + 1] for n, v in window.items()}
+    lengths = check_segment_lengths(scored, layout, source, points.first_index + phase.contact, **tolerance)
+    outside = {n: np.concatenate([v[:phase.contact - lo], np.full((1, v.shape[1]), np.nan),
+                                  v[phase.release - lo + 1:]]) for n, v in window.items()}
+    changes = segment_length_changes(outside, layout, lengths, 0, **tolerance)
+    for change in changes.values():  # the frame in the file: before the phase, or after its release
+        k = int(change["frame"])
+        change["frame"] = points.first_index + (lo + k if k < phase.contact - lo else phase.release + k - (phase.contact - lo))
+    return lengths, changes
 
 
 def _release_event(recording: Recording, given: Mapping[str, float], origin: dict[str, str], contact: int,
@@ -991,6 +1012,7 @@ def recording_report(trial: RecordedTrial) -> dict[str, Any]:
             "ball_release_velocity_from": meta["ball_release_velocity_from"], "plane": meta["plane"],
             "ground": meta["ground"], "rear_foot": meta.get("rear_foot"), "mass_centre_against_plate": meta.get("mass_centre_against_plate"),
             "score_components_omitted": meta["score_components_omitted"],
+            "segment_lengths_outside_phase": meta.get("segment_lengths_outside_phase", {}),
             "options": meta["options"]}
 
 
@@ -1003,6 +1025,11 @@ def recording_notes(trial: RecordedTrial) -> list[str]:
     if report.get("score_components_omitted"):
         notes.append(f"{trial.name}: left out of the score (this recording cannot give them): "
                      f"{', '.join(report['score_components_omitted'])}")
+    changes = report.get("segment_lengths_outside_phase") or {}
+    if changes:
+        notes.append(f"{trial.name}: outside the scored phase (not used, not refused): " + "; ".join(
+            f"{segment} {100 * c['largest_change']:.0f} % off its phase median at frame {c['frame']}"
+            for segment, c in changes.items()))
     if report.get("ground", {}).get("warning"):
         notes.append(f"{trial.name}: {report['ground']['warning']}")
     newton = report.get("mass_centre_against_plate")
