@@ -29,7 +29,8 @@ from pathlib import Path
 from anglesim.files import atomic_write_text
 from anglesim.recording.errors import RecordingError
 
-__all__ = ["APPROXIMATION", "BUNDLED_HEIGHT_M", "BUNDLED_MASS_KG", "Body", "body_for", "scaled_measurements"]
+__all__ = ["APPROXIMATION", "BUNDLED_HEIGHT_M", "BUNDLED_MASS_KG", "Body", "body_for", "body_options",
+           "scaled_measurements"]
 
 #: The bundled athlete's mass (kg) and stature (m): the header of bowler_measurements.txt.
 BUNDLED_MASS_KG = 85.0
@@ -166,3 +167,32 @@ def body_for(measurement_file: str | Path | None = None, mass_kg: float | None =
         atomic_write_text(path, text)
     return Body(path, "scaled", float(mass_kg), float(height_m),
                 note=f"{APPROXIMATION} ({float(mass_kg):g} kg, {float(height_m):g} m)")
+
+
+def _is_bundled(mass_kg: float, height_m: float) -> bool:
+    # The bundled athlete as a file states him (PROCESSING in float32): the bundled body itself.
+    return abs(mass_kg - BUNDLED_MASS_KG) < 1e-3 * BUNDLED_MASS_KG and abs(height_m - BUNDLED_HEIGHT_M) < 1e-3
+
+
+def body_options(measurements: str | None, mass_kg: float | None, height_m: float | None, model: str | None,
+                 file_mass_kg: float | None, file_height_m: float | None, source: str | Path | None
+                 ) -> tuple[float | None, float | None, str]:
+    """The mass and height that scale the body, and where they came from (for the body's note).
+
+    Given ones (``--mass-kg``, ``--height-m``) win; without them, a measurement file or a
+    model description, the recording's own (C3D ``PROCESSING:Bodymass`` and ``Height``)
+    scale the bundled body, unless they are the bundled athlete's (his own body then).
+
+    Returns
+    -------
+    (float or None, float or None, str)
+        Mass (kg), height (m), and ``"given"``, ``"PROCESSING of <file>"`` or ``""``.
+    """
+    if mass_kg is not None or height_m is not None:
+        return mass_kg, height_m, "given"
+    if measurements is not None or model is not None or file_mass_kg is None or file_height_m is None:
+        return None, None, ""
+    if _is_bundled(float(file_mass_kg), float(file_height_m)):
+        return None, None, ""
+    name = Path(source).name if source is not None else "the recording"
+    return float(file_mass_kg), float(file_height_m), f"PROCESSING of {name}"

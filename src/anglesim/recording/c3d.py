@@ -341,6 +341,19 @@ def _subject(c3d: Any) -> tuple[float | None, float | None]:
     return mass, height
 
 
+def subject_of(path: str | PathLike[str]) -> tuple[float | None, float | None]:
+    """A C3D file's ``PROCESSING:Bodymass`` (kg) and ``Height`` (m), each None if absent;
+    (None, None) for a file that is no C3D (its reading refuses it later, naming it)."""
+    path = Path(path)
+    if path.suffix.lower() != ".c3d" or not path.is_file():
+        return None, None
+    try:
+        check_c3d_structure(path)
+        return _subject(ezc3d.c3d(str(path)))
+    except Exception:  # noqa: BLE001 - a damaged file is refused where it is read, with its reason
+        return None, None
+
+
 def read_c3d(
     path: str | PathLike[str],
     mapping: Mapping | str | PathLike[str] | None = None,

@@ -254,9 +254,12 @@ def format_summary(summary: dict[str, Any]) -> str:
         out.append("plates      none")
     out.append(f"vertical    {summary['vertical_axis']} ({summary['vertical_axis_source']})")
     subject = summary["subject"]
-    mass = "?" if subject["mass_kg"] is None else f"{subject['mass_kg']:.1f} kg"
-    height = "?" if subject["height_m"] is None else f"{subject['height_m']:.3f} m"
-    out.append(f"subject     {mass}, {height} (PROCESSING)")
+    if subject["mass_kg"] is None and subject["height_m"] is None:
+        out.append("subject     not stated in the file (no PROCESSING:Bodymass, Height); the body used: see 'body'")
+    else:
+        mass = "not stated" if subject["mass_kg"] is None else f"{subject['mass_kg']:.1f} kg"
+        height = "not stated" if subject["height_m"] is None else f"{subject['height_m']:.3f} m"
+        out.append(f"subject     {mass}, {height} (the file's PROCESSING)")
     if summary["file_events"]:
         out.append("file events " + "; ".join(f"{n} {', '.join(f'{t:.4f}' for t in ts)} s"
                                              for n, ts in summary["file_events"].items()))

@@ -47,7 +47,7 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.trial import (START_FORCE_TOLERANCE_BW, InitialConditions, RecordedTrial,
                                   contact_point_heights)
 from anglesim.recording.athlete import model_for
-from anglesim.recording.body import body_for
+from anglesim.recording.body import body_for, body_options
 from anglesim.recording.checks import (
     check_front_foot,
     check_frozen,
@@ -472,16 +472,27 @@ def prepare_trial(
     options = replace(options, **changes)
     if on_mass_mismatch not in ("warn", "raise"):
         raise ValueError(f"on_mass_mismatch must be 'warn' or 'raise', not {on_mass_mismatch!r}")
-    # read, and the athlete's body and model (inertia)
+    # read, and the athlete's body and model (inertia): the recording's own mass and height
+    # scale the body where nothing else is given
+    recording = _read(path_or_recording, mapping, options)
+    source = recording.source
+    if model is None:
+        mass_kg, height_m, body_from = body_options(options.measurements, options.mass_kg, options.height_m,
+                                                    options.model, recording.mass_kg, recording.height_m, source)
+        options = replace(options, mass_kg=mass_kg, height_m=height_m)
+    elif options.mass_kg is not None and (options.mass_kg, options.height_m) == (recording.mass_kg, recording.height_m):
+        body_from = f"PROCESSING of {source.name if source is not None else 'the recording'}"
+    else:
+        body_from = "given" if options.mass_kg is not None else ""
     body = body_for(options.measurements, options.mass_kg, options.height_m)
+    if body_from:
+        body = replace(body, note=f"{body.note}; mass and height {body_from}")
     if model is None:
         model = model_for(options.measurements, model=options.model, bowling_arm=options.bowling_arm,
                           front_foot=options.front_foot, mass_kg=options.mass_kg, height_m=options.height_m)
     arm = str(model.metadata.get("bowling_arm", "right"))
     foot = str(model.metadata.get("front_foot", "left"))
     layout = Layout.from_model(model)
-    recording = _read(path_or_recording, mapping, options)
-    source = recording.source
     mass_check = _check_mass(recording, model.athlete_mass_kg, body.measurement_file, mass_tolerance,
                              on_mass_mismatch)
     # map: the model's landmarks in the recording
@@ -1020,7 +1031,7 @@ def recording_notes(trial: RecordedTrial) -> list[str]:
     """The lines a command prints about a trial's recording: a scaled body, omitted components, the ground."""
     report = recording_report(trial)
     notes = []
-    if report.get("body", {}).get("approximate"):
+    if report.get("body"):  # every output names the body used
         notes.append(f"{trial.name}: body {report['body']['note']}")
     if report.get("score_components_omitted"):
         notes.append(f"{trial.name}: left out of the score (this recording cannot give them): "
