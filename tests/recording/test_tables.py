@@ -186,6 +186,9 @@ def test_mot_errors(tmp_path):
     path.write_text("bad.mot\nversion=1\ntime\tground_force_vx\n0\t1\n")
     with pytest.raises(RecordingError, match=r"^bad\.mot: series 'header' has no 'endheader' line"):
         read_mot(path)
-    path.write_text("endheader\ntime\tground_force_vx\tground_force_vy\tground_force_vz\n0\t1\t2\t3\n0.01\t1\t2\t3\n")
-    with pytest.raises(RecordingError, match=r"^bad\.mot: series 'ground_force_px' is missing for plate 0"):
-        read_mot(path)
+    # A partial file is read as it is: the centre of pressure not recorded is NaN throughout,
+    # the free moment zero (issue 22: a vertical-only file is a lab's usual export).
+    path.write_text("endheader\ntime\tground_force_vy\n0\t2\n0.01\t3\n")
+    (plate,) = read_mot(path)
+    assert np.isnan(plate.cop_m).all() and np.isnan(plate.force_N[:, [0, 2]]).all()
+    np.testing.assert_array_equal(plate.force_N[:, 1], [2.0, 3.0])

@@ -221,6 +221,8 @@ def check_vertical(points: Mapping[str, np.ndarray], layout: Layout, up: np.ndar
                 context="an axis pointing down or two axes swapped; declare the vertical axis",
             )
     for plate in plates:
+        if not np.isfinite(plate.vertical_N).any():
+            continue  # a partial file without the vertical component: nothing to check it by
         loaded = np.linalg.norm(np.nan_to_num(plate.force_N), axis=1)
         if loaded.size == 0 or loaded.max() <= 100.0:
             continue

@@ -134,8 +134,9 @@ def _trial_summary(trial: RecordedTrial) -> dict[str, Any]:
         "ball_release_velocity_m_per_s": velocity.tolist(),
         "ball_release_speed_m_per_s": float(np.linalg.norm(velocity)),
         "com_velocity_at_release_m_per_s": np.asarray(trial.com_velocity_at_release_m_per_s).tolist(),
-        "peak_grf_N": ({"horizontal": float(np.min(trial.grf_N[:, 0])), "vertical": float(np.max(trial.grf_N[:, 1]))}
-                       if np.all(np.isfinite(trial.grf_N)) else None),
+        "peak_grf_N": ({"horizontal": float(np.min(trial.grf_N[:, 0])) if np.isfinite(trial.grf_N[:, 0]).all()
+                        else None, "vertical": float(np.max(trial.grf_N[:, 1]))}
+                       if np.isfinite(trial.grf_N[:, 1]).all() else None),
         "initial_conditions": {
             "com_position_m": list(trial.initial.com_position_m),
             "com_velocity_m_per_s": list(trial.initial.com_velocity_m_per_s),
@@ -280,8 +281,13 @@ def format_summary(summary: dict[str, Any]) -> str:
                    f"{math.degrees(ic['trunk_orientation_rad']):.1f} deg, "
                    f"{math.degrees(ic['trunk_angular_velocity_rad_per_s']):.0f} deg/s")
         peak = summary["peak_grf_N"]
-        out.append("force       none recorded (F1 left out of the score)" if peak is None else
-                   f"force       peak vertical {peak['vertical']:.0f} N, peak braking {peak['horizontal']:.0f} N")
+        if peak is None:
+            out.append("force       none recorded (F1 left out of the score)")
+        elif peak["horizontal"] is None:
+            out.append(f"force       peak vertical {peak['vertical']:.0f} N; horizontal not recorded (F1 on the "
+                       "vertical force alone)")
+        else:
+            out.append(f"force       peak vertical {peak['vertical']:.0f} N, peak braking {peak['horizontal']:.0f} N")
         plane = summary["plane"]
         angles = plane["forward_angle_to_lab_axes_deg"]
         out.append(f"plane       from the {plane['from'].removeprefix('horizontal displacement of the ')}; forward "

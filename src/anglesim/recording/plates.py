@@ -15,11 +15,16 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription
 
+from .errors import RecordingError
 from .events import CONTACT_THRESHOLD_N
 from .plane import Layout
-from .series import Recording
+from .series import ForceSeries, Recording, find_gaps
 
-__all__ = ["force_components", "rear_foot_load"]
+__all__ = ["F1_HORIZONTAL", "check_force_gaps", "force_components", "rear_foot_load"]
+
+#: The score's name of F1's horizontal half (:data:`anglesim.score.score.F1_HORIZONTAL`,
+#: which the recording side may not import).
+F1_HORIZONTAL = "F1 horizontal"
 
 
 def rear_foot_load(recording: Recording, model: ModelDescription, contact_frame: int,
@@ -70,3 +75,26 @@ def force_components(recording: Recording) -> dict[str, bool]:
     horizontal = [i for i in range(3) if i != axis]
     return {"horizontal": bool(np.isfinite(force[:, horizontal]).any()),
             "vertical": bool(np.isfinite(force[:, axis]).any())}
+
+
+def check_force_gaps(total: ForceSeries, t_start: float, t_end: float) -> None:
+    """Refuse a gap (NaN) inside the simulated phase in a force component the file records
+    (one with any finite sample): a component not recorded at all is left out of F1, a
+    component with a hole is not silently dropped.
+
+    Raises
+    ------
+    RecordingError
+        Naming the forces file, the component and the samples of the gap.
+    """
+    window = total.window(t_start, t_end)
+    for j, axis in enumerate("xyz"):
+        if not np.isfinite(total.force_N[:, j]).any():
+            continue
+        gaps = find_gaps(window.force_N[:, j])
+        if gaps:
+            a, b = gaps[0]
+            raise RecordingError(total.source, f"{total.name} force {axis}", (window.first_index + a, window.first_index + b),
+                                 "has a gap inside the simulated phase", rate_hz=total.rate_hz,
+                                 context="F1 needs every recorded component there; a component not recorded at all "
+                                         "is left out instead")

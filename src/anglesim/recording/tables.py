@@ -333,15 +333,16 @@ def read_mot(path: str | PathLike[str], *, vertical_axis: str | int = "y") -> li
 
     result = []
     for k, (pre, mid) in enumerate(plates):
-        def block(names: list[str]) -> np.ndarray:
-            absent = [name for name in names if name not in columns]
-            if absent:
-                raise RecordingError(path, absent[0], None, f"is missing for plate {k} ({pre}ground_force_{mid}v*)")
-            return table[:, [columns[name] for name in names]]
+        # A partial file (the vertical force alone, say) is read as it is: an absent column
+        # is NaN throughout (a component not recorded, which F1 then leaves out), an absent
+        # free moment zero; a gap inside a recorded column is refused where it is used.
+        def block(names: list[str], absent_value: float = np.nan) -> np.ndarray:
+            return np.column_stack([table[:, columns[name]] if name in columns else np.full(len(table), absent_value)
+                                    for name in names])
 
         force = block([f"{pre}ground_force_{mid}v{a}" for a in "xyz"])
         cop = block([f"{pre}ground_force_{mid}p{a}" for a in "xyz"])
-        torque = block([f"{pre}ground_torque_{mid}{a}" for a in "xyz"])
+        torque = block([f"{pre}ground_torque_{mid}{a}" for a in "xyz"], 0.0)
         plate = ForceSeries(
             time_s=time,
             force_N=force,

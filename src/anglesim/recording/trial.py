@@ -80,7 +80,7 @@ from anglesim.recording.plane import (
     project,
     trunk_orientation,
 )
-from anglesim.recording.plates import rear_foot_load
+from anglesim.recording.plates import F1_HORIZONTAL, check_force_gaps, rear_foot_load
 from anglesim.recording.read import RecordingOptions, read_recording
 from anglesim.recording.series import ForceSeries, PointSeries, Recording
 from anglesim.recording.splines import QUINTIC_DEGREE, QuinticSeries, SplineDrive, fit_many, fit_quintic
@@ -539,6 +539,7 @@ def prepare_trial(
     phase_times = window_times[in_phase]
     t_start, t_release, t_end = float(times[phase.contact]), float(times[phase.release]), float(times[phase.end])
     if total is not None:
+        check_force_gaps(total, t_start, t_end)
         grf = _in_plane(total.resample(phase_times).force_N, plane)
     else:
         grf = np.full((phase_times.size, 2), np.nan)
@@ -576,8 +577,9 @@ def prepare_trial(
 
     report = _report(fits)
     report.update(_report(extra))
-    omitted = [c for c, ok in (("F1", total is not None), ("F4", bool(np.all(np.isfinite(ball_velocity_plane)))))
-               if not ok]
+    omitted = [c for c, ok in (("F1", bool(np.isfinite(grf[:, 1]).all())),
+                               (F1_HORIZONTAL, bool(np.isfinite(grf[:, 0]).all() or not np.isfinite(grf[:, 1]).all())),
+                               ("F4", bool(np.all(np.isfinite(ball_velocity_plane))))) if not ok]
     metadata = {
         "rate_hz": points.rate_hz,
         "plate_rate_hz": total.rate_hz if total is not None else None,
@@ -846,11 +848,13 @@ def _ground(recording: Recording, model: ModelDescription, layout: Layout, windo
         phase_force = total.window(float(times[phase.contact]), float(times[phase.end]))
         surface = phase_force.cop_m[:, recording.vertical_axis]
         loaded = np.isfinite(surface) & (phase_force.vertical_N > CONTACT_THRESHOLD_N)
-        if not loaded.any():
+        if loaded.any():
+            return float(np.median(surface[loaded])), "the plates' surface (centre of pressure)"
+        if np.isfinite(surface).any() or not at_contact:
             raise RecordingError(total.source, f"{total.name} centre of pressure", None,
                                  "is never defined in the phase, so the plate's surface is unknown",
                                  context="give the ground height")
-        return float(np.median(surface[loaded])), "the plates' surface (centre of pressure)"
+        # a force file without the centre of pressure: the ground as without a plate
     if at_contact:
         natural = natural_lengths(model)
         clearance = {name: h - natural.get(name, 0.0) for name, h in at_contact.items()}

@@ -26,7 +26,8 @@ Where the paper leaves a choice, this is what is compared (README, "The score"):
 
 A recording without force plates has no F1, one without a ball marker or a given release
 velocity no F4: those components are left out (``omitted``), ``F`` is the RMS of the
-others, and the score says which it lacks (a study refuses to compare variants on fewer
+others; a force file without the horizontal component (vertical only) gives F1 as the
+vertical RMS difference alone, ``omitted`` then holding ``"F1 horizontal"``, and the score says which it lacks (a study refuses to compare variants on fewer
 components unless told). Penalties are added to ``F``;
 each is reported by name when it fires. The paper gives their triggers, not their size:
 each fired penalty adds ``PENALTY_BASE`` points, and the displacement penalties one point
@@ -92,11 +93,21 @@ class TrialScore:
 COMPONENTS = ("F1", "F2", "F3", "F4")
 
 
+#: A force recording without its horizontal component (a vertical-only file): F1 is the
+#: vertical force's RMS difference alone, and ``omitted`` says so.
+F1_HORIZONTAL = "F1 horizontal"
+
+
 def omitted_components(recorded: RecordedTrial) -> tuple[str, ...]:
-    """The components a recording cannot give: F1 without forces, F4 without a ball release velocity."""
+    """The components a recording cannot give: F1 without a vertical force
+    (:data:`F1_HORIZONTAL`, F1's horizontal half, without a horizontal one), F4 without a
+    ball release velocity."""
     out = []
-    if not np.isfinite(np.asarray(recorded.grf_N, dtype=float)).all():
+    grf = np.asarray(recorded.grf_N, dtype=float)
+    if not np.isfinite(grf[:, 1]).all():
         out.append("F1")
+    elif not np.isfinite(grf[:, 0]).all():
+        out.append(F1_HORIZONTAL)
     if not np.isfinite(np.asarray(recorded.ball_release_velocity_m_per_s, dtype=float)).all():
         out.append("F4")
     return tuple(out)
@@ -445,7 +456,7 @@ def score_series(result: ScoredSeries, target: ScoringTarget, limits: PenaltyLim
     recorded = target.recorded
     F1 = math.nan
     if "F1" not in omitted:
-        f1 = 0.5 * (float(m[_GRF_X]) + float(m[_GRF_Y]))
+        f1 = float(m[_GRF_Y]) if F1_HORIZONTAL in omitted else 0.5 * (float(m[_GRF_X]) + float(m[_GRF_Y]))
         F1 = f1 / target.peak_vertical_N * 100.0
     recorded_com = m[_REC_COM:_REC_COM + 2]
     t_r = result.ball_release_time_s
