@@ -80,7 +80,7 @@ from anglesim.recording.plane import (
     project,
     trunk_orientation,
 )
-from anglesim.recording.plates import F1_HORIZONTAL, check_force_gaps, rear_foot_load
+from anglesim.recording.plates import F1_HORIZONTAL, check_force_gaps, landing_plate, rear_foot_load
 from anglesim.recording.read import RecordingOptions, read_recording
 from anglesim.recording.series import ForceSeries, PointSeries, Recording
 from anglesim.recording.splines import QUINTIC_DEGREE, QuinticSeries, SplineDrive, fit_many, fit_quintic
@@ -330,8 +330,16 @@ def _spline_window(complete: np.ndarray, first: int, last: int, margin: int) -> 
 
 
 def _in_plane(vectors: np.ndarray, plane: MovementPlane) -> np.ndarray:
-    """Components (forward, up) of lab-frame vectors (..., 3); NaN passes through."""
-    return np.stack([vectors @ plane.forward, vectors @ plane.up], axis=-1)
+    """Components (forward, up) of lab-frame vectors (..., 3); NaN passes through, but a
+    lab component the plane's axis does not use (a horizontal force not recorded, for the
+    vertical) does not make it NaN."""
+    vectors = np.asarray(vectors, dtype=float)
+
+    def along(axis: np.ndarray) -> np.ndarray:
+        used = [i for i in range(3) if axis[i] != 0.0]
+        return sum(vectors[..., i] * axis[i] for i in used)
+
+    return np.stack([along(plane.forward), along(plane.up)], axis=-1)
 
 
 def _report(series: Mapping[str, QuinticSeries]) -> dict[str, dict[str, float]]:
@@ -683,8 +691,8 @@ def _check_axes_and_units(recording: Recording, layout: Layout, names: list[str]
     contact. Returns the front-foot check and the stature estimate (m, or None) with how it
     was made or why not (:func:`anglesim.recording.checks.check_stature`)."""
     points, source = recording.points, recording.source
-    if total is not None:
-        cop = total.resample([float(points.time_s[contact])]).cop_m[0]
+    if total is not None:  # the plate the front foot lands on, not a rear-foot plate's
+        cop = landing_plate(recording, contact).resample([float(points.time_s[contact])]).cop_m[0]
         front_foot_check = check_front_foot(points.points, contact, cop, up, layout, foot, source,
                                             points.first_index + contact)
     else:
