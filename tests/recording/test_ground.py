@@ -58,11 +58,12 @@ def test_markers_below_the_ground_warn_in_the_simulations_words_and_the_simulati
 
 
 def test_a_loaded_first_sample_does_not_excuse_markers_below_the_ground():
-    # The same lowered markers with the plate's force tripled (1.1 BW at the first sample):
-    # a landmark cannot be below the ground whatever the force, so it is still said.
-    trial, said = _prepared(_lowered(reference_recording(1), -0.1, force_scale=3.0))
+    # The same lowered markers with the plate's force 2.2 times (0.8 BW at the first sample,
+    # 14.3 BW at its peak, under the 15 BW a recording may have): a landmark cannot be below
+    # the ground whatever the force, so it is still said.
+    trial, said = _prepared(_lowered(reference_recording(1), -0.1, force_scale=2.2))
     weight = trial.athlete_mass_kg * select_model(None, None, []).gravity_m_per_s2
-    assert trial.grf_N[0, 1] / weight > 1.0
+    assert trial.grf_N[0, 1] / weight > START_FORCE_TOLERANCE_BW
     assert len(said) == 1 and "BW recorded" in said[0]
 
 

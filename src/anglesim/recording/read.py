@@ -39,6 +39,11 @@ FORMATS = ("c3d", "trc", "csv")
 
 _SIDES = ("left", "right")
 
+#: A forces file may span more than the points (an analog recording started earlier or
+#: stopped later), but not this many times as long: its time column is then stamped at
+#: another rate than its samples' (half the rate stretches the forces twice).
+FORCE_SPAN_RATIO_MAX = 1.25
+
 
 def _pair_or_triple(value: Any, name: str) -> tuple[float, ...] | None:
     if value is None:
@@ -188,6 +193,13 @@ def _read_forces(path: Path, axis: int, points: PointSeries) -> list[ForceSeries
         )
     period = 1.0 / points.rate_hz
     t0, t1 = float(plates[0].time_s[0]), float(plates[0].time_s[-1])
+    span, points_span = t1 - t0, float(points.time_s[-1] - points.time_s[0])
+    if span > FORCE_SPAN_RATIO_MAX * points_span + 2 * period:
+        raise RecordingError(
+            path, "time", None,
+            f"spans {span:.4f} s at {rate:g} Hz ({plates[0].n_samples} samples) but the points span {points_span:.4f} s "
+            f"({points.source.name if points.source else 'points'}, {points.rate_hz:g} Hz)",
+            context="a time column stamped at another rate than the samples'? the forces would be stretched")
     if t0 > points.time_s[0] + period or t1 < points.time_s[-1] - period:
         raise RecordingError(
             path, "time", None,

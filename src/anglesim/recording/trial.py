@@ -81,6 +81,14 @@ from anglesim.recording.plane import (
     trunk_orientation,
 )
 from anglesim.recording.plates import F1_HORIZONTAL, check_force_gaps, landing_plate, rear_foot_load
+from anglesim.recording.plausibility import (
+    check_against_marker,
+    check_clock,
+    check_ground_height,
+    check_peak_vertical,
+    check_plane_direction,
+    check_release_speed,
+)
 from anglesim.recording.read import RecordingOptions, read_recording
 from anglesim.recording.series import ForceSeries, PointSeries, Recording
 from anglesim.recording.splines import QUINTIC_DEGREE, QuinticSeries, SplineDrive, fit_many, fit_quintic
@@ -398,6 +406,11 @@ def _horizontal_direction(direction: tuple[float, ...], up: np.ndarray) -> np.nd
     return vector
 
 
+def com_velocity_of(extra: Mapping[str, QuinticSeries], t: np.ndarray | float) -> np.ndarray:
+    """The mass centre's velocity (m/s, plane) from its splines ``com_x``, ``com_y``."""
+    return np.stack([extra["com_x"].velocity(t), extra["com_y"].velocity(t)], axis=-1)
+
+
 def _fit_scaled(times: np.ndarray, values: np.ndarray, name: str, scale: float, angle: bool = False) -> QuinticSeries:
     """A quintic smoothing spline of its own error estimate times ``scale``."""
     fit = fit_quintic(times, values, name=name, angle=angle)
@@ -546,9 +559,14 @@ def prepare_trial(
     # the recorded targets
     phase_times = window_times[in_phase]
     t_start, t_release, t_end = float(times[phase.contact]), float(times[phase.release]), float(times[phase.end])
+    check_clock(com_velocity_of(extra, phase_times), {c: fits[c].velocity(phase_times) for c in fits
+                                                       if c.startswith(("angle:", "orientation:"))},
+                phase_times, source, points.rate_hz, points.first_index + phase.contact)
     if total is not None:
         check_force_gaps(total, t_start, t_end)
         grf = _in_plane(total.resample(phase_times).force_N, plane)
+        check_peak_vertical(grf[:, 1], model.athlete_mass_kg * model.gravity_m_per_s2, total.source,
+                            f"{total.name} vertical force")
     else:
         grf = np.full((phase_times.size, 2), np.nan)
     ball_velocity_plane, ball_from = _ball_release_velocity(recording, model, layout, plane, phase, options,
@@ -563,7 +581,7 @@ def prepare_trial(
         t_ball_velocity = 0.5 * (t_release + float(times[phase.release + phase_after_release_frames]))
 
     def com_velocity(t: np.ndarray | float) -> np.ndarray:
-        return np.stack([extra["com_x"].velocity(t), extra["com_y"].velocity(t)], axis=-1)
+        return com_velocity_of(extra, t)
 
     initial = InitialConditions(
         com_position_m=(float(extra["com_x"].value(t_start)), float(extra["com_y"].value(t_start))),
@@ -815,6 +833,9 @@ def _plane(recording: Recording, model: ModelDescription, layout: Layout, window
     else:
         com_3d, path_name = model_mass_centre(model, layout, in_window), "whole-body mass centre"
     direction = None if options.plane_direction is None else _horizontal_direction(options.plane_direction, up)
+    if direction is not None:
+        check_plane_direction(direction, com_3d[-1] - com_3d[0], up, recording.source, options.plane_direction,
+                              path_name)
     try:
         plane = movement_plane(in_window, vertical_axis=up, direction=direction, path=com_3d, path_name=path_name)
     except ValueError as error:  # the mass centre hardly moves: no direction of movement
@@ -850,6 +871,10 @@ def _ground(recording: Recording, model: ModelDescription, layout: Layout, windo
     plates' surface, or the lowest model contact point at contact."""
     at_contact = _contact_points_height(model, layout, project(window, plane), phase.contact - lo)
     if options.ground_height is not None:
+        if at_contact:
+            name = min(at_contact, key=at_contact.get)
+            check_ground_height(float(options.ground_height), at_contact[name] + plane.ground_height_m, name,
+                                recording.source)
         return float(options.ground_height), "given"
     if total is not None:
         times = recording.points.time_s
@@ -904,12 +929,25 @@ def _ball_release_velocity(recording: Recording, model: ModelDescription, layout
     the ball marker over ``frames`` frames, or a given speed along the hand's path."""
     points, times = recording.points, recording.points.time_s
     t_release = float(times[phase.release])
-    if options.ball_release_velocity is not None:
-        return np.asarray(options.ball_release_velocity, dtype=float), "given"
+    source, rate = recording.source, points.rate_hz
+    marker = None
     if ball_name is not None:
-        lab = ball_release_velocity(points[ball_name], times, t_release, frames, source=recording.source,
-                                    series=ball_name)
-        return _in_plane(lab, plane), f"the {ball_name} marker over {frames} frames"
+        lab = ball_release_velocity(points[ball_name], times, t_release, frames, source=source, series=ball_name)
+        marker = _in_plane(lab, plane)
+    if options.ball_release_velocity is not None:  # given: it wins, unless the marker contradicts it
+        given = np.asarray(options.ball_release_velocity, dtype=float)
+        if marker is not None:
+            check_against_marker(given, marker, source, "ball_release_velocity", ball_name)
+        check_release_speed(given, source, "ball_release_velocity", True, rate)
+        return given, "given" if marker is None else f"given (the {ball_name} marker agrees)"
+    if marker is not None:
+        if options.ball_speed is not None:
+            given = float(options.ball_speed) * marker / np.linalg.norm(marker)
+            check_against_marker(given, marker, source, "ball_speed", ball_name)
+            check_release_speed(given, source, "ball_speed", True, rate)
+            return given, f"the given speed along the {ball_name} marker's direction over {frames} frames"
+        check_release_speed(marker, source, ball_name, False, rate)
+        return marker, f"the {ball_name} marker over {frames} frames"
     if options.ball_speed is not None and model.implement is not None:
         # The ball leaves along the hand's path: the direction of the hand end's velocity
         # at the release frame (central difference), the size given.
@@ -917,8 +955,9 @@ def _ball_release_velocity(recording: Recording, model: ModelDescription, layout
         k = phase.release
         lab = (np.asarray(points[hand_end][k + 1]) - np.asarray(points[hand_end][k - 1])) / (times[k + 1] - times[k - 1])
         along = _in_plane(lab, plane)
-        return (float(options.ball_speed) * along / np.linalg.norm(along),
-                f"the given speed along {hand_end}'s velocity at the release frame")
+        given = float(options.ball_speed) * along / np.linalg.norm(along)
+        check_release_speed(given, source, "ball_speed", True, rate)
+        return given, f"the given speed along {hand_end}'s velocity at the release frame"
     return np.full(2, np.nan), "none (no ball marker and no velocity given)"
 
 
