@@ -52,7 +52,8 @@ def test_a_diverged_simulation_exits_1_and_says_so_in_quiet_mode(tmp_path, capsy
                                for line in paper.splitlines()))
     assert main(["simulate", "--parameters", str(stiff), "--no-plots", "--quiet", "--out", str(tmp_path / "s")]) == 1
     captured = capsys.readouterr()
-    assert captured.out == "" and "TM did not succeed: diverged" in captured.err
+    assert captured.out == "" and "TM did not succeed on " in captured.err and ": diverged" in captured.err
+    assert "bowl_02.c3d" in captured.err  # the recording the run diverged on
     assert json.loads((tmp_path / "s" / "summary.json").read_text())["success"] is False
 
 

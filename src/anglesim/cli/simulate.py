@@ -57,8 +57,8 @@ def run(args: argparse.Namespace) -> int:
         simulation.write(folder, extra={"parameters": str(args.parameters), "recording": recording_report(trial)})
         done[variant] = simulation
         if not simulation.success:
-            print(f"anglesim simulate: {variant} did not succeed: {simulation.message} (written to {folder})",
-                  file=sys.stderr)
+            print(f"anglesim simulate: {variant} did not succeed on {trial.source or trial.name}: {simulation.message} "
+                  f"(written to {folder})", file=sys.stderr)
         if not args.quiet:
             speed = simulation.ball_release_speed
             s = simulation.summary()

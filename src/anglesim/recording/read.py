@@ -20,6 +20,8 @@ must hold the points' (within one point period): a file that disagrees is refuse
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from os import PathLike
 from pathlib import Path
@@ -229,6 +231,31 @@ def _table_axis(options: RecordingOptions, mapping: Mapping | None, points: Poin
     return axis, "marker spread"
 
 
+def _declared_by(options: RecordingOptions, mapping: Mapping | None, axis_source: str) -> str:
+    """Who declared the vertical axis, for a message that blames the right file: the
+    option, the mapping (named), else nobody (empty)."""
+    if options.vertical_axis is not None:
+        return f"--vertical-axis {options.vertical_axis}"
+    if mapping is not None and mapping.vertical_axis is not None and axis_source == "declared":
+        name = mapping.source.name if mapping.source is not None else "the mapping"
+        return f"mapping {name} (vertical_axis = \"{'xyz'[mapping.vertical_axis]}\")"
+    return ""
+
+
+@contextmanager
+def _blaming(declared: str) -> Iterator[None]:
+    """A plate's force pointing down along a declared vertical axis blames the declaration
+    (the mapping's or the option's), not the force's sign."""
+    try:
+        yield
+    except RecordingError as error:
+        if not declared or not error.problem.startswith("is negative along axis"):
+            raise
+        raise RecordingError(error.path, error.series, error.frame, f"is negative along the vertical axis {declared} "
+                             "declares", context="is that axis the lab's vertical, pointing up? (or the plate reports "
+                                                 "the force on the plate, not on the subject)") from None
+
+
 def read_recording(path: str | PathLike[str], options: RecordingOptions | None = None) -> Recording:
     """Read a recording with its options (module docstring).
 
@@ -261,10 +288,11 @@ def read_recording(path: str | PathLike[str], options: RecordingOptions | None =
     mapping = _mapping(options, fmt)
     forces = Path(options.forces) if options.forces is not None else None
     if fmt == "c3d":
-        recording = read_c3d(path, mapping, vertical_axis=options.vertical_axis)
-        if forces is not None:
-            plates = _read_forces(forces, recording.vertical_axis, recording.points)
-            recording = replace(recording, plates=plates)
+        with _blaming(_declared_by(options, mapping, "declared")):
+            recording = read_c3d(path, mapping, vertical_axis=options.vertical_axis)
+            if forces is not None:
+                plates = _read_forces(forces, recording.vertical_axis, recording.points)
+                recording = replace(recording, plates=plates)
         return recording
     if fmt == "trc":
         raw = read_trc(path)
@@ -272,9 +300,10 @@ def read_recording(path: str | PathLike[str], options: RecordingOptions | None =
         raw = read_joint_centre_csv(path, vertical_axis=options.vertical_axis)
     axis, axis_source = _table_axis(options, mapping, raw, forces)
     raw = replace(raw, vertical_axis=axis)
-    plates = _read_forces(forces, axis, raw) if forces is not None else []
-    for plate in plates:
-        require_upward(plate)
+    with _blaming(_declared_by(options, mapping, axis_source)):
+        plates = _read_forces(forces, axis, raw) if forces is not None else []
+        for plate in plates:
+            require_upward(plate)
     points = apply_mapping(mapping, raw) if mapping is not None else raw
     return Recording(
         points=points,
