@@ -55,7 +55,7 @@ def _read(path: Path, options: RecordingOptions, problems: list[str]) -> tuple[R
     try:
         return read_recording(path, options), True
     except RecordingError as error:
-        if "mapping" not in str(error):
+        if "is absent from the file but mapping" not in error.problem:
             raise
         problems.append(str(error))
         fmt = recording_format(path, options.format)
@@ -152,6 +152,8 @@ def _trial_summary(trial: RecordedTrial) -> dict[str, Any]:
         "events_from": meta["events_from"],
         "ball_release_velocity_from": meta["ball_release_velocity_from"],
         "score_components_omitted": meta["score_components_omitted"],
+        "segment_lengths_outside_phase": meta.get("segment_lengths_outside_phase", {}),
+        "rear_foot": meta.get("rear_foot"),
         "stature_estimate_m": meta["stature_estimate_m"],
         "stature_check": meta["stature_check"],
         "splines": splines,
@@ -309,6 +311,15 @@ def format_summary(summary: dict[str, Any]) -> str:
         if summary["score_components_omitted"]:
             out.append(f"score       left out (this recording cannot give them): "
                        f"{', '.join(summary['score_components_omitted'])}")
+        changes = summary.get("segment_lengths_outside_phase") or {}
+        if changes:
+            out.append("segments    outside the scored phase (not used, not refused): " + "; ".join(
+                f"{name} {100 * c['largest_change']:.0f} % off its phase median at frame {c['frame']}"
+                for name, c in changes.items()))
+        rear = (summary.get("rear_foot") or {}).get("plates") or []
+        if rear:
+            out.append("rear foot   " + "; ".join(f"plate {p['plate']} {p['vertical_N']:.0f} N ({p['bw']:.2f} BW)"
+                                                  for p in rear) + " at front-foot contact")
         check = summary["mass_check"]
         out.append(f"athlete     {summary['athlete_mass_kg']:.2f} kg (Yeadon segments); file mass: {check['status']}")
         rows = []
