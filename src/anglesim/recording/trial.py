@@ -344,8 +344,11 @@ def _in_plane(vectors: np.ndarray, plane: MovementPlane) -> np.ndarray:
     vectors = np.asarray(vectors, dtype=float)
 
     def along(axis: np.ndarray) -> np.ndarray:
-        used = [i for i in range(3) if axis[i] != 0.0]
-        return sum(vectors[..., i] * axis[i] for i in used)
+        out = vectors @ axis
+        if np.isnan(out).any():  # NaN in a component the axis does not use leaves it defined
+            used = [i for i in range(3) if axis[i] != 0.0]
+            out = np.where(np.isnan(out), sum(vectors[..., i] * axis[i] for i in used), out)
+        return out
 
     return np.stack([along(plane.forward), along(plane.up)], axis=-1)
 
