@@ -403,6 +403,11 @@ def test_no_release(tmp_path):
     points, truth = synthetic_points()
     points["ball"] = points["right_wrist"] + 0.5 * (points["right_hand"] - points["right_wrist"])
     path, _ = write_bowling_c3d(tmp_path / "held.c3d", points=points, truth=truth)
+    # Without the file's events (its 'General Ball Release' dates the release as labs write
+    # it), the hand-length rule finds no release.
+    c3d = ezc3d.c3d(str(path))
+    c3d["parameters"]["EVENT"]["USED"]["value"] = [0]
+    c3d.write(str(path))
     _raises(path, "ball", "never gets farther than the hand length")
 
 
@@ -413,11 +418,14 @@ def test_too_few_frames_after_release(tmp_path):
 
 
 def test_body_mass_disagreement(tmp_path):
+    # With the athlete's measurements given, the file's mass is checked against them (without,
+    # the file's mass and height would scale the body: tests/recording/test_lab_body.py).
     path, _ = write_bowling_c3d(tmp_path / "heavy.c3d", body_mass_kg=95.0)
+    measured = bundled_measurements_path()
     with pytest.warns(AthleteMassWarning, match="heavy.c3d: PROCESSING:Bodymass is 95.00 kg"):
-        trial = prepare_trial(path)
+        trial = prepare_trial(path, measured)
     assert trial.metadata["mass_check"]["status"] == "mismatch"
-    _raises(path, "PROCESSING:Bodymass", "more than 5 %", on_mass_mismatch="raise")
+    _raises(path, "PROCESSING:Bodymass", "more than 5 %", on_mass_mismatch="raise", measurement_file=measured)
 
 
 def test_recording_without_plates_is_refused(running_path):

@@ -28,7 +28,8 @@ def run(args: argparse.Namespace) -> int:
     from anglesim.model.description import VARIANTS
     from anglesim.simulation.run import simulate
 
-    from anglesim.recording.trial import check_release_time, recording_notes, recording_report
+    from anglesim.model.release_time import check_release_time
+    from anglesim.recording.trial import recording_notes, recording_report
 
     prepare_output(args)
     from anglesim.recording.landmarks import model_with_landmarks

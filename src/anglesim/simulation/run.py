@@ -21,7 +21,7 @@ from anglesim.files import atomic_write_text
 from anglesim.model.description import ModelDescription
 from anglesim.model.parameters import check_shared, load_parameters, paper_parameters
 from anglesim.model.trial import RecordedTrial, TrialValues
-from anglesim.recording.trial import check_release_time
+from anglesim.model.release_time import check_release_time
 from anglesim.simulation.output import summary, timeseries_columns, timeseries_csv, write_result
 from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, SimulationResult, Simulator
 
