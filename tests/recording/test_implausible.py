@@ -86,7 +86,7 @@ def test_a_plate_whose_force_is_along_another_axis_is_refused(tmp_path):
     plates = [replace(p, force_N=p.force_N[:, [0, 2, 1]]) for p in reference.plates]
     trc, mot = _trc_and_mot(tmp_path, plates=plates)
     with pytest.raises(RecordingError, match=r"bowl_grf.mot: series 'plate 0 (vertical )?force' is "
-                                             r"(largest along y under load|negative along axis z)"):
+                                             r"(largest along y under load|negative along the vertical axis --vertical-axis z declares)"):
         prepare_trial(trc, options=RecordingOptions(forces=str(mot), vertical_axis="z"))
 
 
