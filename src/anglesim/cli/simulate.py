@@ -28,7 +28,8 @@ def run(args: argparse.Namespace) -> int:
     from anglesim.model.description import VARIANTS
     from anglesim.simulation.run import simulate
 
-    from anglesim.recording.trial import check_release_time, recording_notes, recording_report
+    from anglesim.model.release_time import check_release_time
+    from anglesim.recording.trial import recording_notes, recording_report
 
     prepare_output(args)
     from anglesim.recording.landmarks import model_with_landmarks
@@ -57,8 +58,8 @@ def run(args: argparse.Namespace) -> int:
         simulation.write(folder, extra={"parameters": str(args.parameters), "recording": recording_report(trial)})
         done[variant] = simulation
         if not simulation.success:
-            print(f"anglesim simulate: {variant} did not succeed: {simulation.message} (written to {folder})",
-                  file=sys.stderr)
+            print(f"anglesim simulate: {variant} did not succeed on {trial.source or trial.name}: {simulation.message} "
+                  f"(written to {folder})", file=sys.stderr)
         if not args.quiet:
             speed = simulation.ball_release_speed
             s = simulation.summary()

@@ -55,7 +55,7 @@ def _read(path: Path, options: RecordingOptions, problems: list[str]) -> tuple[R
     try:
         return read_recording(path, options), True
     except RecordingError as error:
-        if "mapping" not in str(error):
+        if "is absent from the file but mapping" not in error.problem:
             raise
         problems.append(str(error))
         fmt = recording_format(path, options.format)
@@ -86,9 +86,11 @@ def _events(recording: Recording, mapped: bool, options: RecordingOptions, body:
             problems: list[str]) -> dict[str, float | None]:
     """Contact and release, given or found on their own, so that either shows when the other fails."""
     events: dict[str, float | None] = {"front_foot_contact": None, "ball_release": None}
-    labels = load_mapping(options.mapping).events if options.mapping is not None else {}
+    event_mapping = load_mapping(options.mapping) if options.mapping is not None else None
+    labels = event_mapping.events if event_mapping is not None else {}
     try:
-        given, _ = given_events(recording, options, labels)
+        given, _ = given_events(recording, options, labels, event_mapping.source if event_mapping else None,
+                                options.front_foot or "left")
     except (RecordingError, FileNotFoundError) as error:
         problems.append(str(error))
         given = {}
@@ -132,8 +134,9 @@ def _trial_summary(trial: RecordedTrial) -> dict[str, Any]:
         "ball_release_velocity_m_per_s": velocity.tolist(),
         "ball_release_speed_m_per_s": float(np.linalg.norm(velocity)),
         "com_velocity_at_release_m_per_s": np.asarray(trial.com_velocity_at_release_m_per_s).tolist(),
-        "peak_grf_N": ({"horizontal": float(np.min(trial.grf_N[:, 0])), "vertical": float(np.max(trial.grf_N[:, 1]))}
-                       if np.all(np.isfinite(trial.grf_N)) else None),
+        "peak_grf_N": ({"horizontal": float(np.min(trial.grf_N[:, 0])) if np.isfinite(trial.grf_N[:, 0]).all()
+                        else None, "vertical": float(np.max(trial.grf_N[:, 1]))}
+                       if np.isfinite(trial.grf_N[:, 1]).all() else None),
         "initial_conditions": {
             "com_position_m": list(trial.initial.com_position_m),
             "com_velocity_m_per_s": list(trial.initial.com_velocity_m_per_s),
@@ -149,6 +152,8 @@ def _trial_summary(trial: RecordedTrial) -> dict[str, Any]:
         "events_from": meta["events_from"],
         "ball_release_velocity_from": meta["ball_release_velocity_from"],
         "score_components_omitted": meta["score_components_omitted"],
+        "segment_lengths_outside_phase": meta.get("segment_lengths_outside_phase", {}),
+        "rear_foot": meta.get("rear_foot"),
         "stature_estimate_m": meta["stature_estimate_m"],
         "stature_check": meta["stature_check"],
         "splines": splines,
@@ -252,9 +257,12 @@ def format_summary(summary: dict[str, Any]) -> str:
         out.append("plates      none")
     out.append(f"vertical    {summary['vertical_axis']} ({summary['vertical_axis_source']})")
     subject = summary["subject"]
-    mass = "?" if subject["mass_kg"] is None else f"{subject['mass_kg']:.1f} kg"
-    height = "?" if subject["height_m"] is None else f"{subject['height_m']:.3f} m"
-    out.append(f"subject     {mass}, {height} (PROCESSING)")
+    if subject["mass_kg"] is None and subject["height_m"] is None:
+        out.append("subject     not stated in the file (no PROCESSING:Bodymass, Height); the body used: see 'body'")
+    else:
+        mass = "not stated" if subject["mass_kg"] is None else f"{subject['mass_kg']:.1f} kg"
+        height = "not stated" if subject["height_m"] is None else f"{subject['height_m']:.3f} m"
+        out.append(f"subject     {mass}, {height} (the file's PROCESSING)")
     if summary["file_events"]:
         out.append("file events " + "; ".join(f"{n} {', '.join(f'{t:.4f}' for t in ts)} s"
                                              for n, ts in summary["file_events"].items()))
@@ -275,8 +283,13 @@ def format_summary(summary: dict[str, Any]) -> str:
                    f"{math.degrees(ic['trunk_orientation_rad']):.1f} deg, "
                    f"{math.degrees(ic['trunk_angular_velocity_rad_per_s']):.0f} deg/s")
         peak = summary["peak_grf_N"]
-        out.append("force       none recorded (F1 left out of the score)" if peak is None else
-                   f"force       peak vertical {peak['vertical']:.0f} N, peak braking {peak['horizontal']:.0f} N")
+        if peak is None:
+            out.append("force       none recorded (F1 left out of the score)")
+        elif peak["horizontal"] is None:
+            out.append(f"force       peak vertical {peak['vertical']:.0f} N; horizontal not recorded (F1 on the "
+                       "vertical force alone)")
+        else:
+            out.append(f"force       peak vertical {peak['vertical']:.0f} N, peak braking {peak['horizontal']:.0f} N")
         plane = summary["plane"]
         angles = plane["forward_angle_to_lab_axes_deg"]
         out.append(f"plane       from the {plane['from'].removeprefix('horizontal displacement of the ')}; forward "
@@ -298,6 +311,15 @@ def format_summary(summary: dict[str, Any]) -> str:
         if summary["score_components_omitted"]:
             out.append(f"score       left out (this recording cannot give them): "
                        f"{', '.join(summary['score_components_omitted'])}")
+        changes = summary.get("segment_lengths_outside_phase") or {}
+        if changes:
+            out.append("segments    outside the scored phase (not used, not refused): " + "; ".join(
+                f"{name} {100 * c['largest_change']:.0f} % off its phase median at frame {c['frame']}"
+                for name, c in changes.items()))
+        rear = (summary.get("rear_foot") or {}).get("plates") or []
+        if rear:
+            out.append("rear foot   " + "; ".join(f"plate {p['plate']} {p['vertical_N']:.0f} N ({p['bw']:.2f} BW)"
+                                                  for p in rear) + " at front-foot contact")
         check = summary["mass_check"]
         out.append(f"athlete     {summary['athlete_mass_kg']:.2f} kg (Yeadon segments); file mass: {check['status']}")
         rows = []

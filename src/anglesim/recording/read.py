@@ -20,6 +20,8 @@ must hold the points' (within one point period): a file that disagrees is refuse
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from os import PathLike
 from pathlib import Path
@@ -38,6 +40,11 @@ __all__ = ["FORMATS", "RecordingOptions", "read_recording", "recording_format"]
 FORMATS = ("c3d", "trc", "csv")
 
 _SIDES = ("left", "right")
+
+#: A forces file may span more than the points (an analog recording started earlier or
+#: stopped later), but not this many times as long: its time column is then stamped at
+#: another rate than its samples' (half the rate stretches the forces twice).
+FORCE_SPAN_RATIO_MAX = 1.25
 
 
 def _pair_or_triple(value: Any, name: str) -> tuple[float, ...] | None:
@@ -188,6 +195,13 @@ def _read_forces(path: Path, axis: int, points: PointSeries) -> list[ForceSeries
         )
     period = 1.0 / points.rate_hz
     t0, t1 = float(plates[0].time_s[0]), float(plates[0].time_s[-1])
+    span, points_span = t1 - t0, float(points.time_s[-1] - points.time_s[0])
+    if span > FORCE_SPAN_RATIO_MAX * points_span + 2 * period:
+        raise RecordingError(
+            path, "time", None,
+            f"spans {span:.4f} s at {rate:g} Hz ({plates[0].n_samples} samples) but the points span {points_span:.4f} s "
+            f"({points.source.name if points.source else 'points'}, {points.rate_hz:g} Hz)",
+            context="a time column stamped at another rate than the samples'? the forces would be stretched")
     if t0 > points.time_s[0] + period or t1 < points.time_s[-1] - period:
         raise RecordingError(
             path, "time", None,
@@ -215,6 +229,31 @@ def _table_axis(options: RecordingOptions, mapping: Mapping | None, points: Poin
     if axis is None:
         raise RecordingError(points.source, "vertical axis", None, "cannot be detected; declare it")
     return axis, "marker spread"
+
+
+def _declared_by(options: RecordingOptions, mapping: Mapping | None, axis_source: str) -> str:
+    """Who declared the vertical axis, for a message that blames the right file: the
+    option, the mapping (named), else nobody (empty)."""
+    if options.vertical_axis is not None:
+        return f"--vertical-axis {options.vertical_axis}"
+    if mapping is not None and mapping.vertical_axis is not None and axis_source == "declared":
+        name = mapping.source.name if mapping.source is not None else "the mapping"
+        return f"mapping {name} (vertical_axis = \"{'xyz'[mapping.vertical_axis]}\")"
+    return ""
+
+
+@contextmanager
+def _blaming(declared: str) -> Iterator[None]:
+    """A plate's force pointing down along a declared vertical axis blames the declaration
+    (the mapping's or the option's), not the force's sign."""
+    try:
+        yield
+    except RecordingError as error:
+        if not declared or not error.problem.startswith("is negative along axis"):
+            raise
+        raise RecordingError(error.path, error.series, error.frame, f"is negative along the vertical axis {declared} "
+                             "declares", context="is that axis the lab's vertical, pointing up? (or the plate reports "
+                                                 "the force on the plate, not on the subject)") from None
 
 
 def read_recording(path: str | PathLike[str], options: RecordingOptions | None = None) -> Recording:
@@ -249,10 +288,11 @@ def read_recording(path: str | PathLike[str], options: RecordingOptions | None =
     mapping = _mapping(options, fmt)
     forces = Path(options.forces) if options.forces is not None else None
     if fmt == "c3d":
-        recording = read_c3d(path, mapping, vertical_axis=options.vertical_axis)
-        if forces is not None:
-            plates = _read_forces(forces, recording.vertical_axis, recording.points)
-            recording = replace(recording, plates=plates)
+        with _blaming(_declared_by(options, mapping, "declared")):
+            recording = read_c3d(path, mapping, vertical_axis=options.vertical_axis)
+            if forces is not None:
+                plates = _read_forces(forces, recording.vertical_axis, recording.points)
+                recording = replace(recording, plates=plates)
         return recording
     if fmt == "trc":
         raw = read_trc(path)
@@ -260,9 +300,10 @@ def read_recording(path: str | PathLike[str], options: RecordingOptions | None =
         raw = read_joint_centre_csv(path, vertical_axis=options.vertical_axis)
     axis, axis_source = _table_axis(options, mapping, raw, forces)
     raw = replace(raw, vertical_axis=axis)
-    plates = _read_forces(forces, axis, raw) if forces is not None else []
-    for plate in plates:
-        require_upward(plate)
+    with _blaming(_declared_by(options, mapping, axis_source)):
+        plates = _read_forces(forces, axis, raw) if forces is not None else []
+        for plate in plates:
+            require_upward(plate)
     points = apply_mapping(mapping, raw) if mapping is not None else raw
     return Recording(
         points=points,
