@@ -18,11 +18,11 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from anglesim.search.checkpoint import Checkpointer, resume_state
+from anglesim.search.checkpoint import Checkpointer, resume_state, search_configuration
 from anglesim.search.result import SearchResult, finished, progress_bar, run_until_stopped
 
 
@@ -56,7 +56,8 @@ def anneal(objective: Callable[[np.ndarray], tuple[float, Any]], lower: np.ndarr
            start: np.ndarray, *, budget: int, seed: int = 0, settings: AnnealingSettings = AnnealingSettings(),
            checkpoint: str | Path | None = None, resume: bool = False, checkpoint_every_s: float = 60.0,
            pause_after: int | None = None, progress: bool = False, report=None,
-           should_stop: Callable[[], bool] | None = None, label: str = "annealing") -> SearchResult:
+           should_stop: Callable[[], bool] | None = None, label: str = "annealing",
+           configuration: Mapping[str, Any] | None = None) -> SearchResult:
     """Minimise ``objective`` within bounds by Corana's simulated annealing.
 
     Parameters
@@ -84,10 +85,16 @@ def anneal(objective: Callable[[np.ndarray], tuple[float, Any]], lower: np.ndarr
     should_stop : callable, optional
         Asked between two proposals whether to stop as if interrupted (a worker's parent
         caught the signal).
+    configuration : mapping, optional
+        What else the checkpoint records and a resumed one must match
+        (:func:`anglesim.search.checkpoint.problem_configuration`), beside the settings,
+        seed, budget and bounds given here.
     """
     lower, upper, start = (np.asarray(a, dtype=float) for a in (lower, upper, start))
+    configuration = search_configuration("annealing", seed, budget, settings.__dict__, lower, upper, start,
+                                         configuration)
     if resume:
-        state = resume_state(checkpoint, "annealing", len(start), budget)
+        state = resume_state(checkpoint, configuration)
     else:
         state = _new_state(start, lower, upper, settings, seed)
         state["optimiser"] = "annealing"
@@ -112,7 +119,7 @@ def anneal(objective: Callable[[np.ndarray], tuple[float, Any]], lower: np.ndarr
         bar.update(1, best=state["best_f"], temperature=state["temperature"])
         return value, detail
 
-    saver = Checkpointer(checkpoint, checkpoint_every_s)
+    saver = Checkpointer(checkpoint, checkpoint_every_s, configuration)
 
     def save() -> None:
         state["rng"] = rng.bit_generator.state

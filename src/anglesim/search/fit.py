@@ -29,7 +29,7 @@ from anglesim.model.parameters import dump_parameters, dump_trial_values
 from anglesim.model.trial import RecordedTrial, TrialValues
 from anglesim.score.score import DIVERGED_SCORE, TrialScore
 from anglesim.search.annealing import AnnealingSettings, anneal
-from anglesim.search.checkpoint import CheckpointError
+from anglesim.search.checkpoint import CheckpointError, problem_configuration
 from anglesim.search.cmaes import cma_es
 from anglesim.search.objective import Objective, Problem, make_evaluator
 from anglesim.search.result import SearchResult, interruption
@@ -211,7 +211,8 @@ def run_search(problem: Problem, optimiser: str = "annealing", *, budget: int, s
     label = label or f"{problem.variant} {optimiser}"
     report = None if progress_queue is None else (lambda n, best: progress_queue.put((seed, n, best)))
     common = dict(budget=budget, seed=seed, checkpoint=checkpoint, resume=resume, pause_after=pause_after,
-                  progress=progress, report=report, label=label, should_stop=should_stop)
+                  progress=progress, report=report, label=label, should_stop=should_stop,
+                  configuration=problem_configuration(problem) if checkpoint is not None else None)
     try:
         if optimiser == "annealing":
             return anneal(single, space.free_lower, space.free_upper, space.free_start,
@@ -237,24 +238,33 @@ class SearchFailed(RuntimeError):
 # A worker process's link to the parent that runs the searches: set by the pool's initialiser.
 _WORKER: dict[str, Any] = {}
 
+#: How long a search worker whose parent died waits for its search to stop at the next
+#: proposal and write its checkpoint before it exits, s (a proposal takes milliseconds).
+ORPHAN_GRACE_S = 4.0
+
 
 def _search_worker_start(stop, queue, parent: int) -> None:
     """Initialise a search worker: the parent stops it through ``stop`` (a signal to the
-    whole process group is caught by each search in its own loop; idle, it is ignored)."""
+    whole process group is caught by each search in its own loop; idle, it is ignored),
+    and it dies with its parent (:func:`anglesim.search.workers.die_with_parent`),
+    checkpointing first."""
+    from anglesim.search.workers import die_with_parent
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    _WORKER.update(stop=stop, queue=queue, parent=parent)
+    _WORKER.update(stop=stop, queue=queue, parent=parent, watch=die_with_parent(parent, ORPHAN_GRACE_S))
 
 
 def _worker_should_stop() -> bool:
     # a worker whose parent died (killed outright) stops and checkpoints rather than
     # running on unseen
-    return _WORKER["stop"].is_set() or os.getppid() != _WORKER["parent"]
+    return _WORKER["stop"].is_set() or _WORKER["watch"].should_stop()
 
 
 def _worker_search(problem: Problem, optimiser: str, **kwargs) -> SearchResult:
-    return run_search(problem, optimiser, progress_queue=_WORKER["queue"], should_stop=_worker_should_stop,
-                      **kwargs)
+    with _WORKER["watch"].busy():
+        return run_search(problem, optimiser, progress_queue=_WORKER["queue"], should_stop=_worker_should_stop,
+                          **kwargs)
 
 
 def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts: int, settings, checkpoint,

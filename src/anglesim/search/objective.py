@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import math
 import multiprocessing
+import os
 import pickle
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -140,12 +141,16 @@ def _worker_scorer(problem: Problem) -> TrialScorer:
     return _WORKER_SCORERS[key]
 
 
-def _pool_initialiser(problem: Problem) -> None:
+def _pool_initialiser(problem: Problem, parent: int) -> None:
     import signal
 
+    from anglesim.search.workers import die_with_parent
+
     # Ctrl-C is for the search in the parent, which stops between proposals and
-    # checkpoints; a worker killed mid-evaluation would only lose the evaluation
+    # checkpoints; a worker killed mid-evaluation would only lose the evaluation. It
+    # holds no state of its own, so it exits at once when the search's process dies.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent)
     _worker_scorer(problem)
 
 
@@ -191,7 +196,8 @@ class PoolEvaluator:
     def __init__(self, problem: Problem, workers: int):
         self.problem = problem
         self.key = problem.key
-        self.pool = ProcessPoolExecutor(max_workers=workers, initializer=_pool_initialiser, initargs=(problem,))
+        self.pool = ProcessPoolExecutor(max_workers=workers, initializer=_pool_initialiser,
+                                        initargs=(problem, os.getpid()))
 
     def scores(self, free: np.ndarray) -> list[TrialScore]:
         return self.scores_many([free])[0]
