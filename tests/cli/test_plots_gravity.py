@@ -1,73 +1,105 @@
-"""The figures in body weights divide by the athlete's weight under the model's own gravity,
-not under 9.81 m/s^2: a model on the Moon (1.62 m/s^2) draws a 1000 N force as 1000 / (m g)."""
+"""Plots for people: each takes the public objects, returns a Figure, and divides by the
+athlete's weight under the gravity of the model that simulated (read from the objects, not
+passed in); importing the module leaves the backend to the user.
+
+Real simulations throughout: one of the bundled bowler on Earth and one on the Moon
+(1.62 m/s^2), of the same synthetic trial.
+"""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import textwrap
 from dataclasses import replace
-from types import SimpleNamespace
+from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 
 from anglesim import plots
 from anglesim.model.description import load_model
+from anglesim.simulation.run import simulate
+from anglesim.simulation.synthetic import penalty_free_parameters, recorded_from_simulation, synthetic_simulator
 
-MASS_KG = 80.0
 MOON = 1.62  # m/s^2
 
 
-@pytest.fixture
-def drawn(monkeypatch):
-    """The curves of every figure drawn, (x, y) per line, instead of the PNG."""
-    figures = []
-
-    def keep(fig, path):  # noqa: ANN001
-        figures.append([(line.get_xdata(), line.get_ydata()) for ax in fig.axes for line in ax.lines])
-        return path
-
-    monkeypatch.setattr(plots, "_save", keep)
-    return figures
-
-
-def _result(variant: str = "TM") -> SimpleNamespace:
-    t = np.linspace(0.0, 0.1, 11)
-    grf = np.column_stack([np.full(t.size, -500.0), np.full(t.size, 1000.0)])
-    return SimpleNamespace(variant=variant, time_s=t, grf_N=grf, athlete_mass_kg=MASS_KG, ball_release_time_s=0.08,
-                           in_contact={"heel": np.ones(t.size, bool)})
-
-
-def _recorded() -> SimpleNamespace:
-    r = _result()
-    return SimpleNamespace(times_s=r.time_s, grf_N=r.grf_N, name="moon_01", athlete_mass_kg=MASS_KG)
-
-
-def _vertical_bw(lines) -> set[float]:  # noqa: ANN001
-    return {round(float(y[0]), 6) for _, y in lines if np.size(y) and np.allclose(y, y[0]) and y[0] > 0}
-
-
-def test_a_model_on_the_moon_is_drawn_in_its_own_body_weights(drawn):
-    model = replace(load_model(), gravity_m_per_s2=MOON)
-    simulation = SimpleNamespace(result=_result(), simulator=SimpleNamespace(model=model))
-    expected = round(1000.0 / (MASS_KG * MOON), 6)
-    plots.ground_reaction({"TM": simulation}, _recorded(), "grf.png")
-    plots.plot_ground_reaction({"TM": _result()}, "grf.png", gravity_m_per_s2=MOON)
-    plots.plot_figure4({"TM": (_result(), _recorded())}, "fig4.png", gravity_m_per_s2=MOON)
-    plots.plot_trial_forces(_recorded(), {"TM": _result()}, "forces.png", gravity_m_per_s2=MOON)
-    assert len(drawn) == 4
-    for lines in drawn:
-        assert _vertical_bw(lines) == {expected}  # 7.716 BW, not 1.274 (at 9.81)
-
-
-def test_a_figure_in_body_weights_needs_a_gravity():
-    with pytest.raises(TypeError, match="gravity_m_per_s2"):
-        plots.plot_ground_reaction({"TM": _result()}, "grf.png")  # type: ignore[call-arg]
-    with pytest.raises(ValueError, match="gravity_m_per_s2 must be a finite number greater than 0"):
-        plots.plot_figure4({"TM": (_result(), _recorded())}, "fig4.png", gravity_m_per_s2=0.0)
-
-
-def test_simulations_under_two_gravities_are_not_drawn_in_one_body_weight():
+@pytest.fixture(scope="module")
+def trial():
     model = load_model()
-    runs = {v: SimpleNamespace(result=_result(v), simulator=SimpleNamespace(model=replace(model, gravity_m_per_s2=g)))
-            for v, g in (("PM", 9.81), ("TM", MOON))}
+    truth = penalty_free_parameters("TM")
+    sim = synthetic_simulator(model, "TM", truth)
+    return recorded_from_simulation(sim, sim.run(truth), "synthetic1", seed=1)
+
+
+@pytest.fixture(scope="module")
+def on_the_moon(trial):
+    return simulate(replace(load_model(), gravity_m_per_s2=MOON), trial, "TM")
+
+
+def _line(fig: Figure, axis: int, label: str) -> np.ndarray:
+    (line,) = [ln for ln in fig.axes[axis].lines if ln.get_label() == label]
+    return np.asarray(line.get_ydata(), dtype=float)
+
+
+def test_ground_reaction_is_drawn_in_the_body_weights_of_the_model_that_simulated(on_the_moon, trial, tmp_path):
+    png = tmp_path / "grf.png"
+    fig = plots.ground_reaction(on_the_moon, trial, png)
+    assert isinstance(fig, Figure) and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    weight = on_the_moon.result.athlete_mass_kg * MOON  # not 9.81: 6.06 times more body weights
+    np.testing.assert_array_equal(_line(fig, 1, "TM simulated"), on_the_moon.result.grf_N[:, 1] / weight)
+    np.testing.assert_array_equal(_line(fig, 1, "recorded"), trial.grf_N[:, 1] / weight)
+
+
+def test_simulations_under_two_gravities_are_not_drawn_in_one_body_weight(on_the_moon, trial):
+    on_earth = simulate(load_model(), trial, "PM")
     with pytest.raises(ValueError, match="different gravities"):
-        plots.ground_reaction(runs, None, "grf.png")
+        plots.ground_reaction({"PM": on_earth, "TM": on_the_moon}, trial)
+
+
+def test_every_simulation_figure_is_a_figure_and_saved_where_asked(on_the_moon, trial, tmp_path):
+    for name, draw in (("kinematics", lambda p: plots.kinematics(on_the_moon, trial, p)),
+                       ("contact", lambda p: plots.contact_forces(on_the_moon, p)),
+                       ("moments", lambda p: plots.joint_moments(on_the_moon, p))):
+        assert isinstance(draw(None), Figure), name
+        path = tmp_path / f"{name}.png"
+        assert isinstance(draw(path), Figure) and path.stat().st_size > 1000, name
+    gif = tmp_path / "stick.gif"
+    plots.stick_figure(on_the_moon, gif, trial=trial, every=20)
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_a_notebook_keeps_its_backend_and_gets_a_figure(trial, tmp_path):
+    """In a fresh interpreter with MPLBACKEND unset and another backend chosen (svg, as a
+    notebook chooses its inline one), importing and drawing leaves that backend; the figure
+    is pyplot's (so a notebook shows it)."""
+    script = textwrap.dedent("""
+        import matplotlib
+        matplotlib.use("svg")
+        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure
+        from anglesim import plots
+        from anglesim.model.description import load_model
+        from anglesim.simulation.run import simulate
+        from anglesim.simulation.synthetic import (penalty_free_parameters, recorded_from_simulation,
+                                                   synthetic_simulator)
+        model = load_model()
+        truth = penalty_free_parameters("TM")
+        sim = synthetic_simulator(model, "TM", truth)
+        trial = recorded_from_simulation(sim, sim.run(truth), "synthetic1", seed=1)
+        simulation = simulate(model, trial, "TM")
+        fig = plots.ground_reaction(simulation, trial)
+        assert isinstance(fig, Figure), type(fig)
+        assert matplotlib.get_backend() == "svg", matplotlib.get_backend()
+        assert fig.number in plt.get_fignums()
+        print("ok", matplotlib.get_backend())
+    """)
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2] / "src")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "ok svg"
+

@@ -71,21 +71,19 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _plots(done: dict, trial, out: Path, args: argparse.Namespace) -> None:  # noqa: ANN001
-    from anglesim import plots
-    from anglesim.simulation.mechanics import joint_loads
+    import matplotlib
 
-    results = {variant: s.result for variant, s in done.items()}
-    gravity = next(iter(done.values())).simulator.model.gravity_m_per_s2
-    plots.plot_ground_reaction(results, out / "ground_reaction_force.png", recorded=(trial.times_s, trial.grf_N),
-                               title=f"trial {args.trial}", gravity_m_per_s2=gravity)
-    plots.plot_kinematics(results, out / "kinematics.png")
+    matplotlib.use("Agg")  # the command line only writes figures: no display needed
+    from anglesim import plots
+
+    plots.ground_reaction(done, trial, out / "ground_reaction_force.png")
+    plots.kinematics(done, trial, out / "kinematics.png")
     for variant, s in done.items():
         folder = out / variant if len(done) > 1 else out
-        plots.plot_contact_forces(s.result, folder / "contact_forces.png")
+        plots.contact_forces(s, folder / "contact_forces.png")
         if s.success:
-            loads = joint_loads(s.simulator, s.result)
-            plots.plot_joint_moments(s.simulator, loads.moment_Nm, s.result.time_s, folder / "joint_moments.png")
-        plots.animate_stick_figure(s.simulator, s.result, folder / "stick_figure.gif", every=2)
+            plots.joint_moments(s, folder / "joint_moments.png")
+        plots.stick_figure(s, folder / "stick_figure.gif", every=2)
     if not args.quiet:
         print(f"plots -> {out}")
 

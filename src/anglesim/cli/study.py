@@ -20,6 +20,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the study of ``args``, write its report; return the exit code."""
     from dataclasses import replace
 
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line only writes figures: no display needed
     from anglesim.recording.trial import recording_notes, write_recording_reports
     from anglesim.study.config import load_config
     from anglesim.study.report import write_report

@@ -174,7 +174,7 @@ def dose_csv(rows: Sequence[dict]) -> str:
 
 def write_dose_response(outcomes: dict[float, StudyOutcome], out: str | Path) -> dict[str, Path]:
     """``dose_response.md``, ``.csv`` and ``.png`` in ``out``; returns their paths."""
-    from anglesim.plots import plot_dose_response
+    from anglesim.plots import dose_response
 
     out = Path(out)
     rows = dose_rows(outcomes)
@@ -183,5 +183,5 @@ def write_dose_response(outcomes: dict[float, StudyOutcome], out: str | Path) ->
              "dose_png": out / "dose_response.png"}
     atomic_write_text(paths["dose_md"], dose_markdown(rows, budget))
     atomic_write_text(paths["dose_csv"], dose_csv(rows))
-    plot_dose_response(rows, paths["dose_png"])
+    dose_response(rows, paths["dose_png"])
     return paths

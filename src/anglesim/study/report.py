@@ -18,6 +18,7 @@ from anglesim.model.parameters import paper_parameters, parameter_unit, shared_p
 from anglesim.files import atomic_write_text
 from anglesim.study.mechanism import mechanism_csv, mechanism_markdown, mechanism_rows
 from anglesim.study.sensitivity import sensitivity_csv, sensitivity_markdown
+from anglesim.simulation.run import Simulation
 from anglesim.study.run import StudyOutcome
 
 COMPONENTS = ("F1", "F2", "F3", "F4", "F")
@@ -266,66 +267,27 @@ def table2_csv(outcome: StudyOutcome) -> str:
     return buf.getvalue()
 
 
-def representative_trial(outcome: StudyOutcome, variant: str) -> str:
-    """The trial whose F1 is nearest its variant's mean F1 (as the paper's Figure 4)."""
-    scores = outcome.variants[variant].scores
-    mean = np.mean([s.F1 for s in scores])
-    return min(scores, key=lambda s: abs(s.F1 - mean) if math.isfinite(s.F1) else math.inf).trial
-
-
 def write_figures(outcome: StudyOutcome, out: Path) -> dict[str, Path]:
-    figures: dict[str, Path] = {}
-    per_variant = {}
+    figures = {"figure4": out / "figure4_ground_reaction_force.png", "convergence": out / "convergence.png",
+               "release_velocity": out / "release_velocity.png"}
+    plots.figure4(outcome, figures["figure4"])
     for v, o in outcome.variants.items():
-        name = representative_trial(outcome, v)
-        per_variant[v] = (name, o.simulations[name])
-    figures["figure4"] = plots.plot_figure4(
-        {v: (r, outcome.trials[name]) for v, (name, r) in per_variant.items()}, out / "figure4_ground_reaction_force.png",
-        gravity_m_per_s2=outcome.model.gravity_m_per_s2)
-    for v, (name, r) in per_variant.items():
-        t = outcome.trials[name]
-        figures[f"kinematics_{v}"] = plots.plot_kinematics(
-            {v: r}, out / f"kinematics_{v}.png",
-            recorded={"trunk_orientation_deg": (t.times_s, np.degrees(t.trunk_orientation_rad)),
-                      "com_velocity_m_per_s": (t.times_s, t.com_velocity_m_per_s)})
-    figures["convergence"] = plots.plot_convergence(convergence_histories(outcome), out / "convergence.png")
-    release_vectors = {}
-    for name, trial in outcome.trials.items():
-        sims = {v: o.simulations[name] for v, o in outcome.variants.items() if name in o.simulations}
-        figures[f"forces_{name}"] = plots.plot_trial_forces(trial, sims, out / f"forces_{name}.png",
-                                                            marks=trial_marks(trial),
-                                                            gravity_m_per_s2=outcome.model.gravity_m_per_s2)
-        release_vectors[name] = (trial.ball_release_velocity_m_per_s,
-                                 {v: r.ball_release_velocity_m_per_s for v, r in sims.items()})
-    figures["release_velocity"] = plots.plot_release_velocities(release_vectors, out / "release_velocity.png")
-    v = "TM" if "TM" in per_variant else next(iter(per_variant))
-    name, r = per_variant[v]
-    t = outcome.trials[name]
-    recorded_points = {k: p for k, p in t.projected_points.items()} if t.projected_points else None
-    figures["animation"] = plots.animate_stick_figure(outcome.variants[v].simulators[name], r,
-                                                      out / f"stick_figure_{v}_{name}.gif", recorded=recorded_points)
+        name = plots.representative_trial(outcome, v)
+        figures[f"kinematics_{v}"] = out / f"kinematics_{v}.png"
+        plots.kinematics({v: o.simulations[name]}, outcome.trials[name], figures[f"kinematics_{v}"])
+    plots.convergence(outcome, figures["convergence"])
+    for name in outcome.trials:
+        figures[f"forces_{name}"] = out / f"forces_{name}.png"
+        plots.trial_forces(outcome, name, figures[f"forces_{name}"])
+    plots.release_velocities(outcome, figures["release_velocity"])
+    v = "TM" if "TM" in outcome.variants else next(iter(outcome.variants))
+    o = outcome.variants[v]
+    name = plots.representative_trial(outcome, v)
+    fit = o.determination if name in o.determination.per_trial else o.evaluation
+    figures["animation"] = out / f"stick_figure_{v}_{name}.gif"
+    plots.stick_figure(Simulation(o.simulations[name], o.simulators[name], fit.shared, fit.per_trial[name], name),
+                       figures["animation"], trial=outcome.trials[name])
     return figures
-
-
-def convergence_histories(outcome: StudyOutcome) -> dict:
-    """Per variant and stage, each independent search's (label, history, simulations per
-    evaluation), for :func:`anglesim.plots.plot_convergence`."""
-    out = {}
-    for v, o in outcome.variants.items():
-        det = o.determination
-        evaluations = o.evaluations or [o.evaluation]
-        out[v] = {"determination": [(f"seed {r.seed}", r.history, len(det.trials)) for r in det.searches],
-                  "evaluation": [(f"seed {e.search.seed}", e.search.history, len(e.trials)) for e in evaluations]}
-    return out
-
-
-def trial_marks(trial) -> dict[str, float | None]:
-    """The recording's instants drawn on a trial's force figure: contact, the lab's release
-    (the recorded event) and, where the recording knows it, the true release."""
-    events = dict(trial.events)
-    return {"contact": events.get("front_foot_contact", trial.t_start),
-            "lab release": events.get("ball_release", trial.ball_release_time_s),
-            "true release": trial.metadata.get("true_ball_release_s")}
 
 
 def _img(path: Path) -> str:
