@@ -19,7 +19,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "src" / "anglesim"
 #: The steps of the data flow, lowest first. The package's face (``anglesim/__init__.py``)
 #: is at the bottom: it defines the version and hands other names on lazily, by name.
 LAYERS = ["files", "model", "recording", "simulation", "score", "search", "study", "cli"]
-PLACE = {"anglesim": "files", "anglesim.files": "files", "anglesim.plots": "simulation",
+PLACE = {"anglesim": "files", "anglesim.files": "files", "anglesim.status": "files", "anglesim.plots": "simulation",
          "anglesim.__main__": "cli"}
 REFERENCE = "reference"
 

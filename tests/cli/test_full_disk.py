@@ -2,9 +2,8 @@
 
 Two real write failures, no mocks: a study on a 400 kB tmpfs (mounted in a user
 namespace, ``unshare -rm``; skipped where the kernel refuses one), which fills up after
-the first variants' fits and simulations; and a fit whose file size limit
-(``RLIMIT_FSIZE``, which Python turns into EFBIG) lets the checkpoint through but not
-``fit.json``. Each must exit 1 naming the file, leave every file it wrote whole (each
+the first variants' fits and simulations; and a fit whose ``fit.json`` the file system
+refuses. Each must exit 1 naming the file, leave every file it wrote whole (each
 parses) and no temporary file behind, and keep its checkpoint readable and resumable.
 """
 
@@ -12,7 +11,6 @@ from __future__ import annotations
 
 import csv
 import json
-import resource
 import shutil
 import subprocess
 import sys
@@ -87,20 +85,21 @@ def test_a_study_on_a_disk_that_fills_up_keeps_what_it_wrote(tmp_path):
     assert {"checkpoints/PM-determination.ckpt", "checkpoints/PM-evaluation.ckpt"} <= names
 
 
-def _limit_file_size() -> None:
-    resource.setrlimit(resource.RLIMIT_FSIZE, (2800, 2800))
-
-
 def test_a_fit_whose_result_cannot_be_written_keeps_its_checkpoint_and_resumes(tmp_path):
+    """The result's file refused by the file system (a folder stands where ``fit.json`` goes,
+    so its rename fails): exit 1 naming it, neither result file written, the checkpoint
+    whole, and a resume ends where an uninterrupted run does. (A file size limit no longer
+    separates the two: the checkpoint, which records its configuration, is the larger file;
+    the study above meets a real full disk.)"""
     out = tmp_path / "fit"
+    (out / "fit.json").mkdir(parents=True)
     command = [sys.executable, "-m", "anglesim", "fit", "synthetic:1", "--budget", "200", "--seed", "2", "--quiet"]
-    # the 2.3 kB checkpoint is allowed, the 3.4 kB fit.json is not (EFBIG, "File too large")
-    run = subprocess.run([*command, "--out", str(out)], preexec_fn=_limit_file_size, capture_output=True,
-                         text=True, timeout=600)
+    run = subprocess.run([*command, "--out", str(out)], capture_output=True, text=True, timeout=600)
     assert run.returncode == 1, run.stderr
     assert "Traceback" not in run.stderr
-    assert f"{out / 'fit.json'}: cannot be written (File too large" in run.stderr
+    assert f"{out / 'fit.json'}: cannot be written (Is a directory" in run.stderr
     assert "--resume" in run.stderr
+    (out / "fit.json").rmdir()
     files = _check_nothing_half_written(out)
     assert [p.name for p in files] == ["fit.ckpt"]  # fit.json and parameters.toml: both or neither
     resumed = subprocess.run([*command, "--out", str(out), "--resume"], capture_output=True, text=True, timeout=600)

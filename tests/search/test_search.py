@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from anglesim.status import Status
+
 from anglesim.model.drive import FunctionDrive
 from anglesim.model.parameters import ParameterError
 from anglesim.search.annealing import AnnealingSettings
@@ -64,7 +66,7 @@ def test_a_stopped_and_resumed_fit_ends_where_an_uninterrupted_one_does(bowler, 
     whole = determine(bowler, "TM", [recorded], **kwargs)
     checkpoint = tmp_path / "fit.ckpt"
     part = determine(bowler, "TM", [recorded], checkpoint=Checkpointing(checkpoint, pause_after=170), **kwargs)
-    assert part.search.status == "paused" and not part.success and checkpoint.exists()
+    assert part.search.status == Status.PAUSED == 2 and not part.success and checkpoint.exists()
     assert "resume from" in part.search.message
     resumed = determine(bowler, "TM", [recorded], checkpoint=Checkpointing(checkpoint, resume=True), **kwargs)
     assert resumed.success

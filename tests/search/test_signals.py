@@ -19,6 +19,8 @@ from pathlib import Path
 
 import pytest
 
+from anglesim.status import Status
+
 BUDGET = 3000
 COMMAND = ["fit", "synthetic:1", "--restarts", "2", "--budget", str(BUDGET), "--seed", "3", "--quiet"]
 
@@ -93,7 +95,7 @@ def test_a_signal_stops_every_search_which_then_resumes_exactly(how, tmp_path, u
     assert not [p for p in workers if _running(p)], "a worker outlived the fit"
 
     partial = json.loads((out / "fit.json").read_text())
-    assert partial["status"] == "interrupted" and not partial["success"]
+    assert partial["status"] == 3 and partial["status_name"] == "interrupted" and not partial["success"]
     counts = [r["evaluations"] for r in partial["restarts"]]
     assert all(0 < n < BUDGET for n in counts), counts  # both stopped mid-run, not before or after
     assert (out / "parameters.toml").read_text().startswith("# PARTIAL: interrupted")
@@ -160,7 +162,7 @@ def test_sigterm_stops_every_search_on_a_dask_cluster_which_then_resume_exactly(
                       parallel=Parallelism(restarts=2, scheduler=cluster.scheduler_address))
         part = determine(bowler, "TM", [recorded], checkpoint=Checkpointing(checkpoint), **kwargs)
         sender.join()
-        assert part.status == "interrupted" and not part.success
+        assert part.status == Status.INTERRUPTED and not part.success
         counts = [r.nfev for r in part.restarts]
         assert all(0 < n < budget for n in counts), counts
         resumed = determine(bowler, "TM", [recorded], checkpoint=Checkpointing(checkpoint, resume=True), **kwargs)

@@ -108,8 +108,8 @@ def _report_fit(fit, args: argparse.Namespace, command: str, checkpoint: Path | 
                 print(note)
         print_fit(fit)
         print(f"-> {', '.join(str(p) for p in paths.values())}")
-    if fit.status != "completed":
-        stopped = "; ".join(r.message for r in fit.searches if r.status != "completed")
+    if fit.status.resumable:
+        stopped = "; ".join(r.message for r in fit.searches if r.status.resumable)
         print(f"anglesim {command}: {fit.status}, the result is partial ({stopped}); run again with --resume",
               file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -33,6 +33,7 @@ from anglesim.search.checkpoint import CheckpointError, problem_configuration
 from anglesim.search.cmaes import cma_es
 from anglesim.search.objective import Objective, Problem, make_evaluator
 from anglesim.search.result import SearchResult, interruption
+from anglesim.status import Status
 from anglesim.search.settings import OPTIMISERS, Checkpointing, Parallelism, ProblemSettings, SearchSettings
 from anglesim.search.space import build_space, load_bounds
 
@@ -65,6 +66,9 @@ class FitResult:
         Each independent search's shared parameters (the order of :attr:`searches`).
     bounds : dict name -> (lower, upper)
         The bounds searched within, SI (fixed values have equal bounds).
+    status, success, message
+        As every result's (:mod:`anglesim.status`): ``status`` the searches' (completed,
+        paused, interrupted), ``success`` also judges the answer (:attr:`problems`).
     """
 
     variant: str
@@ -91,10 +95,16 @@ class FitResult:
         return [sum(s.F for s in r.detail) / len(r.detail) if r.detail else math.nan for r in self.searches]
 
     @property
-    def status(self) -> str:
-        """``"interrupted"`` or ``"paused"`` if any search was, else ``"completed"``."""
+    def status(self) -> Status:
+        """``INTERRUPTED`` or ``PAUSED`` if any search was, else ``COMPLETED``
+        (:mod:`anglesim.status`)."""
         statuses = {r.status for r in self.searches}
-        return next((s for s in ("interrupted", "paused") if s in statuses), "completed")
+        return next((s for s in (Status.INTERRUPTED, Status.PAUSED) if s in statuses), Status.COMPLETED)
+
+    @property
+    def message(self) -> str:
+        """Why the fit ended, in words: its best search's message, then any problem."""
+        return "; ".join([self.search.message, *self.problems])
 
     def _diverged(self) -> list[str]:
         return [s.trial for s in self.scores if not math.isfinite(s.F) or s.F >= DIVERGED_SCORE]
@@ -147,15 +157,15 @@ class FitResult:
     def as_dict(self) -> dict[str, Any]:
         return {
             "variant": self.variant, "stage": self.stage, "trials": self.trials, "objective": self.objective,
-            "success": self.success, "status": self.status, "problems": self.problems, "failures": self.failures,
-            "message": self.search.message, "optimiser": self.search.optimiser,
+            "success": self.success, "status": int(self.status), "problems": self.problems, "failures": self.failures,
+            "status_name": str(self.status), "message": self.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
             "shared": self.shared, "per_trial": {k: dict(v) for k, v in self.per_trial.items()},
             "scores": [s.as_dict() for s in self.scores],
             "penalties": self.penalties,
             "at_limits": self.at_limits,
             "searches": self.searches_F,
-            "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": r.status,
+            "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": int(r.status),
                           "message": r.message} for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],
         }
@@ -168,7 +178,7 @@ class FitResult:
         folder = Path(folder)
         paths = {"json": folder / "fit.json", "parameters": folder / "parameters.toml"}
         head = f"# {self.stage} of variant {self.variant} on {', '.join(self.trials)}: F = {self.objective:.3f}\n"
-        if self.status != "completed":
+        if self.status != Status.COMPLETED:
             head = (f"# PARTIAL: {self.status} after {self.nfev} evaluations, not the end of the search; "
                     "resume it from its checkpoint\n") + head
         elif not self.success:

@@ -8,6 +8,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from anglesim.status import Status
+
 
 @dataclass
 class SearchResult:
@@ -23,7 +25,8 @@ class SearchResult:
         What the objective returned beside the value at ``x`` (each trial's score).
     nfev : int
         Objective evaluations used, over all resumed runs.
-    status : {"completed", "paused", "interrupted"}
+    status : Status
+        ``COMPLETED`` (0), ``PAUSED`` (2) or ``INTERRUPTED`` (3): :mod:`anglesim.status`.
     success : bool
         True when the search ended by its own rule (converged or budget spent).
     message : str
@@ -37,7 +40,7 @@ class SearchResult:
     fun: float
     detail: Any
     nfev: int
-    status: str
+    status: Status
     success: bool
     message: str
     seed: int
@@ -148,7 +151,7 @@ class interruption:
 
 
 def stop_now(state: dict[str, Any], budget: int, stop: interruption, pause_after: int | None,
-             evaluations_here: int) -> str | None:
+             evaluations_here: int) -> Status | None:
     """Whether a search loop stops before its next proposal, and with what status.
 
     A spent budget ends the search (``state["done"]``); Ctrl-C and a pause leave it to be
@@ -157,17 +160,17 @@ def stop_now(state: dict[str, Any], budget: int, stop: interruption, pause_after
     if state["nfev"] >= budget:
         state["done"], state["message"] = True, f"evaluation budget of {budget} spent"
         state["stopped_by"] = "budget"
-        return "completed"
+        return Status.COMPLETED
     if stop.requested:
-        return "interrupted"
+        return Status.INTERRUPTED
     if pause_after is not None and evaluations_here >= pause_after:
-        return "paused"
+        return Status.PAUSED
     return None
 
 
 def run_until_stopped(state: dict[str, Any], budget: int, should_stop: Callable[[], bool] | None,
                       pause_after: int | None, evaluations_here: Callable[[], int],
-                      step: Callable[[], None], bar: Any) -> str:
+                      step: Callable[[], None], bar: Any) -> Status:
     """A search loop: ``step()`` (one proposal, or one generation) until the search is done
     (``state["done"]``, set by the budget or by ``step``) or stops between two steps on a
     signal or a pause; returns the status it ended with. The progress bar is closed
@@ -181,17 +184,17 @@ def run_until_stopped(state: dict[str, Any], budget: int, should_stop: Callable[
                 step()
         finally:
             bar.close()
-    return "completed"
+    return Status.COMPLETED
 
 
-def finished(optimiser: str, state: dict[str, Any], status: str, checkpoint, elapsed_s: float,
+def finished(optimiser: str, state: dict[str, Any], status: Status, checkpoint, elapsed_s: float,
              extra: dict[str, Any]) -> SearchResult:
     """The :class:`SearchResult` of a search loop's final state."""
     if state["done"]:
-        status = "completed"
-    message = state["message"] if status == "completed" else (
+        status = Status.COMPLETED
+    message = state["message"] if status == Status.COMPLETED else (
         f"{status} after {state['nfev']} evaluations" + (f"; resume from {checkpoint}" if checkpoint else ""))
     return SearchResult(optimiser=optimiser, x=np.asarray(state["best_x"]), fun=float(state["best_f"]),
                         detail=state["best_detail"], nfev=int(state["nfev"]), status=status, message=message,
-                        success=status == "completed", seed=int(state["seed"]), history=list(state["history"]),
+                        success=status == Status.COMPLETED, seed=int(state["seed"]), history=list(state["history"]),
                         elapsed_s=elapsed_s, extra=extra)

@@ -57,7 +57,7 @@ class Simulation:
 
     @property
     def status(self) -> int:
-        """The engine's status code: 0 completed, 1 diverged."""
+        """``COMPLETED`` (0) or ``DIVERGED`` (1): :mod:`anglesim.status`."""
         return self.result.status
 
     @property

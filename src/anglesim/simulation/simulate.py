@@ -27,6 +27,7 @@ from anglesim.model.compiled import compile_model
 from anglesim.model.description import ModelDescription, check_variant
 from anglesim.model.drive import Drive
 from anglesim.model.parameters import D6, L0, ParameterError
+from anglesim.status import Status
 from anglesim.model.trial import (START_FORCE_TOLERANCE_BW, InitialConditions, RecordedTrial, TrialValues,
                                   contact_point_heights)
 from anglesim.simulation import engine
@@ -43,14 +44,15 @@ _STABLE_H_LAMBDA = 1.5
 class SimulationResult:
     """Time histories of one simulation (SPEC §4), global frame, SI units.
 
-    Arrays have one row per output sample (``time_s``). ``success`` is False when the
-    run diverged; ``message`` says why, and the samples it did not reach are NaN.
+    Arrays have one row per output sample (``time_s``). ``status`` is ``COMPLETED`` (0) or
+    ``DIVERGED`` (1) (:mod:`anglesim.status`); ``success`` is False when the run diverged;
+    ``message`` says why, and the samples it did not reach are NaN.
     """
 
     variant: str
     time_s: np.ndarray
     success: bool
-    status: int
+    status: int  # a Status
     message: str
     n_steps: int
     step_s: float
@@ -504,7 +506,7 @@ class Simulator:
         if notes:
             message = "; ".join([message] + notes)
         return SimulationResult(
-            variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=int(status), message=message,
+            variant=self.variant, time_s=t, success=status == engine.COMPLETED, status=Status(int(status)), message=message,
             n_steps=k * (self.n_out - 1), step_s=self.output_interval_s / k,
             trunk_orientation_rad=y[:, at.root_orientation],
             trunk_angular_velocity_rad_per_s=y[:, at.root_angular_velocity],

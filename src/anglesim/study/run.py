@@ -190,9 +190,9 @@ class StudyInterrupted(RuntimeError):
 def _stopped(fit: FitResult, stage: str, variant: str, fit_dir: Path) -> None:
     """Raise :class:`StudyInterrupted` if a search of ``fit`` was stopped, after writing
     the partial fit (headed so) where the finished one would go."""
-    if fit.status != "completed":
+    if fit.status.resumable:
         paths = fit.write(fit_dir / stage)
-        stopped = "; ".join(r.message for r in fit.searches if r.status != "completed")
+        stopped = "; ".join(r.message for r in fit.searches if r.status.resumable)
         raise StudyInterrupted(f"{variant} {stage} {fit.status} ({stopped}); the partial fit is in "
                                f"{paths['json'].parent}; run again with --resume")
 
