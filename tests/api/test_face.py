@@ -10,10 +10,22 @@ import anglesim as an
 
 
 def test_the_face_is_small_and_every_name_resolves():
+    """Each public name is the very object its module defines (or that module), and an
+    unknown name is refused."""
+    import importlib
+    import types
+
     names = [n for n in an.__all__ if n != "__version__"]
     assert 8 <= len(names) <= 14
     for name in names:
-        assert getattr(an, name) is not None, name
+        value = getattr(an, name)
+        if isinstance(value, types.ModuleType):
+            assert value.__name__ == f"anglesim.{name}", name
+        else:
+            assert value is getattr(importlib.import_module(value.__module__), name), name
+            assert value.__name__ == name and value.__module__.startswith("anglesim."), name
+    with pytest.raises(AttributeError, match="no attribute 'simulat'"):
+        an.simulat  # noqa: B018
 
 
 @pytest.mark.parametrize(("spec", "message"), [

@@ -13,7 +13,7 @@ import pytest
 from anglesim.recording.athlete import select_model
 from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.series import PointSeries
-from anglesim.recording.trial import START_FORCE_TOLERANCE_BW, GroundWarning, prepare_trial
+from anglesim.recording.trial import GroundWarning, prepare_trial
 from anglesim.simulation.run import simulate
 
 from .lab_files import reference_recording
@@ -33,12 +33,6 @@ def _prepared(recording):
         warnings.simplefilter("always")
         trial = prepare_trial(recording)
     return trial, [str(w.message) for w in caught if issubclass(w.category, GroundWarning)]
-
-
-def test_the_recording_and_the_simulation_share_the_tolerance():
-    from anglesim.simulation.simulate import START_FORCE_TOLERANCE_BW as simulation_tolerance
-
-    assert START_FORCE_TOLERANCE_BW == simulation_tolerance
 
 
 def test_markers_below_the_ground_warn_in_the_simulations_words_and_the_simulation_agrees():

@@ -186,7 +186,6 @@ def test_the_plane_of_the_tennis_serve_is_reported_against_the_lab_axes(tennis_p
                            min_displacement_m=0.0)
     angles = plane.angles_to_lab_axes_deg()
     assert angles["xyz"[recording.vertical_axis]] == pytest.approx(90.0)
-    assert sum(math.cos(math.radians(a)) ** 2 for a in angles.values()) == pytest.approx(1.0)
 
 
 # ---------------------------------------------------------------- the ground

@@ -18,14 +18,14 @@ from anglesim.study.dose import member_config, member_dir, member_is_built, pars
 
 from tests.study.helpers import expected_exit_code
 
-pytest.importorskip("ezc3d")
-pytest.importorskip("mujoco", reason="install anglesim[reference] to build the known-answer family")
-
 SCALES = (0.0, 1.0)
 
 
 @pytest.fixture(scope="module")
 def dose(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
+    # only the tests of a built family need these: the config and the scales' checks do not
+    pytest.importorskip("ezc3d")
+    pytest.importorskip("mujoco", reason="install anglesim[reference] to build the known-answer family")
     out = tmp_path_factory.mktemp("dose")
     code = main(["study", "--dose-response", "--scales", "0,1", "--trials", "reference:1,reference:2",
                  "--budget", "tiny", "--restarts", "2", "--out", str(out), "--quiet"])

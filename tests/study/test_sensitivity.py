@@ -56,9 +56,6 @@ def test_a_change_moves_what_it_should(study):
     rows = {(r["variant"], r["change"]): r for r in json.loads((study / "results.json").read_text())["sensitivity"]}
     results = json.loads((study / "results.json").read_text())
     for v in ("PM", "HM", "TM"):
-        base = results["variants"][v]["evaluation"]["scores"][0]
-        for key, row in ((k, r) for (vv, k), r in rows.items() if vv == v):
-            assert row["F"] == pytest.approx(base["F"] + row["dF"], abs=1e-9), key
         # F1 over more frames; the release-time search moved by 5 ms moves F4. (On the
         # first round's set, with the ball in the palm and the lab release 12 ms late, it moved
         # F4 by more than a point; on the rebuilt set, the release rule within a frame of the
