@@ -179,7 +179,7 @@ def run_until_stopped(state: dict[str, Any], budget: int, should_stop: Callable[
         try:
             while not state["done"]:
                 reason = stop_now(state, budget, stop, pause_after, evaluations_here())
-                if reason:
+                if reason is not None:
                     return reason
                 step()
         finally:
