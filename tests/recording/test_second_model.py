@@ -140,9 +140,13 @@ def test_a_second_model_reads_its_recording_from_its_toml_and_mapping(engine_rec
     png = plot_trial(trial, trc.with_name("pitch.png"))
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert trial.metadata["landmark_layout"]["segments"]["left_foot"] == ["left_ankle", "left_toe"]
-    # The ball's release velocity over the ten frames after release: the engine's ball.
-    assert np.linalg.norm(trial.ball_release_velocity_m_per_s) == pytest.approx(
-        np.linalg.norm(result.ball_release_velocity_m_per_s), rel=0.05)
+    # The ball's release velocity over the ten frames after release: the engine's ball. In
+    # free flight that mean is the velocity at the frames' middle: the horizontal the same,
+    # the vertical lower by g times that interval (five frames: 0.098 m/s), the speed 4.5e-4 lower.
+    recorded_v, simulated_v = trial.ball_release_velocity_m_per_s, result.ball_release_velocity_m_per_s
+    assert recorded_v[0] == pytest.approx(simulated_v[0], abs=1e-6)
+    assert simulated_v[1] - recorded_v[1] == pytest.approx(model.gravity_m_per_s2 * 5 / RATE_HZ, rel=0.01)
+    assert np.linalg.norm(recorded_v) == pytest.approx(np.linalg.norm(simulated_v), rel=1e-3)
 
 
 def _renamed_pitcher(folder: Path) -> Path:

@@ -462,12 +462,16 @@ def test_reference_trial(number):
         # segment model's trunk mass centre (joint centres and Yeadon fractions) is a few cm
         # from the 3D model's thorax and head: 0.31 m/s on bowl_02.
         np.testing.assert_allclose(trial.initial.com_velocity_m_per_s, com_velocity, atol=0.35)
+        # The ball marker's ten-frame mean after release, projected, against the truth's 3D
+        # mean projected on the same plane: 0.030-0.075 m/s apart on the five bundled
+        # trials (the C3D's float32 positions differenced over frames); twice the worst.
         ball = np.asarray(truth["release_velocity_10frame_mean"])
-        np.testing.assert_allclose(trial.ball_release_velocity_m_per_s, [ball @ forward, ball @ up], atol=1.5)
+        np.testing.assert_allclose(trial.ball_release_velocity_m_per_s, [ball @ forward, ball @ up], atol=0.15)
 
     model = athlete_model(bundled_measurements_path())
     sim = Simulator(model, "TM", trial.drive, trial.t_start, trial.t_end, trial.initial, trial.frame_interval_s)
     result = sim.run(paper_parameters("TM"), {"ball_release_time": trial.ball_release_time_s})
+    assert result.success, result.message  # Table 2's TM values run the whole phase on every bundled trial
     assert result.time_s.size == trial.times_s.size
 
 

@@ -55,7 +55,9 @@ def test_touch_down_is_located_within_the_step(bowler, drive):
         assert r.contact_starts[name] == 1
         i = np.searchsorted(r.time_s, t_touch)
         assert not r.in_contact[name][i - 1] and r.in_contact[name][i]
-        # zero horizontal displacement at touch-down, by construction of x
+        # x counts from the touch-down point, so it is zero at touch-down itself; at the
+        # first output sample in contact it is the slide since then, under one output
+        # interval of a foot that arrives at a few m/s: 2 cm
         d = r.contact_displacement_m[name]
         assert abs(d[i, 0]) < 0.02
 

@@ -1,9 +1,11 @@
-"""``anglesim study`` end to end with a tiny budget: every output exists and parses; the
-HTML report renders in a real headless Chromium."""
+"""``anglesim study`` end to end with a tiny budget: it succeeds (exit 0, every fit a
+success) and reaches a stated score on the engine's own trials; every output exists and
+parses; the HTML report renders in a real headless Chromium."""
 
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import shutil
 import subprocess
@@ -13,21 +15,29 @@ import pytest
 
 from anglesim.cli import main
 
-from tests.study.helpers import expected_exit_code
-
 TRIALS = "synthetic:1,synthetic:2,synthetic:3,synthetic:4"
+#: Every Table 1 row's F at the best of the 2 searches of the tiny budget, on trials the
+#: engine made from known parameters: 8.4-10.8 measured. A diverged best point scores
+#: 1000 and a penalised one 10 more per penalty, so a search that fails cannot pass.
+TINY_STUDY_F = 15.0
 
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("study")
     code = main(["study", "--trials", TRIALS, "--budget", "tiny", "--out", str(out), "--quiet"])
-    assert code == _expected_code(out)
+    assert code == 0
     return out
 
 
-def _expected_code(out: Path) -> int:
-    return expected_exit_code(out)
+def test_the_tiny_study_succeeds_and_reaches_its_score(study):
+    results = json.loads((study / "results.json").read_text())
+    for v, fits in results["variants"].items():
+        for stage, fit in fits.items():
+            assert fit["success"] and not fit["failures"] and not fit["penalties"], (v, stage, fit["problems"])
+            assert fit["objective"] < TINY_STUDY_F, (v, stage, fit["objective"])
+    for r in results["table1"]:
+        assert 0.0 < r["F"] < TINY_STUDY_F, r
 
 
 def test_every_output_is_written_and_parses(study):
@@ -37,7 +47,6 @@ def test_every_output_is_written_and_parses(study):
                                                           for s in ("determination", "evaluation", "combined")}
     for r in rows:
         assert {"variant", "stage", "F1", "F2", "F3", "F4", "F"} <= set(r)
-        assert r["F"] >= 0
     combined = [r for r in rows if r["stage"] == "combined"]
     assert all(r["n_trials"] == 4 for r in combined)
     with (study / "table1.csv").open() as f:
@@ -78,7 +87,8 @@ def test_every_independent_search_is_reported_with_its_spread(study):
         det = fits["determination"]
         assert len(det["searches"]) == 2 and len(det["restarts"]) == 2
         # each search's F is the mean over the trials of F at that search's best point
-        assert min(det["searches"]) <= det["objective"] + 1e-9 or det["penalties"]
+        # (the best search's F is at most its objective, F plus penalties)
+        assert min(det["searches"]) <= det["objective"] + 1e-9
         evaluations = fits["evaluation"]["search_evaluations"]
         assert len(fits["evaluation"]["searches"]) == 2 and len(evaluations) == 2
         assert [e["seed"] for e in evaluations] == [0, 1]
@@ -91,7 +101,11 @@ def test_every_independent_search_is_reported_with_its_spread(study):
             assert abs(row["F_search_sd"] - abs(searches[0] - searches[1]) / 2 ** 0.5) < 1e-9
     md = (study / "table1.md").read_text()
     assert "| F over searches (%) |" in md and "independent searches" in md
-    assert ("differ by less than their spread" in md) or ("Every difference is larger than the spread" in md)
+    combined = [r for r in results["table1"] if r["stage"] == "combined"]
+    close = any(abs(a["F_search_mean"] - b["F_search_mean"]) < a["F_search_sd"] + b["F_search_sd"]
+                for a, b in itertools.combinations(combined, 2))
+    assert ("differ by less than their spread" in md) == close
+    assert ("Every difference is larger than the spread" in md) == (not close)
 
 
 def test_a_resumed_study_ends_where_the_first_did(study, tmp_path):
@@ -99,7 +113,7 @@ def test_a_resumed_study_ends_where_the_first_did(study, tmp_path):
     copy = tmp_path / "again"
     shutil.copytree(study, copy)
     assert main(["study", "--trials", TRIALS, "--budget", "tiny", "--out", str(copy), "--quiet",
-                 "--resume"]) == _expected_code(study)
+                 "--resume"]) == 0
     a = json.loads((study / "results.json").read_text())["table1"]
     b = json.loads((copy / "results.json").read_text())["table1"]
     assert a == b
