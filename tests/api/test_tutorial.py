@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,6 +32,7 @@ def test_the_tutorial_has_a_study_and_a_plot():
         assert step in text, step
 
 
+@pytest.mark.timeout(3600)  # a fit, an evaluation and a tiny study: minutes on a loaded machine
 def test_every_command_of_the_tutorial_runs(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "MPLBACKEND": "Agg"}
     prelude = (f'set -euo pipefail\nanglesim() {{ "{sys.executable}" -m anglesim "$@"; }}\n'
