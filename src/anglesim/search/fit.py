@@ -29,10 +29,11 @@ from anglesim.model.parameters import dump_parameters, dump_trial_values
 from anglesim.model.trial import RecordedTrial, TrialValues
 from anglesim.score.score import DIVERGED_SCORE, TrialScore
 from anglesim.search.annealing import AnnealingSettings, anneal
-from anglesim.search.checkpoint import CheckpointError
+from anglesim.search.checkpoint import CheckpointError, problem_configuration
 from anglesim.search.cmaes import cma_es
 from anglesim.search.objective import Objective, Problem, make_evaluator
 from anglesim.search.result import SearchResult, interruption
+from anglesim.status import Status
 from anglesim.search.settings import OPTIMISERS, Checkpointing, Parallelism, ProblemSettings, SearchSettings
 from anglesim.search.space import build_space, load_bounds
 
@@ -65,6 +66,9 @@ class FitResult:
         Each independent search's shared parameters (the order of :attr:`searches`).
     bounds : dict name -> (lower, upper)
         The bounds searched within, SI (fixed values have equal bounds).
+    status, success, message
+        As every result's (:mod:`anglesim.status`): ``status`` the searches' (completed,
+        paused, interrupted), ``success`` also judges the answer (:attr:`problems`).
     """
 
     variant: str
@@ -91,10 +95,16 @@ class FitResult:
         return [sum(s.F for s in r.detail) / len(r.detail) if r.detail else math.nan for r in self.searches]
 
     @property
-    def status(self) -> str:
-        """``"interrupted"`` or ``"paused"`` if any search was, else ``"completed"``."""
+    def status(self) -> Status:
+        """``INTERRUPTED`` or ``PAUSED`` if any search was, else ``COMPLETED``
+        (:mod:`anglesim.status`)."""
         statuses = {r.status for r in self.searches}
-        return next((s for s in ("interrupted", "paused") if s in statuses), "completed")
+        return next((s for s in (Status.INTERRUPTED, Status.PAUSED) if s in statuses), Status.COMPLETED)
+
+    @property
+    def message(self) -> str:
+        """Why the fit ended, in words: its best search's message, then any problem."""
+        return "; ".join([self.search.message, *self.problems])
 
     def _diverged(self) -> list[str]:
         return [s.trial for s in self.scores if not math.isfinite(s.F) or s.F >= DIVERGED_SCORE]
@@ -147,15 +157,15 @@ class FitResult:
     def as_dict(self) -> dict[str, Any]:
         return {
             "variant": self.variant, "stage": self.stage, "trials": self.trials, "objective": self.objective,
-            "success": self.success, "status": self.status, "problems": self.problems, "failures": self.failures,
-            "message": self.search.message, "optimiser": self.search.optimiser,
+            "success": self.success, "status": int(self.status), "problems": self.problems, "failures": self.failures,
+            "status_name": str(self.status), "message": self.message, "optimiser": self.search.optimiser,
             "seed": self.search.seed, "evaluations": self.nfev, "elapsed_s": self.search.elapsed_s,
             "shared": self.shared, "per_trial": {k: dict(v) for k, v in self.per_trial.items()},
             "scores": [s.as_dict() for s in self.scores],
             "penalties": self.penalties,
             "at_limits": self.at_limits,
             "searches": self.searches_F,
-            "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": r.status,
+            "restarts": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": int(r.status),
                           "message": r.message} for r in self.restarts],
             "history": [[int(n), float(v)] for n, v in self.search.history],
         }
@@ -168,7 +178,7 @@ class FitResult:
         folder = Path(folder)
         paths = {"json": folder / "fit.json", "parameters": folder / "parameters.toml"}
         head = f"# {self.stage} of variant {self.variant} on {', '.join(self.trials)}: F = {self.objective:.3f}\n"
-        if self.status != "completed":
+        if self.status != Status.COMPLETED:
             head = (f"# PARTIAL: {self.status} after {self.nfev} evaluations, not the end of the search; "
                     "resume it from its checkpoint\n") + head
         elif not self.success:
@@ -211,7 +221,8 @@ def run_search(problem: Problem, optimiser: str = "annealing", *, budget: int, s
     label = label or f"{problem.variant} {optimiser}"
     report = None if progress_queue is None else (lambda n, best: progress_queue.put((seed, n, best)))
     common = dict(budget=budget, seed=seed, checkpoint=checkpoint, resume=resume, pause_after=pause_after,
-                  progress=progress, report=report, label=label, should_stop=should_stop)
+                  progress=progress, report=report, label=label, should_stop=should_stop,
+                  configuration=problem_configuration(problem) if checkpoint is not None else None)
     try:
         if optimiser == "annealing":
             return anneal(single, space.free_lower, space.free_upper, space.free_start,
@@ -237,24 +248,33 @@ class SearchFailed(RuntimeError):
 # A worker process's link to the parent that runs the searches: set by the pool's initialiser.
 _WORKER: dict[str, Any] = {}
 
+#: How long a search worker whose parent died waits for its search to stop at the next
+#: proposal and write its checkpoint before it exits, s (a proposal takes milliseconds).
+ORPHAN_GRACE_S = 4.0
+
 
 def _search_worker_start(stop, queue, parent: int) -> None:
     """Initialise a search worker: the parent stops it through ``stop`` (a signal to the
-    whole process group is caught by each search in its own loop; idle, it is ignored)."""
+    whole process group is caught by each search in its own loop; idle, it is ignored),
+    and it dies with its parent (:func:`anglesim.search.workers.die_with_parent`),
+    checkpointing first."""
+    from anglesim.search.workers import die_with_parent
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    _WORKER.update(stop=stop, queue=queue, parent=parent)
+    _WORKER.update(stop=stop, queue=queue, parent=parent, watch=die_with_parent(parent, ORPHAN_GRACE_S))
 
 
 def _worker_should_stop() -> bool:
     # a worker whose parent died (killed outright) stops and checkpoints rather than
     # running on unseen
-    return _WORKER["stop"].is_set() or os.getppid() != _WORKER["parent"]
+    return _WORKER["stop"].is_set() or _WORKER["watch"].should_stop()
 
 
 def _worker_search(problem: Problem, optimiser: str, **kwargs) -> SearchResult:
-    return run_search(problem, optimiser, progress_queue=_WORKER["queue"], should_stop=_worker_should_stop,
-                      **kwargs)
+    with _WORKER["watch"].busy():
+        return run_search(problem, optimiser, progress_queue=_WORKER["queue"], should_stop=_worker_should_stop,
+                          **kwargs)
 
 
 def _searches(problem: Problem, optimiser: str, budget: int, seed: int, restarts: int, settings, checkpoint,
