@@ -12,6 +12,7 @@ A description is validated when it is read; an inconsistent one is refused with 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -77,16 +78,25 @@ LENGTH_INERTIA_RULES = ("radius_of_gyration_proportional", "constant")
 
 @dataclass(frozen=True)
 class Joint:
-    """A driven pin joint: ``angle:<name>`` is ``beta_child - beta_parent``, rad.
+    """A pin joint: ``angle:<name>`` is ``beta_child - beta_parent``, rad.
 
     ``at`` is a point of the parent (``"knee"``) or an end of a massless segment
-    (``"pelvis.left"``).
+    (``"pelvis.left"``). ``drive`` is ``"angle"`` (the angle follows its channel) or
+    ``"torque"`` (the angle is free, moved by the joint's torque generators);
+    ``range_rad`` is the anatomical range of the angle (lower, upper), beyond which a
+    torque-driven joint meets a passive spring-damper (None: no limit).
     """
 
     name: str
     parent: str
     child: str
     at: str
+    drive: str = "angle"
+    range_rad: tuple[float, float] | None = None
+
+
+#: How a joint's angle is set: from its drive channel, or by torques (docs/model.md).
+JOINT_DRIVES = ("angle", "torque")
 
 
 @dataclass(frozen=True)
@@ -340,7 +350,14 @@ def description_to_dict(description: ModelDescription) -> dict[str, Any]:
     if description.massless_segments:
         raw["massless_segment"] = [{"name": m.name, "on": m.on, "at": m.at, "ends": list(m.ends),
                                     "driven_in": list(m.driven_in)} for m in description.massless_segments]
-    raw["joint"] = [{"name": j.name, "parent": j.parent, "child": j.child, "at": j.at} for j in description.joints]
+    raw["joint"] = []
+    for j in description.joints:
+        entry = {"name": j.name, "parent": j.parent, "child": j.child, "at": j.at}
+        if j.drive != "angle":
+            entry["drive"] = j.drive
+        if j.range_rad is not None:
+            entry["range_deg"] = [math.degrees(v) for v in j.range_rad]
+        raw["joint"].append(entry)
     if description.wobbling_masses:
         raw["wobbling_mass"] = []
         for w in description.wobbling_masses:
@@ -427,7 +444,21 @@ def _segment(entry: Mapping[str, Any], where: str) -> Segment:
 def _joint(entry: Mapping[str, Any], where: str) -> Joint:
     name = _get(entry, "name", str, where)
     where = f"{where.rsplit(':', 1)[0]}: joint {name!r}"
-    return Joint(name, _get(entry, "parent", str, where), _get(entry, "child", str, where), _get(entry, "at", str, where))
+    drive = _get(entry, "drive", str, where, "angle")
+    if drive not in JOINT_DRIVES:
+        raise ModelError(f"{where}: 'drive' must be one of {', '.join(JOINT_DRIVES)}, not {drive!r}")
+    limits = None
+    if "range_deg" in entry:
+        value = entry["range_deg"]
+        if (not isinstance(value, list) or len(value) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+            raise ModelError(f"{where}: 'range_deg' must be [lower, upper] in degrees, not {value!r}")
+        lo, hi = float(value[0]), float(value[1])
+        if not lo < hi:
+            raise ModelError(f"{where}: 'range_deg' must be [lower, upper] with lower < upper, not {entry['range_deg']!r}")
+        limits = (math.radians(lo), math.radians(hi))
+    return Joint(name, _get(entry, "parent", str, where), _get(entry, "child", str, where), _get(entry, "at", str, where),
+                 drive, limits)
 
 
 def _massless(entry: Mapping[str, Any], where: str) -> MasslessSegment:

@@ -19,6 +19,7 @@ import numpy as np
 from anglesim.files import atomic_write_text
 from anglesim.simulation.mechanics import joint_loads, released_speed, segment_angles_deg
 from anglesim.simulation.simulate import SimulationResult, Simulator
+from anglesim.simulation.torque import TorqueSimulationResult
 
 
 def timeseries_columns(sim: Simulator, result: SimulationResult) -> dict[str, np.ndarray]:
@@ -54,12 +55,31 @@ def timeseries_columns(sim: Simulator, result: SimulationResult) -> dict[str, np
     for name, d in result.wobbling_displacement_m.items():
         cols[f"{name}_displacement_x_m"] = d[:, 0]
         cols[f"{name}_displacement_y_m"] = d[:, 1]
+    if isinstance(result, TorqueSimulationResult):
+        cols.update(torque_columns(result))
+        return cols
     for name, angle in segment_angles_deg(sim, result).items():
         cols[f"{name}_orientation_deg"] = angle
     if result.success:
         loads = joint_loads(sim, result)
         for joint in sim.model.joints:
             cols[f"{joint.name}_moment_Nm"] = loads.moment_Nm[joint.name]
+    return cols
+
+
+def torque_columns(result: TorqueSimulationResult) -> dict[str, np.ndarray]:
+    """A torque-driven run's own columns: each torque-driven joint's angle, angular velocity
+    and torque, each generator's activation and share of its maximum, the work done."""
+    cols: dict[str, np.ndarray] = {}
+    for j, q in result.joint_angle_rad.items():
+        cols[f"{j}_angle_deg"] = np.degrees(q)
+        cols[f"{j}_angular_velocity_deg_per_s"] = np.degrees(result.joint_angular_velocity_rad_per_s[j])
+        cols[f"{j}_torque_Nm"] = result.joint_torque_Nm[j]
+    for g, a in result.activation.items():
+        cols[f"{g}_activation"] = a
+        cols[f"{g}_share_of_Tmax"] = result.generator_share[g]
+    for name, w in result.work_J.items():
+        cols[f"work_{name}_J"] = w
     return cols
 
 

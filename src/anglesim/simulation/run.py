@@ -18,12 +18,15 @@ from typing import Any, Mapping
 import numpy as np
 
 from anglesim.files import atomic_write_text
+from anglesim.model.activations import ActivationSet, load_activations
 from anglesim.model.description import ModelDescription
+from anglesim.model.strength import DEFAULT_STRENGTH, Strength
 from anglesim.model.parameters import check_shared, load_parameters, paper_parameters
 from anglesim.model.trial import RecordedTrial, TrialValues
 from anglesim.recording.trial import check_release_time
 from anglesim.simulation.output import summary, timeseries_columns, timeseries_csv, write_result
 from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, SimulationResult, Simulator
+from anglesim.simulation.torque import TorqueSimulator
 
 
 @dataclass(frozen=True)
@@ -33,8 +36,9 @@ class Simulation:
     Attributes
     ----------
     result : SimulationResult
-        The time histories (global frame, SI), status and message.
-    simulator : Simulator
+        The time histories (global frame, SI), status and message (a
+        :class:`~anglesim.simulation.torque.TorqueSimulationResult` for a torque-driven model).
+    simulator : Simulator or TorqueSimulator
         For further runs of the same trial, and for the joint moments of the files.
     parameters : dict
         The shared viscoelastic parameters simulated.
@@ -45,7 +49,7 @@ class Simulation:
     """
 
     result: SimulationResult
-    simulator: Simulator
+    simulator: Simulator | TorqueSimulator
     parameters: dict[str, float]
     values: TrialValues
     trial: str
@@ -119,8 +123,14 @@ def shared_parameters(model: ModelDescription, variant: str,
 def simulate(model: ModelDescription, trial: RecordedTrial, variant: str = "TM", *,
              parameters: str | PathLike[str] | Mapping[str, float] = "paper",
              values: Mapping[str, float] | None = None, output_interval_s: float | None = None,
-             max_step_s: float = DEFAULT_MAX_STEP_S) -> Simulation:
+             max_step_s: float = DEFAULT_MAX_STEP_S,
+             activations: ActivationSet | str | PathLike[str] | None = None,
+             strength: str | PathLike[str] | Strength = DEFAULT_STRENGTH) -> Simulation:
     """Simulate one trial for one model variant and one parameter set.
+
+    A model with torque-driven joints (``drive = "torque"``, or those an activation set
+    names in its ``torque_driven``) is simulated by a
+    :class:`~anglesim.simulation.torque.TorqueSimulator` with ``activations``.
 
     Parameters
     ----------
@@ -136,6 +146,10 @@ def simulate(model: ModelDescription, trial: RecordedTrial, variant: str = "TM",
         Spacing of the output samples, s (default: the recording's frame interval).
     max_step_s : float
         Largest integration step, s.
+    activations : ActivationSet or path, optional
+        The torque generators' activations (``anglesim.model.activations``; a TOML file).
+    strength : str, path or Strength
+        The generators' strength preset (``anglesim.model.strength``).
 
     Raises
     ------
@@ -143,6 +157,17 @@ def simulate(model: ModelDescription, trial: RecordedTrial, variant: str = "TM",
         A ``ball_release_time`` in ``values`` outside the trial's simulated phase (``math.inf``,
         held throughout, is let through).
     """
+    if activations is not None and not isinstance(activations, ActivationSet):
+        activations = load_activations(activations)
+    driven = activations.torque_driven if activations is not None else ()
+    if activations is not None or any(j.drive == "torque" for j in model.joints):
+        tsim = TorqueSimulator.for_trial(model, variant, trial, torque_driven=driven, strength=strength,
+                                         output_interval_s=output_interval_s, max_step_s=max_step_s)
+        shared = shared_parameters(tsim.model, variant, parameters)
+        chosen = tsim.angle.trial_values(values)
+        if values is not None and "ball_release_time" in values and model.implement is not None:
+            check_release_time(trial, chosen.ball_release_time, "values['ball_release_time']")
+        return Simulation(tsim.run(activations, shared, chosen), tsim, shared, chosen, trial.name)
     sim = Simulator.for_trial(model, variant, trial, output_interval_s=output_interval_s, max_step_s=max_step_s)
     shared = shared_parameters(model, variant, parameters)
     chosen = sim.trial_values(values)

@@ -1,0 +1,621 @@
+"""The compiled planar tree: forward dynamics of a model whose joints may be torque-driven.
+
+Generalised coordinates ``q = [X, Y, theta, q_1 ... q_k]``: the root frame's origin (the
+bowler's mid-hip point, global, m), the root's orientation (rad) and the angle of each
+torque-driven joint (rad, in model order). Prescribed joints, massless segments and
+driven lengths follow their drive tables; their accelerations enter the bias. Each step
+solves ``M(q, t) qddot = Q - h`` by Cholesky (``M`` from the bodies' Jacobians, ``h`` the
+bias of gravity, prescribed motion and velocity products, ``Q`` the generalised forces
+of the ground, the wobbling masses, the ball and the joint torques). Wobbling masses and
+the ball are free point masses (2 DOF each) coupled to their host segment by their laws.
+
+State ``y = [q, qdot, (x, y, vx, vy) per wobbling mass, (x, y, vx, vy) of the ball,
+W_torque, W_ground, W_damper]``; the last three integrate the power of the joint torques,
+of the ground forces and of the dampers of Eq. 5 and 6 (J), for the energy balance.
+
+The compiled model (:class:`Tree`) holds the constants, the per-trial data
+(:class:`TreeData`) the drive table (one row per half step: the RK4 stage times), the
+parameters, generators and activations; :func:`integrate` takes the two and the step.
+The laws are those of :mod:`anglesim.simulation.laws` and
+:mod:`anglesim.simulation.generators`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5
+from anglesim.simulation.engine import COMPLETED, DIVERGED, _interpolate_row
+from anglesim.simulation.generators import TMAX, activation, maximum_voluntary_torque
+from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_force, wobbling_force
+
+ROOT_COORDINATES = 3  # X, Y, theta
+WORK_STATES = 3  # torque, ground, damper
+#: Columns of a tabulated point or joint offset: x, y, rate x, rate y, acceleration x, y.
+POINT_COLUMNS = 6
+_POSITION_LIMIT_M = 1.0e3
+_ANGULAR_VELOCITY_LIMIT = 1.0e3
+
+
+class Tree(NamedTuple):
+    """The compiled tree (module docstring): a model and variant's constants.
+
+    Segments are in model order (root first, parents before children). Table columns
+    (``*_col``) index :attr:`TreeData.table`; ``-1`` where there is none.
+    """
+
+    parent: np.ndarray  # (nb,) int, -1 for the root
+    free_coordinate: np.ndarray  # (nb,) int: the coordinate of a torque-driven joint, else -1
+    angle_col: np.ndarray  # (nb,) int: a prescribed joint's q, qdot, qddot
+    offset_col: np.ndarray  # (nb,) int: the joint centre on the parent (POINT_COLUMNS, parent frame)
+    com_col: np.ndarray  # (nb,) int: the body's mass centre (POINT_COLUMNS, own frame)
+    inertia_col: np.ndarray  # (nb,) int: I and its rate (kg m², kg m²/s)
+    mass: np.ndarray  # (nb,) kg (a wobbling segment's fixed part)
+    chain_coordinate: np.ndarray  # (nb, depth) int: the coordinates that move a segment
+    chain_pivot: np.ndarray  # (nb, depth) int: the segment whose origin each turns about (-1: a translation)
+    chain_length: np.ndarray  # (nb,) int
+    point_segment: np.ndarray  # (np,) int: contacts, then wobbling attachments, then the ball's seat
+    point_col: np.ndarray  # (np,) int (POINT_COLUMNS, own frame)
+    free_segment: np.ndarray  # (k,) int: the child segment of each torque-driven joint
+    limits: np.ndarray  # (k, 2) rad: the anatomical range (-inf, inf where none)
+    wobbling_mass: np.ndarray  # (nw,) kg
+    wobbling_law: np.ndarray  # (nw,) int
+    ball_law: int
+    ball_mass: float
+    gravity: float
+
+
+class TreeData(NamedTuple):
+    """One trial's data for a :class:`Tree`: the table, parameters, generators and activations."""
+
+    table: np.ndarray  # (rows, columns), a row per half step
+    contact: np.ndarray  # (nc, ...) the contact parameters (anglesim.model.parameters columns)
+    wobbling: np.ndarray  # (nw, ...) each mass's coefficients
+    ball: np.ndarray  # (3,) s7 (N/m), d8 (N s/m), release time from the phase's start (s)
+    generators: np.ndarray  # (2k, GENERATOR_COLUMNS): extensor, flexor of each torque-driven joint
+    extension_sign: np.ndarray  # (k,) +1 or -1: the direction of each joint angle that is extension
+    initial_activation: np.ndarray  # (2k,)
+    ramps: np.ndarray  # (2k, max ramps, 3)
+    n_ramps: np.ndarray  # (2k,) int
+    passive: np.ndarray  # (2,) stiffness (N m/rad) and damping (N m s/rad) beyond a joint's range
+    torque_col: int  # first of k table columns of torques added to the generators' (-1: none)
+
+
+class TreeOutput(NamedTuple):
+    """What :func:`integrate` writes, a row per output sample (SI, global)."""
+
+    y: np.ndarray
+    dy: np.ndarray
+    forces: np.ndarray  # each contact's force, each wobbling force on its mass, the force on the ball
+    touched: np.ndarray  # (n, nc) bool
+    torque: np.ndarray  # (n, k) the net torque on each torque-driven joint (generators and passive)
+    activation: np.ndarray  # (n, 2k)
+    share: np.ndarray  # (n, 2k) each generator's torque over its Tmax
+    com: np.ndarray  # (n, 6) the athlete's mass centre: position, velocity, acceleration
+    seat: np.ndarray  # (n, 4) the ball's seat: position, velocity
+    wobbling_displacement: np.ndarray  # (n, nw, 2)
+    contact_displacement: np.ndarray  # (n, nc, 2) x from where it last landed, compression
+    touch_x: np.ndarray  # (nc,) where each point first touched (NaN: never)
+    touch_time: np.ndarray  # (nc,) s from the phase's start
+    contact_starts: np.ndarray  # (nc,) int
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _frame_point(row, col, ox, oy, vx, vy, ax, ay, c, s, w, al):
+    """A point tabulated in a frame (``col``: local x, y and their rates) in global terms:
+    position, velocity and bias acceleration, from the frame's origin motion and its
+    orientation (cos, sin), angular velocity and bias angular acceleration."""
+    rx, ry, rdx, rdy, rddx, rddy = row[col], row[col + 1], row[col + 2], row[col + 3], row[col + 4], row[col + 5]
+    dx = c * rx - s * ry
+    dy = s * rx + c * ry
+    ddx = c * rdx - s * rdy
+    ddy = s * rdx + c * rdy
+    px = ox + dx
+    py = oy + dy
+    pvx = vx + ddx - w * dy
+    pvy = vy + ddy + w * dx
+    pax = ax + (c * rddx - s * rddy) - 2.0 * w * ddy - al * dy - w * w * dx
+    pay = ay + (s * rddx + c * rddy) + 2.0 * w * ddx + al * dx - w * w * dy
+    return px, py, pvx, pvy, pax, pay
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _kinematics(tree, row, y, nq, phi, w, al, o):
+    """Every segment's orientation, angular velocity and bias angular acceleration, and its
+    origin's position, velocity and bias acceleration (``o[i]``: x, y, vx, vy, ax, ay,
+    cos phi, sin phi)."""
+    phi[0] = y[2]
+    o[0, 6] = math.cos(y[2])
+    o[0, 7] = math.sin(y[2])
+    w[0] = y[nq + 2]
+    al[0] = 0.0
+    o[0, 0], o[0, 1], o[0, 2], o[0, 3], o[0, 4], o[0, 5] = y[0], y[1], y[nq], y[nq + 1], 0.0, 0.0
+    for i in range(1, tree.parent.shape[0]):
+        p = tree.parent[i]
+        px, py, vx, vy, ax, ay = _frame_point(row, tree.offset_col[i], o[p, 0], o[p, 1], o[p, 2], o[p, 3], o[p, 4],
+                                              o[p, 5], o[p, 6], o[p, 7], w[p], al[p])
+        o[i, 0], o[i, 1], o[i, 2], o[i, 3], o[i, 4], o[i, 5] = px, py, vx, vy, ax, ay
+        f = tree.free_coordinate[i]
+        if f >= 0:
+            phi[i] = phi[p] + y[f]
+            w[i] = w[p] + y[nq + f]
+            al[i] = al[p]
+        else:
+            c = tree.angle_col[i]
+            phi[i] = phi[p] + row[c]
+            w[i] = w[p] + row[c + 1]
+            al[i] = al[p] + row[c + 2]
+        o[i, 6] = math.cos(phi[i])
+        o[i, 7] = math.sin(phi[i])
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _segment_point(tree, row, col, i, phi, w, al, o):
+    """A point tabulated on segment ``i`` (``col``), global: position, velocity, bias acceleration."""
+    return _frame_point(row, col, o[i, 0], o[i, 1], o[i, 2], o[i, 3], o[i, 4], o[i, 5], o[i, 6], o[i, 7], w[i], al[i])
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _apply_force(tree, i, px, py, fx, fy, o, q_force):
+    """Add the generalised force of a force (fx, fy) at (px, py) on segment ``i``."""
+    for a in range(tree.chain_length[i]):
+        c = tree.chain_coordinate[i, a]
+        pv = tree.chain_pivot[i, a]
+        if pv < 0:
+            q_force[c] += fx if c == 0 else fy
+        else:
+            q_force[c] += -(py - o[pv, 1]) * fx + (px - o[pv, 0]) * fy
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
+    """``M`` and the bias ``h`` (gravity, prescribed accelerations, velocity products) of the
+    rigid bodies; ``com`` gets the bodies' mass-weighted position and velocity sums."""
+    g = tree.gravity
+    for a in range(nq):
+        h_out[a] = 0.0
+        for b in range(nq):
+            m_out[a, b] = 0.0
+    for k in range(4):
+        com[k] = 0.0
+    for i in range(tree.parent.shape[0]):
+        m = tree.mass[i]
+        px, py, vx, vy, ax, ay = _segment_point(tree, row, tree.com_col[i], i, phi, w, al, o)
+        com[0] += m * px
+        com[1] += m * py
+        com[2] += m * vx
+        com[3] += m * vy
+        inertia = row[tree.inertia_col[i]]
+        inertia_rate = row[tree.inertia_col[i] + 1]
+        n = tree.chain_length[i]
+        for a in range(n):
+            pv = tree.chain_pivot[i, a]
+            c = tree.chain_coordinate[i, a]
+            if pv < 0:
+                jx[a] = 1.0 if c == 0 else 0.0
+                jy[a] = 0.0 if c == 0 else 1.0
+                jw[a] = 0.0
+            else:
+                jx[a] = -(py - o[pv, 1])
+                jy[a] = px - o[pv, 0]
+                jw[a] = 1.0
+            h_out[c] += m * (jx[a] * ax + jy[a] * (ay + g)) + jw[a] * (inertia * al[i] + inertia_rate * w[i])
+            for b in range(a + 1):
+                d = tree.chain_coordinate[i, b]
+                v = m * (jx[a] * jx[b] + jy[a] * jy[b]) + inertia * jw[a] * jw[b]
+                m_out[c, d] += v
+                if c != d:
+                    m_out[d, c] += v
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _solve(m, rhs, n, x):
+    """``x = m^-1 rhs`` by Cholesky (``m`` symmetric positive definite, overwritten)."""
+    for j in range(n):
+        s = m[j, j]
+        for k in range(j):
+            s -= m[j, k] * m[j, k]
+        d = math.sqrt(s)
+        m[j, j] = d
+        for i in range(j + 1, n):
+            s = m[i, j]
+            for k in range(j):
+                s -= m[i, k] * m[j, k]
+            m[i, j] = s / d
+    for i in range(n):
+        s = rhs[i]
+        for k in range(i):
+            s -= m[i, k] * x[k]
+        x[i] = s / m[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= m[k, i] * x[k]
+        x[i] = s / m[i, i]
+
+
+@njit(cache=True, error_model="numpy")
+def joint_torques(tree, data, row, t, y, nq, torque, act, share):
+    """The torque on each torque-driven joint (generators and passive limits), N m; each
+    generator's activation and its torque over its ``Tmax`` into ``act`` and ``share``."""
+    k = tree.free_segment.shape[0]
+    use_generators = data.generators.shape[0] == 2 * k
+    for j in range(k):
+        f = ROOT_COORDINATES + j
+        q = y[f]
+        qd = y[nq + f]
+        tau = 0.0
+        if use_generators:
+            sign = data.extension_sign[j]
+            for side in range(2):
+                gi = 2 * j + side
+                a = activation(t, data.initial_activation[gi], data.ramps[gi], data.n_ramps[gi])
+                direction = 1.0 if side == 0 else -1.0  # the flexor shortens while the joint flexes
+                p = data.generators[gi]
+                tg = a * maximum_voluntary_torque(q, direction * sign * qd, p)
+                act[gi] = a
+                share[gi] = tg / p[TMAX]
+                tau += direction * sign * tg
+        if data.torque_col >= 0:
+            tau += row[data.torque_col + j]
+        lo = tree.limits[j, 0]
+        hi = tree.limits[j, 1]
+        if q > hi:
+            tau -= data.passive[0] * (q - hi) + data.passive[1] * qd
+        elif q < lo:
+            tau -= data.passive[0] * (q - lo) + data.passive[1] * qd
+        torque[j] = tau
+
+
+class Work(NamedTuple):
+    """The scratch arrays of one integration (made once per run)."""
+
+    phi: np.ndarray
+    w: np.ndarray
+    al: np.ndarray
+    o: np.ndarray
+    m: np.ndarray
+    q_force: np.ndarray
+    h: np.ndarray
+    qdd: np.ndarray
+    jx: np.ndarray
+    jy: np.ndarray
+    jw: np.ndarray
+    com: np.ndarray  # mass-weighted sums: bodies' x, y, vx, vy
+    torque: np.ndarray
+    act: np.ndarray
+    share: np.ndarray
+    in_contact: np.ndarray  # bool, at the start of the step
+    x_touch: np.ndarray  # where each point last landed
+    x0: np.ndarray  # each point's X at the start of the step
+    yc0: np.ndarray  # and its compression coordinate
+    point: np.ndarray  # (np, 4) each force point's position and velocity at the last evaluation
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _rhs(tree, data, ws, row, t, y, held, dy, forces):
+    """The state's derivatives (module docstring) into ``dy``; ``forces`` gets each contact's
+    force, each wobbling force on its mass and the force on the ball (N, global)."""
+    nq = ROOT_COORDINATES + tree.free_segment.shape[0]
+    nc = data.contact.shape[0]
+    nw = tree.wobbling_mass.shape[0]
+    g = tree.gravity
+    _kinematics(tree, row, y, nq, ws.phi, ws.w, ws.al, ws.o)
+    _mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
+    qf = ws.q_force
+    for a in range(nq):
+        qf[a] = 0.0
+    ground_power = 0.0
+    damper_power = 0.0
+    for i in range(nc):
+        seg = tree.point_segment[i]
+        px, py, vx, vy, _, _ = _segment_point(tree, row, tree.point_col[i], seg, ws.phi, ws.w, ws.al, ws.o)
+        ws.point[i, 0], ws.point[i, 1], ws.point[i, 2], ws.point[i, 3] = px, py, vx, vy
+        yc = py - data.contact[i, L0]
+        rx = 0.0
+        ry = 0.0
+        if yc < 0.0:
+            if ws.in_contact[i]:
+                xt = ws.x_touch[i]
+            else:  # landing during this step: where the compression coordinate crossed zero
+                xt = ws.x0[i] + (px - ws.x0[i]) * ws.yc0[i] / (ws.yc0[i] - yc)
+            rx, ry = foot_ground_force(yc, vy, px - xt, vx, data.contact[i, S1], data.contact[i, D2],
+                                       data.contact[i, S3], data.contact[i, D4])
+            _apply_force(tree, seg, px, py, rx, ry, ws.o, qf)
+            ground_power += rx * vx + ry * vy
+        forces[2 * i] = rx
+        forces[2 * i + 1] = ry
+    base = 2 * nq
+    for j in range(nw + 1):
+        k = base + 4 * j
+        dy[k] = y[k + 2]
+        dy[k + 1] = y[k + 3]
+        fx = 0.0
+        fy = 0.0
+        pi = nc + j
+        seg = tree.point_segment[pi]
+        px, py, vx, vy, _, _ = _segment_point(tree, row, tree.point_col[pi], seg, ws.phi, ws.w, ws.al, ws.o)
+        ws.point[pi, 0], ws.point[pi, 1], ws.point[pi, 2], ws.point[pi, 3] = px, py, vx, vy
+        ux, uy = y[k] - px, y[k + 1] - py
+        # the rate the host sees at the body's location: its own velocity less the host's
+        # material point there (the damper then never does positive work)
+        udx = y[k + 2] - (vx - ws.w[seg] * uy)
+        udy = y[k + 3] - (vy + ws.w[seg] * ux)
+        if j < nw:
+            fx, fy = wobbling_force(ux, uy, udx, udy, data.wobbling[j, S5], data.wobbling[j, D6], tree.wobbling_law[j])
+            sx, sy = wobbling_force(ux, uy, 0.0, 0.0, data.wobbling[j, S5], 0.0, tree.wobbling_law[j])
+            mass = tree.wobbling_mass[j]
+        else:
+            mass = tree.ball_mass
+            sx = sy = 0.0
+            if held:
+                fx, fy = implement_force(ux, uy, udx, udy, data.ball[0], data.ball[1], tree.ball_law)
+                sx, sy = implement_force(ux, uy, 0.0, 0.0, data.ball[0], 0.0, tree.ball_law)
+        damper_power += (fx - sx) * udx + (fy - sy) * udy
+        _apply_force(tree, seg, y[k], y[k + 1], -fx, -fy, ws.o, qf)  # the reaction, where the body is
+        forces[2 * pi] = fx
+        forces[2 * pi + 1] = fy
+        dy[k + 2] = fx / mass
+        dy[k + 3] = fy / mass - g
+    joint_torques(tree, data, row, t, y, nq, ws.torque, ws.act, ws.share)
+    torque_power = 0.0
+    for j in range(tree.free_segment.shape[0]):
+        qf[ROOT_COORDINATES + j] += ws.torque[j]
+        torque_power += ws.torque[j] * y[nq + ROOT_COORDINATES + j]
+    for a in range(nq):
+        qf[a] -= ws.h[a]
+    _solve(ws.m, qf, nq, ws.qdd)
+    for a in range(nq):
+        dy[a] = y[nq + a]
+        dy[nq + a] = ws.qdd[a]
+    w0 = base + 4 * (nw + 1)
+    dy[w0] = torque_power
+    dy[w0 + 1] = ground_power
+    dy[w0 + 2] = damper_power
+
+
+def derivatives(tree: Tree, data: TreeData, ws: Work, row: np.ndarray, t: float, y: np.ndarray, held: bool,
+                dy: np.ndarray, forces: np.ndarray) -> None:
+    """The state's derivatives at one instant (the kernel's own right-hand side), for checks.
+
+    ``ws.in_contact``, ``ws.x_touch``, ``ws.x0`` and ``ws.yc0`` say where each contact
+    point stands (:class:`Work`); ``t`` is the time from the phase's start, s."""
+    _rhs(tree, data, ws, row, t, y, held, dy, forces)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _rk4_step(tree, data, ws, rows, t, h, y, held, ks, forces):
+    """One RK4 step from ``t`` over ``h`` with the rows at ``t``, ``t + h/2``, ``t + h``
+    (``rows``: 3 x columns); ``ks``: 5 x n scratch (four stages and a trial state)."""
+    n = y.shape[0]
+    k1, k2, k3, k4, tmp = ks[0], ks[1], ks[2], ks[3], ks[4]
+    _rhs(tree, data, ws, rows[0], t, y, held, k1, forces)
+    for i in range(n):
+        tmp[i] = y[i] + 0.5 * h * k1[i]
+    _rhs(tree, data, ws, rows[1], t + 0.5 * h, tmp, held, k2, forces)
+    for i in range(n):
+        tmp[i] = y[i] + 0.5 * h * k2[i]
+    _rhs(tree, data, ws, rows[1], t + 0.5 * h, tmp, held, k3, forces)
+    for i in range(n):
+        tmp[i] = y[i] + h * k3[i]
+    _rhs(tree, data, ws, rows[2], t + h, tmp, held, k4, forces)
+    for i in range(n):
+        y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _contact_coordinates(tree, data, ws, row, y, i):
+    """Contact point ``i``'s X and compression coordinate (after :func:`_kinematics`)."""
+    seg = tree.point_segment[i]
+    px, py, _, _, _, _ = _segment_point(tree, row, tree.point_col[i], seg, ws.phi, ws.w, ws.al, ws.o)
+    return px, py - data.contact[i, L0]
+
+
+@njit(cache=True, error_model="numpy")
+def _write(tree, data, ws, y, k1, forces, out, r, athlete_mass):
+    """Output row ``r`` from the state and the evaluation at it (``k1``, ``forces``)."""
+    nq = ROOT_COORDINATES + tree.free_segment.shape[0]
+    nc = data.contact.shape[0]
+    nw = tree.wobbling_mass.shape[0]
+    for i in range(y.shape[0]):
+        out.y[r, i] = y[i]
+        out.dy[r, i] = k1[i]
+    for i in range(forces.shape[0]):
+        out.forces[r, i] = forces[i]
+    for j in range(tree.free_segment.shape[0]):
+        out.torque[r, j] = ws.torque[j]
+    for gi in range(ws.act.shape[0]):
+        out.activation[r, gi] = ws.act[gi]
+        out.share[r, gi] = ws.share[gi]
+    cx, cy, cvx, cvy = ws.com[0], ws.com[1], ws.com[2], ws.com[3]
+    base = 2 * nq
+    for j in range(nw):
+        k = base + 4 * j
+        m = tree.wobbling_mass[j]
+        cx, cy, cvx, cvy = cx + m * y[k], cy + m * y[k + 1], cvx + m * y[k + 2], cvy + m * y[k + 3]
+        out.wobbling_displacement[r, j, 0] = y[k] - ws.point[nc + j, 0]
+        out.wobbling_displacement[r, j, 1] = y[k + 1] - ws.point[nc + j, 1]
+    fx = 0.0
+    fy = 0.0
+    for i in range(nc):
+        fx += forces[2 * i]
+        fy += forces[2 * i + 1]
+        out.touched[r, i] = ws.in_contact[i]
+        anchor = ws.x_touch[i] if math.isfinite(out.touch_x[i]) else math.nan
+        out.contact_displacement[r, i, 0] = ws.point[i, 0] - anchor
+        out.contact_displacement[r, i, 1] = ws.point[i, 1] - data.contact[i, L0]
+    fb = 2 * (nc + nw)
+    out.com[r, 0], out.com[r, 1] = cx / athlete_mass, cy / athlete_mass
+    out.com[r, 2], out.com[r, 3] = cvx / athlete_mass, cvy / athlete_mass
+    # the athlete's external forces: the ground, gravity and the ball's reaction on the hand
+    out.com[r, 4] = (fx - forces[fb]) / athlete_mass
+    out.com[r, 5] = (fy - forces[fb + 1]) / athlete_mass - tree.gravity
+    for c in range(4):
+        out.seat[r, c] = ws.point[nc + nw, c]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def integrate(tree, data, h, n_steps, out_every, y0, out):
+    """Integrate from row 0 for ``n_steps`` RK4 steps of ``h`` s, writing every
+    ``out_every``-th state to the next row of ``out`` (:class:`TreeOutput`); the ball's
+    force stops at ``data.ball[2]`` s (the step is split there). Returns ``(status,
+    rows_written)``; a diverged run leaves NaN in the rows it did not reach."""
+    n = y0.shape[0]
+    nq = ROOT_COORDINATES + tree.free_segment.shape[0]
+    nc = data.contact.shape[0]
+    table = data.table
+    release = data.ball[2]
+    athlete_mass = tree.mass.sum() + tree.wobbling_mass.sum()
+    ws = work_arrays_compiled(tree, data, nq)
+    y = y0.copy()
+    ks = np.empty((5, n))
+    forces = np.empty(out.forces.shape[1])
+    rows = np.empty((3, table.shape[1]))
+    _kinematics(tree, table[0], y, nq, ws.phi, ws.w, ws.al, ws.o)
+    for i in range(nc):
+        out.touch_x[i] = np.nan
+        out.touch_time[i] = np.nan
+        out.contact_starts[i] = 0
+        x, yc = _contact_coordinates(tree, data, ws, table[0], y, i)
+        ws.x0[i], ws.yc0[i] = x, yc
+        if yc < 0.0:  # already compressed at the start: it touched here
+            ws.in_contact[i] = True
+            ws.x_touch[i] = x
+            out.touch_x[i] = x
+            out.touch_time[i] = 0.0
+            out.contact_starts[i] = 1
+    n_out = out.y.shape[0]
+    written = 0
+    status = COMPLETED
+    for step in range(n_steps + 1):
+        t = step * h
+        if step % out_every == 0 and written < n_out:
+            _rhs(tree, data, ws, table[2 * step], t, y, t < release, ks[0], forces)
+            _write(tree, data, ws, y, ks[0], forces, out, written, athlete_mass)
+            written += 1
+        if step == n_steps:
+            break
+        if t < release < t + h:
+            h1 = release - t
+            s0 = 2.0 * step
+            rows[0, :] = table[2 * step]
+            _interpolate_row(table, s0 + h1 / h, rows[1])
+            _interpolate_row(table, s0 + 2.0 * h1 / h, rows[2])
+            _rk4_step(tree, data, ws, rows, t, h1, y, True, ks, forces)
+            rows[0, :] = rows[2]
+            _interpolate_row(table, s0 + 2.0 * h1 / h + (h - h1) / h, rows[1])
+            rows[2, :] = table[2 * step + 2]
+            _rk4_step(tree, data, ws, rows, release, h - h1, y, False, ks, forces)
+        else:
+            _rk4_step(tree, data, ws, table[2 * step:2 * step + 3], t, h, y, t < release, ks, forces)
+        ok = True
+        for i in range(n):
+            if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M * 1e3:
+                ok = False
+        for a in range(nq):
+            if abs(y[nq + a]) > _POSITION_LIMIT_M or abs(y[a]) > _POSITION_LIMIT_M:
+                ok = False
+        if abs(y[nq + 2]) > _ANGULAR_VELOCITY_LIMIT:
+            ok = False
+        if not ok:
+            status = DIVERGED
+            break
+        end = table[2 * step + 2]
+        _kinematics(tree, end, y, nq, ws.phi, ws.w, ws.al, ws.o)
+        for i in range(nc):
+            x, yc = _contact_coordinates(tree, data, ws, end, y, i)
+            if yc < 0.0 and not ws.in_contact[i]:  # landed in this step: anchor the spring there
+                f = ws.yc0[i] / (ws.yc0[i] - yc)
+                ws.x_touch[i] = ws.x0[i] + (x - ws.x0[i]) * f
+                out.contact_starts[i] += 1
+                if not math.isfinite(out.touch_x[i]):
+                    out.touch_x[i] = ws.x_touch[i]
+                    out.touch_time[i] = t + f * h
+            ws.in_contact[i] = yc < 0.0
+            ws.x0[i], ws.yc0[i] = x, yc
+    for r in range(written, n_out):
+        for i in range(n):
+            out.y[r, i] = np.nan
+            out.dy[r, i] = np.nan
+        for i in range(out.forces.shape[1]):
+            out.forces[r, i] = np.nan
+        for i in range(6):
+            out.com[r, i] = np.nan
+    return status, written
+
+
+@njit(cache=True)
+def work_arrays_compiled(tree, data, nq):
+    """:func:`work_arrays`, compiled (the integrator makes its own)."""
+    nb = tree.parent.shape[0]
+    nc = data.contact.shape[0]
+    k = tree.free_segment.shape[0]
+    depth = tree.chain_coordinate.shape[1]
+    return Work(np.zeros(nb), np.zeros(nb), np.zeros(nb), np.zeros((nb, 8)), np.zeros((nq, nq)), np.zeros(nq),
+                np.zeros(nq), np.zeros(nq), np.zeros(depth), np.zeros(depth), np.zeros(depth), np.zeros(4),
+                np.zeros(k), np.zeros(2 * k), np.zeros(2 * k), np.zeros(nc, dtype=np.bool_), np.zeros(nc),
+                np.zeros(nc), np.zeros(nc), np.zeros((tree.point_segment.shape[0], 4)))
+
+
+@njit(cache=True)
+def tree_dynamics(tree, data, row, t, y, m_out, qdd_out):
+    """The mass matrix and the accelerations of the tree alone (no ground, wobbling or
+    ball forces; joint torques included) at state ``y``, for checks against other
+    formulations: ``m_out`` (nq x nq), ``qdd_out`` (nq)."""
+    nq = ROOT_COORDINATES + tree.free_segment.shape[0]
+    ws = work_arrays_compiled(tree, data, nq)
+    _kinematics(tree, row, y, nq, ws.phi, ws.w, ws.al, ws.o)
+    _mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
+    for a in range(nq):
+        for b in range(nq):
+            m_out[a, b] = ws.m[a, b]
+    joint_torques(tree, data, row, t, y, nq, ws.torque, ws.act, ws.share)
+    for a in range(nq):
+        ws.q_force[a] = -ws.h[a]
+    for j in range(tree.free_segment.shape[0]):
+        ws.q_force[ROOT_COORDINATES + j] += ws.torque[j]
+    _solve(ws.m, ws.q_force, nq, qdd_out)
+
+
+@njit(cache=True, error_model="numpy")
+def tree_energy(tree, data, rows, y, held, out):
+    """The mechanical energy of each state ``y[r]`` (with the table row ``rows[r]``), J:
+    ``out[r]`` = kinetic, gravitational, elastic (the wobbling springs ``s5 |v|^4 / 4`` and
+    the held ball's ``s7 |u|^2 / 2``; the ground's springs are counted in its work)."""
+    nq = ROOT_COORDINATES + tree.free_segment.shape[0]
+    nc = data.contact.shape[0]
+    nw = tree.wobbling_mass.shape[0]
+    g = tree.gravity
+    ws = work_arrays_compiled(tree, data, nq)
+    for r in range(y.shape[0]):
+        row = rows[r]
+        yr = y[r]
+        _kinematics(tree, row, yr, nq, ws.phi, ws.w, ws.al, ws.o)
+        kinetic = 0.0
+        potential = 0.0
+        elastic = 0.0
+        for i in range(tree.parent.shape[0]):
+            px, py, vx, vy, _, _ = _segment_point(tree, row, tree.com_col[i], i, ws.phi, ws.w, ws.al, ws.o)
+            kinetic += 0.5 * tree.mass[i] * (vx * vx + vy * vy) + 0.5 * row[tree.inertia_col[i]] * ws.w[i] * ws.w[i]
+            potential += tree.mass[i] * g * py
+        base = 2 * nq
+        for j in range(nw + 1):
+            k = base + 4 * j
+            m = tree.wobbling_mass[j] if j < nw else tree.ball_mass
+            kinetic += 0.5 * m * (yr[k + 2] * yr[k + 2] + yr[k + 3] * yr[k + 3])
+            potential += m * g * yr[k + 1]
+            pi = nc + j
+            px, py, _, _, _, _ = _segment_point(tree, row, tree.point_col[pi], tree.point_segment[pi], ws.phi, ws.w,
+                                                ws.al, ws.o)
+            u2 = (yr[k] - px) ** 2 + (yr[k + 1] - py) ** 2
+            if j < nw:
+                elastic += data.wobbling[j, S5] * u2 * u2 / 4.0
+            elif held[r]:
+                elastic += data.ball[0] * u2 / 2.0
+        out[r, 0] = kinetic
+        out[r, 1] = potential
+        out[r, 2] = elastic
