@@ -19,6 +19,10 @@ front-foot-contact phase at 300 Hz) with the paper's Table 2 TM parameters:
   evaluation (3 tasks on 2 threads: at most 1.5). Wall-clock, so it needs both cores
   free: rerun on a quiet machine. ``two_core_cpu_use`` says how many cores the 2-thread
   runs kept busy (process CPU time over wall time): below 2 the machine was shared;
+- ms_per_torque_simulation: one ``TorqueSimulator.run`` (CPU time, one thread, median) of
+  the same trial with the front leg (left hip, knee, ankle, MTP: the trunk turns on the hip
+  generators) and the bowling arm (right shoulder, elbow, wrist) torque-driven, the
+  bundled activation set ``fast_bowler_front_leg_arm.toml``;
 - simulations_per_second with 1 and 2 threads for 256 parameter sets of one trial, and
   two_core_speedup_simulations_only, their ratio: what two threads of simulations alone
   get from the machine at that moment (a shared or throttled machine lowers it, and
@@ -55,6 +59,23 @@ def _median_ms(fn, repeats: int, clock=time.perf_counter) -> float:
     return statistics.median(times)
 
 
+def _torque_figures(model, trial, shared) -> None:
+    """ms_per_torque_simulation (module docstring)."""
+    from importlib import resources
+
+    from anglesim.model.activations import load_activations
+    from anglesim.simulation.torque import TorqueSimulator
+
+    acts = load_activations(resources.files("anglesim") / "data" / "activations" / "fast_bowler_front_leg_arm.toml")
+    tsim = TorqueSimulator.for_trial(model, "TM", trial, torque_driven=acts.torque_driven)
+    t0 = time.perf_counter()
+    result = tsim.run(acts, shared)
+    first = time.perf_counter() - t0
+    print(f"torque-driven: {', '.join(tsim.free_joints)}; {result.n_steps} RK4 steps, first call {first:.2f} s, "
+          f"{result.message}")
+    print(f"ms_per_torque_simulation: {_median_ms(lambda: tsim.run(acts, shared), 60, time.thread_time):.3f}")
+
+
 def main() -> int:
     model = load_model()
     shared = paper_parameters("TM")
@@ -75,6 +96,7 @@ def main() -> int:
     run = lambda: sim.run(shared, per_trial)  # noqa: E731
     print(f"ms_per_simulation: {_median_ms(run, 400, time.thread_time):.3f}")
     print(f"ms_per_simulation_wall: {_median_ms(run, 400):.3f}")
+    _torque_figures(model, trial, shared)
 
     trials = load_trials(TRIALS, model=model)
     space = build_space(model, trials, load_bounds(None))

@@ -52,9 +52,13 @@ def run(args: argparse.Namespace) -> int:
     done = {}
     for variant in variants:
         simulation = simulate(model, trial, variant, parameters=args.parameters, values=values,
-                              output_interval_s=interval, max_step_s=args.max_step)
+                              output_interval_s=interval, max_step_s=args.max_step, activations=args.activations,
+                              strength=args.strength)
         folder = out / variant if len(variants) > 1 else out
-        simulation.write(folder, extra={"parameters": str(args.parameters), "recording": recording_report(trial)})
+        extra = {"parameters": str(args.parameters), "recording": recording_report(trial)}
+        if args.activations is not None:
+            extra.update(activations=str(args.activations), strength=str(args.strength))
+        simulation.write(folder, extra=extra)
         done[variant] = simulation
         if not simulation.success:
             print(f"anglesim simulate: {variant} did not succeed: {simulation.message} (written to {folder})",
@@ -73,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
 def _plots(done: dict, trial, out: Path, args: argparse.Namespace) -> None:  # noqa: ANN001
     from anglesim import plots
     from anglesim.simulation.mechanics import joint_loads
+    from anglesim.simulation.torque import TorqueSimulationResult
 
     results = {variant: s.result for variant, s in done.items()}
     gravity = next(iter(done.values())).simulator.model.gravity_m_per_s2
@@ -82,6 +87,8 @@ def _plots(done: dict, trial, out: Path, args: argparse.Namespace) -> None:  # n
     for variant, s in done.items():
         folder = out / variant if len(done) > 1 else out
         plots.plot_contact_forces(s.result, folder / "contact_forces.png")
+        if isinstance(s.result, TorqueSimulationResult):
+            continue  # its joint torques are in timeseries.csv; the figures below read a prescribed shape
         if s.success:
             loads = joint_loads(s.simulator, s.result)
             plots.plot_joint_moments(s.simulator, loads.moment_Nm, s.result.time_s, folder / "joint_moments.png")
@@ -142,6 +149,11 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--output-rate", type=positive_float, default=None,
                    help="output samples per second (default: the recording's frame rate)")
     p.add_argument("--max-step", type=positive_float, default=1e-4, help="largest integration step, s (default 1e-4)")
+    p.add_argument("--activations", default=None,
+                   help="an activation TOML file (docs/model.md, 'Torque drive'): simulate the torque-driven model "
+                        "it names (torque_driven = [...]) or the model's drive = \"torque\" joints with it")
+    p.add_argument("--strength", default="male_fast_bowler",
+                   help="the torque generators' strength preset, bundled name or TOML path (default male_fast_bowler)")
     add_output_option(p, "simulation-output")
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures and the animation")
     add_quiet_option(p)

@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5
-from anglesim.simulation.engine import COMPLETED, DIVERGED, _interpolate_row
+from anglesim.simulation.engine import COMPLETED, DIVERGED
 from anglesim.simulation.generators import TMAX, activation, maximum_voluntary_torque
 from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_force, wobbling_force
 
@@ -102,6 +102,24 @@ class TreeOutput(NamedTuple):
     touch_x: np.ndarray  # (nc,) where each point first touched (NaN: never)
     touch_time: np.ndarray  # (nc,) s from the phase's start
     contact_starts: np.ndarray  # (nc,) int
+
+
+@njit(cache=True, error_model="numpy")
+def _interpolate_row(table, s, out):
+    """The table at fractional row ``s``: degree-5 Lagrange interpolation on 6 rows (the rows
+    are half a step apart and smooth, so its error, of order (h/2)^6 times the sixth
+    derivative, is far below the integration's). For the split step at release."""
+    n = table.shape[0]
+    base = min(max(int(math.floor(s)) - 2, 0), n - 6)
+    for c in range(table.shape[1]):
+        out[c] = 0.0
+    for i in range(6):
+        wi = 1.0
+        for j in range(6):
+            if j != i:
+                wi *= (s - (base + j)) / (i - j)
+        for c in range(table.shape[1]):
+            out[c] += wi * table[base + i, c]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -178,7 +196,7 @@ def _mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
     g = tree.gravity
     for a in range(nq):
         h_out[a] = 0.0
-        for b in range(nq):
+        for b in range(a + 1):
             m_out[a, b] = 0.0
     for k in range(4):
         com[k] = 0.0
@@ -206,10 +224,9 @@ def _mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
             h_out[c] += m * (jx[a] * ax + jy[a] * (ay + g)) + jw[a] * (inertia * al[i] + inertia_rate * w[i])
             for b in range(a + 1):
                 d = tree.chain_coordinate[i, b]
-                v = m * (jx[a] * jx[b] + jy[a] * jy[b]) + inertia * jw[a] * jw[b]
-                m_out[c, d] += v
-                if c != d:
-                    m_out[d, c] += v
+                # the lower triangle only (what the Cholesky reads): along a chain the
+                # coordinates grow from the root, so c >= d
+                m_out[c, d] += m * (jx[a] * jx[b] + jy[a] * jy[b]) + inertia * jw[a] * jw[b]
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -256,7 +273,7 @@ def joint_torques(tree, data, row, t, y, nq, torque, act, share):
                 a = activation(t, data.initial_activation[gi], data.ramps[gi], data.n_ramps[gi])
                 direction = 1.0 if side == 0 else -1.0  # the flexor shortens while the joint flexes
                 p = data.generators[gi]
-                tg = a * maximum_voluntary_torque(q, direction * sign * qd, p)
+                tg = a * maximum_voluntary_torque(q, direction * sign * qd, p) if a > 0.0 else 0.0
                 act[gi] = a
                 share[gi] = tg / p[TMAX]
                 tau += direction * sign * tg
@@ -572,7 +589,7 @@ def tree_dynamics(tree, data, row, t, y, m_out, qdd_out):
     _mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
     for a in range(nq):
         for b in range(nq):
-            m_out[a, b] = ws.m[a, b]
+            m_out[a, b] = ws.m[max(a, b), min(a, b)]
     joint_torques(tree, data, row, t, y, nq, ws.torque, ws.act, ws.share)
     for a in range(nq):
         ws.q_force[a] = -ws.h[a]

@@ -210,7 +210,7 @@ class TorqueSimulator:
         checked = self.compiled.parameters.check(paper_parameters(self.variant) if shared is None else shared)
         values = sim.trial_values(trial)
         contact, wob = self.compiled.engine_arrays(checked)
-        k = substeps or sim._substeps(wob)
+        k = substeps or sim._substeps(self.compiled.parameters.vector(checked))
         table = self._table(k)
         torque_col = -1
         if torques:
@@ -233,6 +233,23 @@ class TorqueSimulator:
         status, written = multibody.integrate(self.layout.tree, data, sim.output_interval_s / k, k * (sim.n_out - 1),
                                               k, y0, out)
         return self._result(out, status, written, k, release)
+
+    def mechanical_energy(self, result: TorqueSimulationResult,
+                          shared: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
+        """Kinetic, gravitational and elastic energy of athlete and ball at each sample, J
+        (elastic: the wobbling springs and the held ball's; the ground's springs are in the
+        ground's work, ``result.work_J["ground"]``)."""
+        checked = self.compiled.parameters.check(paper_parameters(self.variant) if shared is None else shared)
+        contact, wob = self.compiled.engine_arrays(checked)
+        k = int(round(result.n_steps / (self.angle.n_out - 1)))
+        rows = np.ascontiguousarray(self._table(k)[::2 * k])
+        data = TreeData(rows, contact, wob, np.array([self.angle.s7, self.angle.d8, 0.0]),
+                        np.zeros((0, GENERATOR_COLUMNS)), self._signs, np.zeros(0), np.zeros((0, 1, 3)),
+                        np.zeros(0, dtype=np.int64), self._passive, -1)
+        out = np.empty((result.time_s.size, 3))
+        multibody.tree_energy(self.layout.tree, data, rows, np.ascontiguousarray(result.state),
+                              result.time_s < result.ball_release_time_s, out)
+        return {"kinetic": out[:, 0], "gravitational": out[:, 1], "elastic": out[:, 2], "total": out.sum(axis=1)}
 
     def _outputs(self, ny: int, nc: int) -> TreeOutput:
         n = self.angle.n_out
