@@ -58,3 +58,22 @@ def test_cli_simulate_with_activations_writes_torques(tmp_path):
     assert {"left_knee_torque_Nm", "left_knee.extensor_activation", "left_knee.extensor_share_of_Tmax",
             "work_torque_J"} <= set(row)
     assert json.loads((tmp_path / "summary.json").read_text())["activations"] == ACTIVATIONS
+
+
+def test_joint_drive_and_range_are_read_checked_and_written_back():
+    from anglesim.model.description import description_to_dict, model_from_dict
+
+    raw = description_to_dict(an.load_model())
+    knee = next(j for j in raw["joint"] if j["name"] == "left_knee")
+    knee.update(drive="torque", range_deg=[-150.0, 5.0])
+    model = model_from_dict(raw, "bowler.toml")
+    joint = next(j for j in model.joints if j.name == "left_knee")
+    assert joint.drive == "torque" and joint.range_rad == pytest.approx((np.radians(-150.0), np.radians(5.0)))
+    again = next(j for j in description_to_dict(model)["joint"] if j["name"] == "left_knee")
+    assert again["drive"] == "torque" and again["range_deg"] == pytest.approx([-150.0, 5.0])
+    knee["drive"] = "torqe"
+    with pytest.raises(ModelError, match="joint 'left_knee': 'drive' must be one of angle, torque"):
+        model_from_dict(raw, "bowler.toml")
+    knee.update(drive="torque", range_deg=[5.0, -150.0])
+    with pytest.raises(ModelError, match="joint 'left_knee': 'range_deg'"):
+        model_from_dict(raw, "bowler.toml")

@@ -32,13 +32,14 @@ def _undamped(model):
     return replace(model, implement=replace(model.implement, damping_N_s_per_m=0.0))
 
 
-def _playback(variant: str, torque_driven=None, release: float | None = None, undamped: bool = True):
-    model = _undamped(load_model()) if undamped else load_model()
+def _playback(variant: str, torque_driven=None, release: float | None = None, ball_damped: bool = False,
+              wobbling_damping: float = 0.0):
+    model = load_model() if ball_damped else _undamped(load_model())
     trial = load_trial("reference:1")
     shared = dict(paper_parameters(variant))
     for key in shared:
-        if undamped and key.endswith("wobbling_damping"):
-            shared[key] = 0.0
+        if key.endswith("wobbling_damping"):
+            shared[key] *= wobbling_damping
     values = None if release is None else {"ball_release_time": release}
     angle = Simulator.for_trial(model, variant, trial, output_interval_s=STEP_S)
     reference = angle.run(shared, values)
@@ -72,9 +73,11 @@ def test_moment_playback_reproduces_the_angle_driven_run(playback_tm):
 
 
 def test_work_of_torques_ground_and_dampers_is_the_change_of_mechanical_energy():
-    # any torques will do: those of an angle-driven run keep the motion a bowler's
-    _, _, tsim, result, shared = _playback("PM", release=math.inf, undamped=False)
-    assert abs(result.work_J["damper"][-1]) > 1.0  # the dampers are at work
+    # any torques will do: those of an angle-driven run keep the motion a bowler's. They are the
+    # angle-driven engine's, whose dampers read another rate: with Table 2's full wobbling damping
+    # the mismatch spins the free forefoot (0.0003 kg m^2) off within 0.11 s; at a tenth it does not
+    _, _, tsim, result, shared = _playback("PM", release=math.inf, ball_damped=True, wobbling_damping=0.1)
+    assert result.work_J["damper"][-1] < -100.0  # the dampers are at work, and take energy out
     assert result.success
     energy = tsim.mechanical_energy(result, shared)
     change = energy["total"] - energy["total"][0]
