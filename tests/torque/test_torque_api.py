@@ -77,3 +77,17 @@ def test_joint_drive_and_range_are_read_checked_and_written_back():
     knee.update(drive="torque", range_deg=[5.0, -150.0])
     with pytest.raises(ModelError, match="joint 'left_knee': 'range_deg'"):
         model_from_dict(raw, "bowler.toml")
+
+
+def test_beyond_its_range_a_joint_meets_the_passive_spring_damper():
+    from dataclasses import replace
+
+    model, trial = an.load_model(), an.load_trial("reference:1")
+    q0 = float(trial.drive.evaluate(np.array([trial.t_start]))["angle:left_knee"][0][0])
+    qd0 = float(trial.drive.evaluate(np.array([trial.t_start]))["angle:left_knee"][1][0])
+    limit = q0 - 0.1  # the knee starts 0.1 rad beyond its upper limit
+    joints = tuple(replace(j, range_rad=(limit - 1.0, limit)) if j.name == "left_knee" else j for j in model.joints)
+    sim = an.TorqueSimulator.for_trial(replace(model, joints=joints), "TM", trial, torque_driven=["left_knee"])
+    r = sim.run(None, generators=False)
+    k, d = sim.strength.passive_stiffness_N_m_per_rad, sim.strength.passive_damping_N_m_s_per_rad
+    assert r.joint_torque_Nm["left_knee"][0] == pytest.approx(-k * 0.1 - d * qd0, rel=1e-12)
