@@ -12,7 +12,7 @@ import pytest
 from anglesim.model.description import load_model, wobbling_split
 from anglesim.model.drive import FunctionDrive
 from anglesim.model.strength import GENERATOR_COLUMNS, Generator
-from anglesim.simulation import multibody
+from anglesim.simulation import multibody, tree_checks
 from anglesim.simulation.generators import maximum_voluntary_torque
 from anglesim.simulation.tree import compile_tree, tree_table, with_drive
 
@@ -120,7 +120,7 @@ def test_mass_matrix_and_forward_dynamics_match_biorbd(tmp_path, free):
         y = np.zeros(2 * nq + 4 * (nw + 1) + multibody.WORK_STATES)
         y[:nq], y[nq:2 * nq] = q, qd
         m_ours, qdd_ours = np.empty((nq, nq)), np.empty(nq)
-        multibody.tree_dynamics(layout.tree, data, table[0], 0.0, y, m_ours, qdd_ours)
+        tree_checks.tree_dynamics(layout.tree, data, table[0], 0.0, y, m_ours, qdd_ours)
         m_bio = bio.massMatrix(q).to_array()
         qdd_bio = bio.ForwardDynamics(q, qd, np.r_[0.0, 0.0, 0.0, torques]).to_array()
         assert np.abs(m_ours - m_bio).max() < 1e-9 * np.abs(m_bio).max()

@@ -142,7 +142,7 @@ def _frame_point(row, col, ox, oy, vx, vy, ax, ay, c, s, w, al):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _kinematics(tree, row, y, nq, phi, w, al, o):
+def kinematics(tree, row, y, nq, phi, w, al, o):
     """Every segment's orientation, angular velocity and bias angular acceleration, and its
     origin's position, velocity and bias acceleration (``o[i]``: x, y, vx, vy, ax, ay,
     cos phi, sin phi)."""
@@ -172,7 +172,7 @@ def _kinematics(tree, row, y, nq, phi, w, al, o):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _segment_point(tree, row, col, i, phi, w, al, o):
+def segment_point(tree, row, col, i, phi, w, al, o):
     """A point tabulated on segment ``i`` (``col``), global: position, velocity, bias acceleration."""
     return _frame_point(row, col, o[i, 0], o[i, 1], o[i, 2], o[i, 3], o[i, 4], o[i, 5], o[i, 6], o[i, 7], w[i], al[i])
 
@@ -190,7 +190,7 @@ def _apply_force(tree, i, px, py, fx, fy, o, q_force):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
+def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
     """``M`` and the bias ``h`` (gravity, prescribed accelerations, velocity products) of the
     rigid bodies; ``com`` gets the bodies' mass-weighted position and velocity sums."""
     g = tree.gravity
@@ -202,7 +202,7 @@ def _mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
         com[k] = 0.0
     for i in range(tree.parent.shape[0]):
         m = tree.mass[i]
-        px, py, vx, vy, ax, ay = _segment_point(tree, row, tree.com_col[i], i, phi, w, al, o)
+        px, py, vx, vy, ax, ay = segment_point(tree, row, tree.com_col[i], i, phi, w, al, o)
         com[0] += m * px
         com[1] += m * py
         com[2] += m * vx
@@ -230,7 +230,7 @@ def _mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _solve(m, rhs, n, x):
+def cholesky_solve(m, rhs, n, x):
     """``x = m^-1 rhs`` by Cholesky (``m`` symmetric positive definite, overwritten)."""
     for j in range(n):
         s = m[j, j]
@@ -321,8 +321,8 @@ def _rhs(tree, data, ws, row, t, y, held, dy, forces):
     nc = data.contact.shape[0]
     nw = tree.wobbling_mass.shape[0]
     g = tree.gravity
-    _kinematics(tree, row, y, nq, ws.phi, ws.w, ws.al, ws.o)
-    _mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
+    kinematics(tree, row, y, nq, ws.phi, ws.w, ws.al, ws.o)
+    mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
     qf = ws.q_force
     for a in range(nq):
         qf[a] = 0.0
@@ -330,7 +330,7 @@ def _rhs(tree, data, ws, row, t, y, held, dy, forces):
     damper_power = 0.0
     for i in range(nc):
         seg = tree.point_segment[i]
-        px, py, vx, vy, _, _ = _segment_point(tree, row, tree.point_col[i], seg, ws.phi, ws.w, ws.al, ws.o)
+        px, py, vx, vy, _, _ = segment_point(tree, row, tree.point_col[i], seg, ws.phi, ws.w, ws.al, ws.o)
         ws.point[i, 0], ws.point[i, 1], ws.point[i, 2], ws.point[i, 3] = px, py, vx, vy
         yc = py - data.contact[i, L0]
         rx = 0.0
@@ -355,7 +355,7 @@ def _rhs(tree, data, ws, row, t, y, held, dy, forces):
         fy = 0.0
         pi = nc + j
         seg = tree.point_segment[pi]
-        px, py, vx, vy, _, _ = _segment_point(tree, row, tree.point_col[pi], seg, ws.phi, ws.w, ws.al, ws.o)
+        px, py, vx, vy, _, _ = segment_point(tree, row, tree.point_col[pi], seg, ws.phi, ws.w, ws.al, ws.o)
         ws.point[pi, 0], ws.point[pi, 1], ws.point[pi, 2], ws.point[pi, 3] = px, py, vx, vy
         ux, uy = y[k] - px, y[k + 1] - py
         # the rate the host sees at the body's location: its own velocity less the host's
@@ -385,7 +385,7 @@ def _rhs(tree, data, ws, row, t, y, held, dy, forces):
         torque_power += ws.torque[j] * y[nq + ROOT_COORDINATES + j]
     for a in range(nq):
         qf[a] -= ws.h[a]
-    _solve(ws.m, qf, nq, ws.qdd)
+    cholesky_solve(ws.m, qf, nq, ws.qdd)
     for a in range(nq):
         dy[a] = y[nq + a]
         dy[nq + a] = ws.qdd[a]
@@ -426,9 +426,9 @@ def _rk4_step(tree, data, ws, rows, t, h, y, held, ks, forces):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _contact_coordinates(tree, data, ws, row, y, i):
-    """Contact point ``i``'s X and compression coordinate (after :func:`_kinematics`)."""
+    """Contact point ``i``'s X and compression coordinate (after :func:`kinematics`)."""
     seg = tree.point_segment[i]
-    px, py, _, _, _, _ = _segment_point(tree, row, tree.point_col[i], seg, ws.phi, ws.w, ws.al, ws.o)
+    px, py, _, _, _, _ = segment_point(tree, row, tree.point_col[i], seg, ws.phi, ws.w, ws.al, ws.o)
     return px, py - data.contact[i, L0]
 
 
@@ -487,12 +487,12 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
     table = data.table
     release = data.ball[2]
     athlete_mass = tree.mass.sum() + tree.wobbling_mass.sum()
-    ws = work_arrays_compiled(tree, data, nq)
+    ws = work_arrays(tree, data, nq)
     y = y0.copy()
     ks = np.empty((5, n))
     forces = np.empty(out.forces.shape[1])
     rows = np.empty((3, table.shape[1]))
-    _kinematics(tree, table[0], y, nq, ws.phi, ws.w, ws.al, ws.o)
+    kinematics(tree, table[0], y, nq, ws.phi, ws.w, ws.al, ws.o)
     for i in range(nc):
         out.touch_x[i] = np.nan
         out.touch_time[i] = np.nan
@@ -542,7 +542,7 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
             status = DIVERGED
             break
         end = table[2 * step + 2]
-        _kinematics(tree, end, y, nq, ws.phi, ws.w, ws.al, ws.o)
+        kinematics(tree, end, y, nq, ws.phi, ws.w, ws.al, ws.o)
         for i in range(nc):
             x, yc = _contact_coordinates(tree, data, ws, end, y, i)
             if yc < 0.0 and not ws.in_contact[i]:  # landed in this step: anchor the spring there
@@ -566,7 +566,7 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
 
 
 @njit(cache=True)
-def work_arrays_compiled(tree, data, nq):
+def work_arrays(tree, data, nq):
     """:func:`work_arrays`, compiled (the integrator makes its own)."""
     nb = tree.parent.shape[0]
     nc = data.contact.shape[0]
@@ -576,63 +576,3 @@ def work_arrays_compiled(tree, data, nq):
                 np.zeros(nq), np.zeros(nq), np.zeros(depth), np.zeros(depth), np.zeros(depth), np.zeros(4),
                 np.zeros(k), np.zeros(2 * k), np.zeros(2 * k), np.zeros(nc, dtype=np.bool_), np.zeros(nc),
                 np.zeros(nc), np.zeros(nc), np.zeros((tree.point_segment.shape[0], 4)))
-
-
-@njit(cache=True)
-def tree_dynamics(tree, data, row, t, y, m_out, qdd_out):
-    """The mass matrix and the accelerations of the tree alone (no ground, wobbling or
-    ball forces; joint torques included) at state ``y``, for checks against other
-    formulations: ``m_out`` (nq x nq), ``qdd_out`` (nq)."""
-    nq = ROOT_COORDINATES + tree.free_segment.shape[0]
-    ws = work_arrays_compiled(tree, data, nq)
-    _kinematics(tree, row, y, nq, ws.phi, ws.w, ws.al, ws.o)
-    _mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
-    for a in range(nq):
-        for b in range(nq):
-            m_out[a, b] = ws.m[max(a, b), min(a, b)]
-    joint_torques(tree, data, row, t, y, nq, ws.torque, ws.act, ws.share)
-    for a in range(nq):
-        ws.q_force[a] = -ws.h[a]
-    for j in range(tree.free_segment.shape[0]):
-        ws.q_force[ROOT_COORDINATES + j] += ws.torque[j]
-    _solve(ws.m, ws.q_force, nq, qdd_out)
-
-
-@njit(cache=True, error_model="numpy")
-def tree_energy(tree, data, rows, y, held, out):
-    """The mechanical energy of each state ``y[r]`` (with the table row ``rows[r]``), J:
-    ``out[r]`` = kinetic, gravitational, elastic (the wobbling springs ``s5 |v|^4 / 4`` and
-    the held ball's ``s7 |u|^2 / 2``; the ground's springs are counted in its work)."""
-    nq = ROOT_COORDINATES + tree.free_segment.shape[0]
-    nc = data.contact.shape[0]
-    nw = tree.wobbling_mass.shape[0]
-    g = tree.gravity
-    ws = work_arrays_compiled(tree, data, nq)
-    for r in range(y.shape[0]):
-        row = rows[r]
-        yr = y[r]
-        _kinematics(tree, row, yr, nq, ws.phi, ws.w, ws.al, ws.o)
-        kinetic = 0.0
-        potential = 0.0
-        elastic = 0.0
-        for i in range(tree.parent.shape[0]):
-            px, py, vx, vy, _, _ = _segment_point(tree, row, tree.com_col[i], i, ws.phi, ws.w, ws.al, ws.o)
-            kinetic += 0.5 * tree.mass[i] * (vx * vx + vy * vy) + 0.5 * row[tree.inertia_col[i]] * ws.w[i] * ws.w[i]
-            potential += tree.mass[i] * g * py
-        base = 2 * nq
-        for j in range(nw + 1):
-            k = base + 4 * j
-            m = tree.wobbling_mass[j] if j < nw else tree.ball_mass
-            kinetic += 0.5 * m * (yr[k + 2] * yr[k + 2] + yr[k + 3] * yr[k + 3])
-            potential += m * g * yr[k + 1]
-            pi = nc + j
-            px, py, _, _, _, _ = _segment_point(tree, row, tree.point_col[pi], tree.point_segment[pi], ws.phi, ws.w,
-                                                ws.al, ws.o)
-            u2 = (yr[k] - px) ** 2 + (yr[k + 1] - py) ** 2
-            if j < nw:
-                elastic += data.wobbling[j, S5] * u2 * u2 / 4.0
-            elif held[r]:
-                elastic += data.ball[0] * u2 / 2.0
-        out[r, 0] = kinetic
-        out[r, 1] = potential
-        out[r, 2] = elastic

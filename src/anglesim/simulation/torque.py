@@ -28,7 +28,7 @@ from anglesim.model.description import ModelDescription
 from anglesim.model.parameters import paper_parameters
 from anglesim.model.strength import DEFAULT_STRENGTH, GENERATOR_COLUMNS, Strength, load_strength
 from anglesim.model.trial import RecordedTrial, TrialValues
-from anglesim.simulation import engine, multibody
+from anglesim.simulation import engine, multibody, tree_checks
 from anglesim.simulation.kinematics import perp
 from anglesim.simulation.multibody import ROOT_COORDINATES, WORK_STATES, TreeData, TreeOutput
 from anglesim.simulation.simulate import DEFAULT_MAX_STEP_S, SimulationResult, Simulator
@@ -247,7 +247,7 @@ class TorqueSimulator:
                         np.zeros((0, GENERATOR_COLUMNS)), self._signs, np.zeros(0), np.zeros((0, 1, 3)),
                         np.zeros(0, dtype=np.int64), self._passive, -1)
         out = np.empty((result.time_s.size, 3))
-        multibody.tree_energy(self.layout.tree, data, rows, np.ascontiguousarray(result.state),
+        tree_checks.tree_energy(self.layout.tree, data, rows, np.ascontiguousarray(result.state),
                               result.time_s < result.ball_release_time_s, out)
         return {"kinetic": out[:, 0], "gravitational": out[:, 1], "elastic": out[:, 2], "total": out.sum(axis=1)}
 
