@@ -8,8 +8,6 @@ every step and the impulse quadrature is accurate.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
-
 import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
@@ -25,21 +23,10 @@ from anglesim.simulation.tree import with_drive
 STEP_S = 1.0e-4
 
 
-def _undamped(model):
-    # the held ball's damper: the angle-driven engine reads its rate as the ball's velocity less
-    # the seat's, the torque-driven one as less the hand's velocity where the ball is (issue 19);
-    # until the two agree, playback compares them with the dampers that differ set to zero
-    return replace(model, implement=replace(model.implement, damping_N_s_per_m=0.0))
-
-
-def _playback(variant: str, torque_driven=None, release: float | None = None, ball_damped: bool = False,
-              wobbling_damping: float = 0.0):
-    model = load_model() if ball_damped else _undamped(load_model())
+def _playback(variant: str, torque_driven=None, release: float | None = None):
+    model = load_model()
     trial = load_trial("reference:1")
     shared = dict(paper_parameters(variant))
-    for key in shared:
-        if key.endswith("wobbling_damping"):
-            shared[key] *= wobbling_damping
     values = None if release is None else {"ball_release_time": release}
     angle = Simulator.for_trial(model, variant, trial, output_interval_s=STEP_S)
     reference = angle.run(shared, values)
@@ -56,11 +43,6 @@ def playback_tm():
     return _playback("TM")
 
 
-def test_wobbling_damping_key_is_found():
-    keys = [k for k in paper_parameters("TM") if k.endswith("wobbling_damping")]
-    assert len(keys) == 3, keys
-
-
 def test_moment_playback_reproduces_the_angle_driven_run(playback_tm):
     angle, reference, tsim, result, _ = playback_tm
     assert reference.success and result.success
@@ -73,10 +55,8 @@ def test_moment_playback_reproduces_the_angle_driven_run(playback_tm):
 
 
 def test_work_of_torques_ground_and_dampers_is_the_change_of_mechanical_energy():
-    # any torques will do: those of an angle-driven run keep the motion a bowler's. They are the
-    # angle-driven engine's, whose dampers read another rate: with Table 2's full wobbling damping
-    # the mismatch spins the free forefoot (0.0003 kg m^2) off within 0.11 s; at a tenth it does not
-    _, _, tsim, result, shared = _playback("PM", release=math.inf, ball_damped=True, wobbling_damping=0.1)
+    # any torques will do: those of an angle-driven run keep the motion a bowler's
+    _, _, tsim, result, shared = _playback("PM", release=math.inf)
     assert result.work_J["damper"][-1] < -100.0  # the dampers are at work, and take energy out
     assert result.success
     energy = tsim.mechanical_energy(result, shared)

@@ -31,7 +31,8 @@ from numba import njit
 from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5
 from anglesim.simulation.engine import COMPLETED, DIVERGED
 from anglesim.simulation.generators import TMAX, activation, maximum_voluntary_torque
-from anglesim.simulation.laws import FASTMATH, foot_ground_force, implement_force, wobbling_force
+from anglesim.simulation.laws import (FASTMATH, foot_ground_force, implement_force, rate_seen, touch_down_fraction,
+                                      touch_down_x, wobbling_force)
 
 ROOT_COORDINATES = 3  # X, Y, theta
 WORK_STATES = 3  # torque, ground, damper
@@ -339,7 +340,7 @@ def _rhs(tree, data, ws, row, t, y, held, dy, forces):
             if ws.in_contact[i]:
                 xt = ws.x_touch[i]
             else:  # landing during this step: where the compression coordinate crossed zero
-                xt = ws.x0[i] + (px - ws.x0[i]) * ws.yc0[i] / (ws.yc0[i] - yc)
+                xt = touch_down_x(ws.x0[i], ws.yc0[i], px, yc)
             rx, ry = foot_ground_force(yc, vy, px - xt, vx, data.contact[i, S1], data.contact[i, D2],
                                        data.contact[i, S3], data.contact[i, D4])
             _apply_force(tree, seg, px, py, rx, ry, ws.o, qf)
@@ -358,10 +359,8 @@ def _rhs(tree, data, ws, row, t, y, held, dy, forces):
         px, py, vx, vy, _, _ = segment_point(tree, row, tree.point_col[pi], seg, ws.phi, ws.w, ws.al, ws.o)
         ws.point[pi, 0], ws.point[pi, 1], ws.point[pi, 2], ws.point[pi, 3] = px, py, vx, vy
         ux, uy = y[k] - px, y[k + 1] - py
-        # the rate the host sees at the body's location: its own velocity less the host's
-        # material point there (the damper then never does positive work)
-        udx = y[k + 2] - (vx - ws.w[seg] * uy)
-        udy = y[k + 3] - (vy + ws.w[seg] * ux)
+        # the rate the host sees at the body's location (the damper then never does positive work)
+        udx, udy = rate_seen(ux, uy, y[k + 2] - vx, y[k + 3] - vy, ws.w[seg])
         if j < nw:
             fx, fy = wobbling_force(ux, uy, udx, udy, data.wobbling[j, S5], data.wobbling[j, D6], tree.wobbling_law[j])
             sx, sy = wobbling_force(ux, uy, 0.0, 0.0, data.wobbling[j, S5], 0.0, tree.wobbling_law[j])
@@ -546,8 +545,8 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
         for i in range(nc):
             x, yc = _contact_coordinates(tree, data, ws, end, y, i)
             if yc < 0.0 and not ws.in_contact[i]:  # landed in this step: anchor the spring there
-                f = ws.yc0[i] / (ws.yc0[i] - yc)
-                ws.x_touch[i] = ws.x0[i] + (x - ws.x0[i]) * f
+                f = touch_down_fraction(ws.yc0[i], yc)
+                ws.x_touch[i] = touch_down_x(ws.x0[i], ws.yc0[i], x, yc)
                 out.contact_starts[i] += 1
                 if not math.isfinite(out.touch_x[i]):
                     out.touch_x[i] = ws.x_touch[i]
