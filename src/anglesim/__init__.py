@@ -28,6 +28,8 @@ _FACE = {
     "RecordedTrial": "anglesim.model.trial",
     "load_trial": "anglesim.simulation.trials",
     "Simulator": "anglesim.simulation.simulate",
+    "TorqueSimulator": "anglesim.simulation.torque",
+    "load_activations": "anglesim.model.activations",
     "Simulation": "anglesim.simulation.run",
     "simulate": "anglesim.simulation.run",
     "determine": "anglesim.search.fit",

@@ -53,9 +53,13 @@ def run(args: argparse.Namespace) -> int:
     done = {}
     for variant in variants:
         simulation = simulate(model, trial, variant, parameters=args.parameters, values=values,
-                              output_interval_s=interval, max_step_s=args.max_step)
+                              output_interval_s=interval, max_step_s=args.max_step, activations=args.activations,
+                              strength=args.strength)
         folder = out / variant if len(variants) > 1 else out
-        simulation.write(folder, extra={"parameters": str(args.parameters), "recording": recording_report(trial)})
+        extra = {"parameters": str(args.parameters), "recording": recording_report(trial)}
+        if args.activations is not None:
+            extra.update(activations=str(args.activations), strength=str(args.strength))
+        simulation.write(folder, extra=extra)
         done[variant] = simulation
         if not simulation.success:
             print(f"anglesim simulate: {variant} did not succeed on {trial.source or trial.name}: {simulation.message} "
@@ -76,12 +80,15 @@ def _plots(done: dict, trial, out: Path, args: argparse.Namespace) -> None:  # n
 
     matplotlib.use("Agg")  # the command line only writes figures: no display needed
     from anglesim import plots
+    from anglesim.simulation.torque import TorqueSimulationResult
 
     plots.ground_reaction(done, trial, out / "ground_reaction_force.png")
     plots.kinematics(done, trial, out / "kinematics.png")
     for variant, s in done.items():
         folder = out / variant if len(done) > 1 else out
         plots.contact_forces(s, folder / "contact_forces.png")
+        if isinstance(s.result, TorqueSimulationResult):
+            continue  # its joint torques are in timeseries.csv; the figures below read a prescribed shape
         if s.success:
             plots.joint_moments(s, folder / "joint_moments.png")
         plots.stick_figure(s, folder / "stick_figure.gif", every=2)
@@ -141,6 +148,11 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--output-rate", type=positive_float, default=None,
                    help="output samples per second (default: the recording's frame rate)")
     p.add_argument("--max-step", type=positive_float, default=1e-4, help="largest integration step, s (default 1e-4)")
+    p.add_argument("--activations", default=None,
+                   help="an activation TOML file (docs/model.md, 'Torque drive'): simulate the torque-driven model "
+                        "it names (torque_driven = [...]) or the model's drive = \"torque\" joints with it")
+    p.add_argument("--strength", default="male_fast_bowler",
+                   help="the torque generators' strength preset, bundled name or TOML path (default male_fast_bowler)")
     add_output_option(p, "simulation-output")
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the figures and the animation")
     add_quiet_option(p)
