@@ -32,6 +32,8 @@ _FACE = {
     "simulate": "anglesim.simulation.run",
     "determine": "anglesim.search.fit",
     "evaluate": "anglesim.search.fit",
+    "match": "anglesim.search.technique",
+    "optimise": "anglesim.search.technique",
     "plots": "anglesim.plots",
 }
 

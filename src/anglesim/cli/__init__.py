@@ -21,7 +21,7 @@ import threading
 from typing import Sequence
 
 from anglesim import __version__
-from anglesim.cli import athlete, fit, inspect, reference, simulate, study
+from anglesim.cli import athlete, fit, inspect, reference, simulate, study, technique
 from anglesim.cli.options import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
@@ -43,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"anglesim {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for command in (inspect, simulate, fit, study, athlete, reference):
+    for command in (inspect, simulate, fit, study, technique, athlete, reference):
         command.register(sub)
     return parser
 

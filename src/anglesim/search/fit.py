@@ -519,5 +519,15 @@ def evaluate(model: ModelDescription, variant: str, trial: RecordedTrial, shared
     return _fit_result(fitted, "evaluation", [result])
 
 
+def run_searches(problem: Problem, search: SearchSettings, parallel: Parallelism, checkpoint: Checkpointing,
+                 progress: bool = False) -> list[SearchResult]:
+    """The independent searches of any problem (a fit's, or a technique's match or
+    optimisation): ``parallel.restarts`` of them on local processes or a Dask cluster,
+    checkpointed and stopped together as a determination's are."""
+    return _searches(problem, search.optimiser, search.budget, search.seed, parallel.restarts, search.annealing,
+                     checkpoint.path, checkpoint.resume, checkpoint.pause_after, progress, parallel.workers,
+                     parallel.scheduler)
+
+
 __all__ = ["Checkpointing", "FitResult", "OPTIMISERS", "Parallelism", "ProblemSettings", "SearchSettings",
-           "determine", "evaluate", "run_search"]
+           "determine", "evaluate", "run_search", "run_searches"]

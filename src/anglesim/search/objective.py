@@ -48,6 +48,11 @@ class Problem:
                                           self.space.names, self.max_step_s, self.scoring_window,
                                           self.placement))).hexdigest()[:16]
 
+    def scorer(self, threads: int | None = None) -> "TrialScorer":
+        """What scores this problem's points in a process (a problem of another kind, a
+        technique's match say, scores its own way behind the same interface)."""
+        return TrialScorer(self, threads)
+
 
 @dataclass(frozen=True)
 class ObjectiveValue:
@@ -136,7 +141,7 @@ def _worker_scorer(problem: Problem) -> TrialScorer:
     key = problem.key
     if key not in _WORKER_SCORERS:
         _WORKER_SCORERS.clear()  # one problem at a time per worker keeps memory bounded
-        _WORKER_SCORERS[key] = TrialScorer(problem)
+        _WORKER_SCORERS[key] = problem.scorer()
     return _WORKER_SCORERS[key]
 
 
@@ -170,7 +175,7 @@ class LocalEvaluator:
         self.problem = problem
         if threads is None and multiprocessing.parent_process() is not None:
             threads = 1
-        self.scorer = TrialScorer(problem, threads)
+        self.scorer = problem.scorer(threads)
 
     def scores(self, free: np.ndarray) -> list[TrialScore]:
         return self.scorer.score_points([free])[0]
