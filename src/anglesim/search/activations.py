@@ -25,62 +25,22 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from anglesim.model.activations import DIRECTIONS, ActivationHistory, ActivationSet, Ramp
 from anglesim.model.parameters import ParameterError
-
-DIRECTIONS = ("extensor", "flexor")
-
-
-@dataclass(frozen=True)
-class Ramp:
-    """One quintic ramp of an activation history: from the level before it to ``level``
-    over ``duration_s`` from ``onset_s`` (s from the phase's start)."""
-
-    onset_s: float
-    duration_s: float
-    level: float
-
-
-@dataclass(frozen=True)
-class ActivationHistory:
-    """A generator's activation: ``initial`` level, then its ramps in time order."""
-
-    initial: float
-    ramps: tuple[Ramp, ...]
-
-    @property
-    def onsets_s(self) -> tuple[float, ...]:
-        return tuple(r.onset_s for r in self.ramps)
-
-    def shifted(self, dt_s: float) -> "ActivationHistory":
-        """The same history ``dt_s`` later (earlier if negative)."""
-        return ActivationHistory(self.initial, tuple(Ramp(r.onset_s + dt_s, r.duration_s, r.level) for r in self.ramps))
-
-    def as_dict(self) -> dict[str, Any]:
-        return {"initial": self.initial,
-                "ramps": [{"onset_s": r.onset_s, "duration_s": r.duration_s, "level": r.level} for r in self.ramps]}
-
 
 #: Activations of a model: generator ``"<joint>.<direction>"`` -> its history.
 Activations = Mapping[str, ActivationHistory]
 
 
-def activations_from_dict(raw: Mapping[str, Any], where: str = "activations") -> dict[str, ActivationHistory]:
-    """Activations from their plain form (``as_dict`` of each history, as in a TOML or JSON file).
+def shifted(history: ActivationHistory, dt_s: float) -> ActivationHistory:
+    """The same history ``dt_s`` later (earlier if negative)."""
+    return ActivationHistory(history.initial, tuple(Ramp(r.onset_s + dt_s, r.duration_s, r.level) for r in history.ramps))
 
-    Raises
-    ------
-    ParameterError
-        A history without ``ramps``, a ramp without its three numbers.
-    """
-    out = {}
-    for name, h in raw.items():
-        try:
-            ramps = tuple(Ramp(float(r["onset_s"]), float(r["duration_s"]), float(r["level"])) for r in h["ramps"])
-            out[name] = ActivationHistory(float(h.get("initial", 0.0)), ramps)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ParameterError(f"{where}: generator {name!r}: each history needs 'initial' and 'ramps' of "
-                                 f"onset_s, duration_s and level ({exc})") from None
-    return out
+
+def history_dict(history: ActivationHistory) -> dict[str, Any]:
+    """A history's plain form (that of an activation file's generator table)."""
+    return {"initial": history.initial,
+            "ramps": [{"onset_s": r.onset_s, "duration_s": r.duration_s, "level": r.level} for r in history.ramps]}
 
 
 @dataclass(frozen=True)
@@ -189,7 +149,7 @@ def _clip(x: float, bounds: tuple[float, float]) -> float:
     return float(min(max(x, bounds[0]), bounds[1]))
 
 
-def activations_from_values(generators: Sequence[str], ramps: int, values: Mapping[str, float]) -> dict[str, ActivationHistory]:
+def activations_from_values(generators: Sequence[str], ramps: int, values: Mapping[str, float]) -> ActivationSet:
     """The activation histories that named parameter values (:func:`activation_entries`) describe."""
     out = {}
     for g in generators:
@@ -200,7 +160,7 @@ def activations_from_values(generators: Sequence[str], ramps: int, values: Mappi
             chain.append(Ramp(float(onset), float(duration), float(values[f"{g}.{r}.level"])))
             end = onset + duration
         out[g] = ActivationHistory(float(values[f"{g}.initial"]), tuple(chain))
-    return out
+    return ActivationSet(out, where="search point")
 
 
 @dataclass(frozen=True)
@@ -210,8 +170,9 @@ class Perturbation:
     name: str
     shifts_s: Mapping[str, float] = field(default_factory=dict)
 
-    def apply(self, activations: Activations) -> dict[str, ActivationHistory]:
-        return {g: h.shifted(self.shifts_s.get(g, 0.0)) for g, h in activations.items()}
+    def apply(self, activations: Activations) -> ActivationSet:
+        return ActivationSet({g: shifted(h, self.shifts_s.get(g, 0.0)) for g, h in activations.items()},
+                             where=f"perturbation {self.name}")
 
 
 #: The robustness test's perturbations (SPEC §8: onsets ±5 ms), each named.

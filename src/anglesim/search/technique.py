@@ -27,12 +27,14 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from anglesim.model.description import ModelDescription
+from anglesim.model.strength import DEFAULT_STRENGTH
 from anglesim.model.trial import TRIAL_VALUE_NAMES, RecordedTrial, TrialValues
 from anglesim.score.score import DIVERGED_SCORE, ScoringTarget, TrialScore, score_result
 from anglesim.score.technique import (Constraints, DeliveryMeasures, MatchScore, OptimisationScore,
                                       delivery_measures, match_score, worst_over)
-from anglesim.search.activations import (ActivationHistory, Activations, ScheduleBounds, activation_entries,
-                                         activations_from_values, changes, generator_names, perturbations)
+from anglesim.model.activations import ActivationHistory
+from anglesim.search.activations import (Activations, ScheduleBounds, activation_entries, activations_from_values, changes,
+                                         generator_names, history_dict, perturbations)
 from anglesim.search.fit import run_searches
 from anglesim.search.objective import Problem
 from anglesim.search.result import SearchResult
@@ -61,12 +63,14 @@ class TechniqueProblem(Problem):
     matched: DeliveryMeasures | None = None
     perturbation_names: tuple[str, ...] = ("none",)
     shift_s: float = 0.005
+    strength: str = DEFAULT_STRENGTH
 
     @cached_property
     def key(self) -> str:
         return hashlib.sha1(pickle.dumps((super().key, self.task, sorted(self.shared.items()), self.generators,
                                           self.ramps, self.constraints, self.matched, self.perturbation_names,
-                                          self.shift_s, self.space.names, self.space.start.tolist()))).hexdigest()[:16]
+                                          self.shift_s, self.space.names, self.space.start.tolist(),
+                                          str(self.strength)))).hexdigest()[:16]
 
     @property
     def joints(self) -> tuple[str, ...]:
@@ -91,7 +95,8 @@ class TechniqueScorer:
     def __init__(self, problem: TechniqueProblem):
         self.problem = problem
         trial = problem.trials[0]
-        self.runner = TorqueRunner(problem.model, problem.variant, trial, problem.max_step_s, problem.placement)
+        self.runner = TorqueRunner(problem.model, problem.variant, trial, problem.max_step_s, problem.placement,
+                                   problem.strength)
         self.target = ScoringTarget.of(trial, self.runner.output_times, problem.scoring_window)
         self.recorded = recorded_joint_angles(trial, problem.joints, self.runner.output_times)
         self.joint_limits = joint_limits_rad(problem.model)
@@ -203,7 +208,7 @@ class TechniqueFit:
     def simulate(self, activations: Activations | None = None):  # noqa: ANN201
         """``(runner, result)``: the answer simulated again (with other ``activations`` where given)."""
         runner = TorqueRunner(self.problem.model, self.problem.variant, self.problem.trials[0],
-                              self.problem.max_step_s, self.problem.placement)
+                              self.problem.max_step_s, self.problem.placement, self.problem.strength)
         acts = self.activations if activations is None else activations
         return runner, runner.run(self.problem.shared, self.values, acts)
 
@@ -211,7 +216,7 @@ class TechniqueFit:
         return {"task": self.task, "trial": self.trial, "status": self.status, "evaluations": self.nfev,
                 "optimiser": self.search.optimiser, "message": self.search.message,
                 "elapsed_s": sum(r.elapsed_s for r in self.searches), "score": self.score.as_dict(),
-                "activations": {g: h.as_dict() for g, h in self.activations.items()}, "values": dict(self.values),
+                "activations": {g: history_dict(h) for g, h in self.activations.items()}, "values": dict(self.values),
                 "at_limits": self.at_limits,
                 "searches": [{"seed": r.seed, "objective": r.fun, "evaluations": r.nfev, "status": r.status}
                              for r in self.searches],
@@ -230,7 +235,7 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
           schedule: ScheduleBounds | None = None, start: Activations | None = None,
           search: SearchSettings | None = None, parallel: Parallelism | None = None,
           checkpoint: Checkpointing | None = None, problem: ProblemSettings | None = None, progress: bool = False,
-          free_trial_values: bool = True, **search_fields: Any) -> TechniqueFit:
+          free_trial_values: bool = True, strength: str = DEFAULT_STRENGTH, **search_fields: Any) -> TechniqueFit:
     """Match the torque-driven ``model`` to one delivery.
 
     Parameters
@@ -249,6 +254,8 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
         As :func:`anglesim.search.fit.determine` (budget default 4,000 evaluations).
     free_trial_values : bool
         Vary the trial's own four values within the bounds file's evaluation half-widths.
+    strength : str or path
+        The generators' strength preset (``anglesim.model.strength``).
 
     Raises
     ------
@@ -267,7 +274,7 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
     step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
     tp = TechniqueProblem(model, variant, (trial,), space, scoring_window=settings.scoring_window,
                           placement=settings.placement, task="match", shared=dict(shared), generators=generators,
-                          ramps=schedule.ramps, **step)
+                          ramps=schedule.ramps, strength=str(strength), **step)
     searches = run_searches(tp, search, parallel or Parallelism(), checkpoint or Checkpointing(), progress)
     return _fit(tp, searches)
 
@@ -284,7 +291,7 @@ def optimisation_problem(model: ModelDescription, variant: str, trial: RecordedT
                          activations: Activations, values: TrialValues, *, schedule: ScheduleBounds | None = None,
                          constraints: Constraints | None = None, shift_ms: float = 5.0,
                          perturbation_names: Sequence[str] | None = None,
-                         problem: ProblemSettings | None = None) -> TechniqueProblem:
+                         problem: ProblemSettings | None = None, strength: str = DEFAULT_STRENGTH) -> TechniqueProblem:
     """The optimisation of a delivery (``activations`` and the trial's ``values``, which
     stay as they are): its space starts at ``activations``, and its constraints compare
     with this delivery's measures."""
@@ -300,7 +307,7 @@ def optimisation_problem(model: ModelDescription, variant: str, trial: RecordedT
     tp = TechniqueProblem(model, variant, (trial,), space, scoring_window=settings.scoring_window,
                           placement=settings.placement, task="optimise", shared=dict(shared), generators=generators,
                           ramps=schedule.ramps, constraints=constraints or Constraints(),
-                          perturbation_names=names, shift_s=shift_ms * 1e-3, **step)
+                          perturbation_names=names, shift_s=shift_ms * 1e-3, strength=str(strength), **step)
     scorer = TechniqueScorer(tp)
     try:
         measured = scorer.measures(scorer.runner.run(tp.shared, values, activations))
@@ -338,7 +345,7 @@ def optimise(matched: TechniqueFit, *, constraints: Constraints | None = None, s
     tp = optimisation_problem(base.model, base.variant, base.trials[0], base.shared, matched.activations,
                               matched.values, schedule=schedule or ScheduleBounds(ramps=base.ramps),
                               constraints=constraints, shift_ms=shift_ms, perturbation_names=perturbation_names,
-                              problem=settings)
+                              problem=settings, strength=base.strength)
     return optimise_problem(tp, search=search, parallel=parallel, checkpoint=checkpoint, progress=progress,
                             **search_fields)
 

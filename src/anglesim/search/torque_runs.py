@@ -14,7 +14,9 @@ import numpy as np
 from anglesim.model.description import ModelDescription
 from anglesim.model.parameters import ParameterError
 from anglesim.model.trial import RecordedTrial, TrialValues
-from anglesim.simulation.simulate import SimulationResult, Simulator
+from anglesim.model.strength import DEFAULT_STRENGTH
+from anglesim.simulation.torque import TorqueSimulationResult, TorqueSimulator
+from anglesim.simulation.tree import with_drive
 
 
 def torque_joints(model: ModelDescription) -> tuple[str, ...]:
@@ -47,30 +49,32 @@ def recorded_joint_angles(trial: RecordedTrial, joints: Sequence[str], times_s: 
 
 
 class TorqueRunner:
-    """One delivery of a torque-driven model, ready to run any activations.
+    """One delivery of a torque-driven model, ready to run any activations
+    (:class:`anglesim.simulation.torque.TorqueSimulator`, built once).
 
     Attributes
     ----------
-    simulator : Simulator
-        The engine's simulator of the trial (for outputs and figures).
+    simulator : TorqueSimulator
+        For outputs and figures.
     output_times : (n,) array, s
     limits : PenaltyLimits
         The study's foot and wobbling-mass limits of the model.
     """
 
     def __init__(self, model: ModelDescription, variant: str, trial: RecordedTrial, max_step_s: float,
-                 placement: str = "front_foot"):
-        self.simulator = Simulator.for_trial(model, variant, trial, max_step_s=max_step_s, placement=placement)
-        self.output_times = self.simulator.output_times
+                 placement: str = "front_foot", strength: str = DEFAULT_STRENGTH):
+        self.simulator = TorqueSimulator.for_trial(model, variant, trial, max_step_s=max_step_s, placement=placement,
+                                                   strength=strength)
+        self.output_times = self.simulator.angle.output_times
         self.limits = self.simulator.compiled.penalty_limits
         self.joints = torque_joints(model)
 
-    def run(self, shared: Mapping[str, float], values: TrialValues, activations: Mapping) -> SimulationResult:
+    def run(self, shared: Mapping[str, float], values: TrialValues, activations: Mapping) -> TorqueSimulationResult:
         """Simulate the delivery with ``activations`` (generator ``"<joint>.<direction>"``
-        -> :class:`anglesim.search.activations.ActivationHistory`)."""
-        return self.simulator.run(shared, values, activations=engine_activations(activations))
+        -> :class:`anglesim.model.activations.ActivationHistory`)."""
+        return self.simulator.run(activations, shared, values)
 
-    def joint_angles(self, result: SimulationResult) -> dict[str, np.ndarray]:
+    def joint_angles(self, result: TorqueSimulationResult) -> dict[str, np.ndarray]:
         """Each torque-driven joint's simulated relative angle at the output samples, rad."""
         return {j: result.joint_angle_rad[j] for j in self.joints}
 
@@ -78,11 +82,15 @@ class TorqueRunner:
         """Nothing is held beyond the simulator's tables."""
 
 
-def engine_activations(activations: Mapping) -> dict:
-    """The engine's form of activation histories: joint -> direction -> (initial, ramps (n, 3))."""
-    out: dict = {}
-    for name, h in activations.items():
-        joint, direction = name.rsplit(".", 1)
-        ramps = np.array([[r.onset_s, r.duration_s, r.level] for r in h.ramps], dtype=float).reshape(-1, 3)
-        out.setdefault(joint, {})[direction] = (float(h.initial), ramps)
-    return out
+#: The bundled bowler's joints a technique run drives by torque unless told otherwise:
+#: the front (left) leg's hip and knee and the bowling (right) arm's shoulder and elbow
+#: (the one-piece trunk is the root, free in every model).
+DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee", "right_shoulder", "right_elbow")
+
+
+def torque_model(model: ModelDescription, joints: Sequence[str] = ()) -> ModelDescription:
+    """``model`` with ``joints`` (default: those the model drives by torque already, else
+    :data:`DEFAULT_TORQUE_JOINTS`) torque-driven."""
+    if not joints and any(j.drive == "torque" for j in model.joints):
+        return model
+    return with_drive(model, tuple(joints) or DEFAULT_TORQUE_JOINTS)

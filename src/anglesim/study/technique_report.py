@@ -27,7 +27,7 @@ import numpy as np
 from anglesim.files import atomic_write_text
 from anglesim.score.technique import OptimisationScore
 from anglesim.search.technique import TechniqueFit, TechniqueScorer, activation_changes
-from anglesim.search.torque_runs import activation_levels, joint_limits_rad, recorded_joint_angles
+from anglesim.search.torque_runs import joint_limits_rad, recorded_joint_angles
 from anglesim.simulation.mechanics import joint_loads
 from anglesim.study import technique_figures as figures
 from anglesim.study.technique import TechniqueOutcome
@@ -47,8 +47,7 @@ class DeliveryRun:
 
 def _run(label: str, fit: TechniqueFit) -> DeliveryRun:
     runner, result = fit.simulate()
-    return DeliveryRun(label, runner.simulator, result, runner.joint_angles(result),
-                       activation_levels(fit.activations, result.time_s))
+    return DeliveryRun(label, runner.simulator, result, runner.joint_angles(result), dict(result.activation))
 
 
 def _robust(optimised: TechniqueFit, free: np.ndarray) -> OptimisationScore:
