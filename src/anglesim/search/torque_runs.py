@@ -7,6 +7,7 @@ each point of a search with that point's activations.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -16,6 +17,7 @@ from anglesim.model.parameters import ParameterError
 from anglesim.model.trial import RecordedTrial, TrialValues
 from anglesim.model.strength import DEFAULT_STRENGTH
 from anglesim.simulation.torque import TorqueSimulationResult, TorqueSimulator
+from anglesim.simulation.kinematics import shape
 from anglesim.simulation.tree import with_drive
 
 
@@ -83,9 +85,13 @@ class TorqueRunner:
 
 
 #: The bundled bowler's joints a technique run drives by torque unless told otherwise:
-#: the front (left) leg's hip and knee and the bowling (right) arm's shoulder and elbow
-#: (the one-piece trunk is the root, free in every model).
-DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee", "right_shoulder", "right_elbow")
+#: the front (left) leg's hip and knee, the front-foot-contact technique of Felton, Yeadon
+#: & King (2020); the bowling arm stays prescribed (relative to the trunk), so a faster
+#: ball comes from how the leg braces and turns the trunk over it. The one-piece trunk is
+#: the root, free in every model. (With the bundled strength preset the bowling arm's
+#: generators act far from their optimum angles on these recordings: a torque-driven
+#: arm released the ball at 5.5 m/s against 41.5 m/s recorded at the tiny budget.)
+DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee")
 
 
 def torque_model(model: ModelDescription, joints: Sequence[str] = ()) -> ModelDescription:
@@ -94,3 +100,59 @@ def torque_model(model: ModelDescription, joints: Sequence[str] = ()) -> ModelDe
     if not joints and any(j.drive == "torque" for j in model.joints):
         return model
     return with_drive(model, tuple(joints) or DEFAULT_TORQUE_JOINTS)
+
+
+@dataclass(frozen=True)
+class DriveWithAngles:
+    """A trial's drive whose torque-driven joints' channels are a run's simulated angles
+    (linear between its samples, rates by central differences): the prescribed shape of
+    a torque-driven run, for its stick figure."""
+
+    base: object
+    times_s: np.ndarray
+    angles_rad: Mapping[str, np.ndarray]
+
+    @property
+    def channels(self) -> tuple[str, ...]:
+        return self.base.channels
+
+    @property
+    def t_start(self) -> float:
+        return self.base.t_start
+
+    @property
+    def t_end(self) -> float:
+        return self.base.t_end
+
+    def evaluate(self, t: np.ndarray) -> dict:
+        out = dict(self.base.evaluate(t))
+        for j, q in self.angles_rad.items():
+            rate = np.gradient(q, self.times_s)
+            out[f"angle:{j}"] = (np.interp(t, self.times_s, q), np.interp(t, self.times_s, rate),
+                                 np.interp(t, self.times_s, np.gradient(rate, self.times_s)))
+        return out
+
+
+def stick_figure(runner: TorqueRunner, result: TorqueSimulationResult) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each segment's proximal joint centre and farthest declared point, global, (n, 2)
+    each, of a torque-driven run: the prescribed joints' angles from the trial's drive,
+    the torque-driven ones as simulated, placed by the run's root origin and orientation
+    (the tree kernel's first three coordinates)."""
+    sim = runner.simulator
+    model, t = sim.model, result.time_s
+    drive = DriveWithAngles(sim.angle.drive, t, {j: result.joint_angle_rad[j] for j in runner.joints})
+    sh = shape(model, sim.variant, drive, t)
+    origin, theta = result.state[:, 0:2], result.state[:, 2]
+
+    c, s = np.cos(theta), np.sin(theta)
+
+    def place(v) -> np.ndarray:  # noqa: ANN001 - a kinematics Vec: (value, rate, acceleration) in the root frame
+        p = v[0]
+        return np.stack([origin[:, 0] + c * p[:, 0] - s * p[:, 1], origin[:, 1] + s * p[:, 0] + c * p[:, 1]], axis=1)
+
+    out = {}
+    for name, seg in model.segments.items():
+        far = max(seg.points, key=lambda p: seg.points[p][0]) if seg.points else None
+        prox = place(sh.origins[name])
+        out[name] = (prox, place(sh.segment_points[name][far]) if far else prox)
+    return out

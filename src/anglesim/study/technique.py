@@ -77,7 +77,9 @@ TECHNIQUE_BUDGETS = {
                             AnnealingSettings(initial_temperature=1.0, sweeps_per_adjustment=1,
                                               adjustments_per_temperature=1)),
     # sized on this machine's measured speed to end within 30 minutes on 2 cores (docs/technique.md)
-    "default": TechniqueBudget("default", "demo", 6000, 1500, 2, "cma-es"),
+    # 2 searches (one a core) of 3,000 match and 1,500 optimisation evaluations (7,500 runs:
+    # each point's 5 perturbed deliveries), after the study's demo determination of TM
+    "default": TechniqueBudget("default", "demo", 3000, 1500, 2, "cma-es"),
     # the group's size of search: Corana's schedule, five searches
     "paper": TechniqueBudget("paper", "paper", 200_000, 100_000, 5, "annealing",
                              AnnealingSettings(initial_temperature=5.0, temperature_reduction=0.85,

@@ -16,7 +16,6 @@ import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
 from anglesim.files import atomic_path  # noqa: E402
-from anglesim.simulation.mechanics import stick_figure  # noqa: E402
 
 #: The deliveries' colours: recorded black, matched and optimised.
 COLOURS = {"recorded": "k", "matched": "#1b9e77", "optimised": "#d95f02"}
@@ -97,11 +96,12 @@ def plot_ground_force(series: Mapping[str, tuple[np.ndarray, np.ndarray]], body_
     return _save(fig, path)
 
 
-def animate_side_by_side(deliveries: Sequence[tuple[str, object, object]], recorded: Mapping[str, np.ndarray] | None,
-                         path: str | Path, fps: int = 15) -> Path:
+def animate_side_by_side(deliveries: Sequence[tuple[str, Mapping[str, tuple[np.ndarray, np.ndarray]], object]],
+                         recorded: Mapping[str, np.ndarray] | None, path: str | Path, fps: int = 15) -> Path:
     """A GIF of the deliveries side by side, each a stick figure over the recording's
-    joint centres (grey dots): ``deliveries`` holds ``(label, simulator, result)``."""
-    figures = [(label, stick_figure(sim, r), r) for label, sim, r in deliveries]
+    joint centres (grey dots): ``deliveries`` holds ``(label, stick figure, result)``, the
+    figure segment -> (proximal, distal) positions (n, 2) each, m."""
+    figures = list(deliveries)
     xs = np.concatenate([np.concatenate([a[:, 0], b[:, 0]]) for _, lines, _ in figures for a, b in lines.values()])
     ys = np.concatenate([np.concatenate([a[:, 1], b[:, 1]]) for _, lines, _ in figures for a, b in lines.values()])
     fig, axes = plt.subplots(1, len(figures), figsize=(5 * len(figures), 5), squeeze=False)

@@ -27,8 +27,7 @@ import numpy as np
 from anglesim.files import atomic_write_text
 from anglesim.score.technique import OptimisationScore
 from anglesim.search.technique import TechniqueFit, TechniqueScorer, activation_changes
-from anglesim.search.torque_runs import joint_limits_rad, recorded_joint_angles
-from anglesim.simulation.mechanics import joint_loads
+from anglesim.search.torque_runs import joint_limits_rad, recorded_joint_angles, stick_figure
 from anglesim.study import technique_figures as figures
 from anglesim.study.technique import TechniqueOutcome
 
@@ -39,7 +38,7 @@ class DeliveryRun:
     activation levels at the output samples."""
 
     label: str
-    simulator: Any
+    runner: Any
     result: Any
     angles_rad: dict[str, np.ndarray]
     levels: dict[str, np.ndarray]
@@ -47,7 +46,7 @@ class DeliveryRun:
 
 def _run(label: str, fit: TechniqueFit) -> DeliveryRun:
     runner, result = fit.simulate()
-    return DeliveryRun(label, runner.simulator, result, runner.joint_angles(result), dict(result.activation))
+    return DeliveryRun(label, runner, result, runner.joint_angles(result), dict(result.activation))
 
 
 def _robust(optimised: TechniqueFit, free: np.ndarray) -> OptimisationScore:
@@ -64,19 +63,18 @@ def _speed(run: DeliveryRun) -> float:
 
 
 def load_rows(matched: DeliveryRun, optimised: DeliveryRun | None) -> list[dict[str, Any]]:
-    """Peak ground forces and each joint's peak net moment and joint force, matched
-    against optimised, up to release (tidy rows)."""
+    """Peak ground forces, each torque-driven joint's peak torque (generators and passive
+    limits) and each generator's peak share of its maximum, matched against optimised,
+    up to release (tidy rows)."""
     def peaks(run: DeliveryRun) -> dict[str, float]:
         r = run.result
         upto = r.time_s <= r.ball_release_time_s + 1e-12 if math.isfinite(r.ball_release_time_s) else slice(None)
         out = {"peak_vertical_grf_N": float(np.max(r.grf_N[upto, 1])),
                "peak_braking_grf_N": float(max(0.0, np.max(-r.grf_N[upto, 0])))}
-        if r.success:
-            loads = joint_loads(run.simulator, r)
-            for j, m in loads.moment_Nm.items():
-                out[f"{j}_peak_moment_Nm"] = float(np.max(np.abs(m[upto])))
-            for j, f in loads.force_N.items():
-                out[f"{j}_peak_force_N"] = float(np.max(np.linalg.norm(f[upto], axis=1)))
+        for j, m in r.joint_torque_Nm.items():
+            out[f"{j}_peak_torque_Nm"] = float(np.max(np.abs(m[upto])))
+        for g, share in r.generator_share.items():
+            out[f"{g}_peak_share"] = float(np.max(share[upto]))
         return out
 
     a = peaks(matched)
@@ -229,7 +227,7 @@ def write_technique_report(o: TechniqueOutcome, out: str | Path, animate: bool =
         bw, out / "ground_force.png")
     if animate:
         points = dict(o.trial.projected_points) if o.trial.projected_points else None
-        figs["stick_figures"] = figures.animate_side_by_side([(r.label, r.simulator, r.result) for r in runs], points,
+        figs["stick_figures"] = figures.animate_side_by_side([(r.label, stick_figure(r.runner, r.result), r.result) for r in runs], points,
                                                              out / "stick_figures.gif")
     paths.update(figs)
     paths["results"] = atomic_write_text(out / "results.json", json.dumps(data, indent=2, default=float) + "\n")
