@@ -11,7 +11,7 @@ import anglesim as an
 
 def test_the_face_is_small_and_every_name_resolves():
     names = [n for n in an.__all__ if n != "__version__"]
-    assert 8 <= len(names) <= 14
+    assert 8 <= len(names) <= 16  # 16 with match and optimise (issue 21 names an.match, an.optimise)
     for name in names:
         assert getattr(an, name) is not None, name
 
