@@ -7,7 +7,7 @@
    engine's own histories with recording-like noise (anglesim.simulation.synthetic
    .recorded_from_simulation: force 15 N, trunk angle 0.2 deg, release velocities
    0.02 m/s SD), its torque-driven joints' recorded angles the simulated ones; at the
-   truth the score is that noise's (about 0.2 %), so < 1 % leaves the search room and
+   truth the score is that noise's (0.14 %, measured), so < 1 % leaves the search room and
    still tells a wrong onset (5 ms moves a driven joint by degrees).
 2. A two-segment throwing arm on a heavy base (tests/technique/data/throwing_arm.toml):
    the shoulder's swing prescribed, a 40 ms burst of the elbow extensor whose onset is
