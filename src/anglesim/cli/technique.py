@@ -28,6 +28,7 @@ def _config(args: argparse.Namespace):  # noqa: ANN202
 
 
 def _run(args: argparse.Namespace, optimise_too: bool) -> int:
+    from anglesim.study.run import StudyInterrupted
     from anglesim.study.technique import TechniqueInterrupted, run_technique
     from anglesim.study.technique_report import write_technique_report
 
@@ -36,7 +37,7 @@ def _run(args: argparse.Namespace, optimise_too: bool) -> int:
     try:
         outcome = run_technique(config, args.out, optimise_too=optimise_too, resume=args.resume,
                                 progress=not args.quiet, say=say, workers=args.workers, scheduler=args.scheduler)
-    except TechniqueInterrupted as exc:
+    except (TechniqueInterrupted, StudyInterrupted) as exc:  # the determination's, too: both resume
         print(f"anglesim {args.command}: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED
     say("writing the report (figures and the stick-figure animation)")
