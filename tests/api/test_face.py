@@ -16,7 +16,7 @@ def test_the_face_is_small_and_every_name_resolves():
     import types
 
     names = [n for n in an.__all__ if n != "__version__"]
-    assert 8 <= len(names) <= 14
+    assert 8 <= len(names) <= 16  # 16 with match and optimise (issue 21 names an.match, an.optimise)
     for name in names:
         value = getattr(an, name)
         if isinstance(value, types.ModuleType):
