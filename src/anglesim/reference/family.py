@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation as Rot
 
 from .model import SEQ_DEFAULT, BodyVariant
 from .simulate import SIM_START_S, ContactLaw, ServoSettings, TrialResult, simulate_trial
-from .technique import GirdleTurns, TrialParameters
+from .technique import GirdleTurns, LegGeometry, TrialParameters
 
 #: Corrections of the turns at most (each one simulation of the delivery).
 MAX_CORRECTIONS = 14
@@ -255,6 +255,8 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
     widths = (body.hip_scale, body.shoulder_scale)
     ath = load_athlete(None)
     half = (ath.hip_half_width, ath.shoulder_half_width)
+    legs = LegGeometry(ath.hip_half_width, body.hip_scale * ath.hip_half_width,
+                       ath.bodies["thigh_l"].length, ath.bodies["shank_l"].length)
     # the K = 1 delivery in the coordinates of its plane (x forward, y lateral, z up)
     psi1 = delivery_heading(ref)
     to_plane = _yaw(-psi1)
@@ -264,7 +266,7 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
     turn = [_yaw(psi1) * g * o.inv() for g, o in zip(goal, girdle_orientations(ref))]
     best: tuple[float, TrialResult, int, float] | None = None
     for n in range(MAX_CORRECTIONS + 1):
-        turns = GirdleTurns(t=t, pelvis=turn[0].as_rotvec(), thorax=turn[1].as_rotvec())
+        turns = GirdleTurns(t=t, pelvis=turn[0].as_rotvec(), thorax=turn[1].as_rotvec(), legs=legs)
         try:
             r = simulate_trial(pk, plate_target_xy, law, servo, turns=turns, body=body)
         except FloatingPointError:
@@ -278,8 +280,14 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
             best = (err, r, n, psi)
         if err <= TOLERANCE_M:
             break
-        turn = [_yaw(psi) * Rot.from_rotvec(CORRECTION_GAIN * turn_between(now[i], targets[i]).as_rotvec())
-                * _yaw(-psi) * turn[i] for i in (0, 1)]
+        # the whole orientation, not only the line: a front-on girdle's tilt is a rotation
+        # about its own line, which the line does not see, and the free pelvis's pitch
+        # decides where the front foot goes (corrected on the line alone it drifted so
+        # that the heel grazed the plate for 30 ms at K = 0)
+        rec = [_yaw(-psi) * o for o in girdle_orientations(r)]
+        miss = [goal[i] * rec[i].inv() if k <= 1.0 else turn_between(now[i], targets[i]) for i in (0, 1)]
+        turn = [_yaw(psi) * Rot.from_rotvec(CORRECTION_GAIN * miss[i].as_rotvec()) * _yaw(-psi) * turn[i]
+                for i in (0, 1)]
     assert best is not None
     held, misses = held_figures(best[1], ref, k)
     return best[1], {"hip_width_scale": widths[0], "shoulder_width_scale": widths[1],

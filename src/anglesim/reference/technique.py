@@ -182,6 +182,9 @@ class GirdleTurns:
     t: np.ndarray
     pelvis: np.ndarray
     thorax: np.ndarray
+    #: The legs' dimensions (m) when the legs keep their ankles' designed paths from the
+    #: mid-hip (:func:`leg_reaching`); None keeps the legs' designed lab orientations.
+    legs: "LegGeometry | None" = None
 
     def at(self, t: np.ndarray) -> tuple[Rot, Rot]:
         """The pelvis and thorax turns at times ``t`` (s), cubic in each rotation-vector
@@ -189,6 +192,64 @@ class GirdleTurns:
         tc = np.clip(t, self.t[0], self.t[-1])
         return (Rot.from_rotvec(CubicSpline(self.t, self.pelvis)(tc)),
                 Rot.from_rotvec(CubicSpline(self.t, self.thorax)(tc)))
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """The legs' dimensions for :func:`leg_reaching` (m): the designed (K = 1) and the
+    member's hip half-widths, thigh and shank lengths (the left leg's; the legs are equal)."""
+
+    hip_half_width: float
+    member_hip_half_width: float
+    thigh: float
+    shank: float
+
+
+def leg_reaching(pel1: Rot, thigh1: Rot, knee1: np.ndarray, pel: Rot, y1: float, y: float,
+                 g: LegGeometry) -> tuple[Rot, np.ndarray]:
+    """Thigh lab orientations and knee angles (rad) that put the ankle where the design puts
+    it relative to the mid-hip, with the hip centre at ``y`` (m, pelvis frame) of the
+    turned pelvis ``pel`` instead of ``y1`` of the designed ``pel1``.
+
+    Why: turning a side-on pelvis front-on moves the front hip centre back by up to the
+    hip half-width (7.7 cm at contact); with the thigh's lab orientation kept, the foot
+    lands that much nearer the mass centre, the heel grazes the plate and the leg is loaded
+    only 40 ms later. Keeping the ankle's path keeps the foot's placement, its velocity at
+    contact and the leg's line of force. The knee's hinge axis is the design's turned by
+    the least rotation from the designed hip-to-ankle line to the new one; a leg that
+    cannot reach is straight, towards the ankle.
+    """
+    lt, ls = g.thigh, g.shank
+    down = np.array([0.0, 0.0, -lt])
+    shank_vec = np.column_stack([-ls * np.sin(knee1), np.zeros_like(knee1), -ls * np.cos(knee1)])
+    hip1 = pel1.apply([0.0, y1, 0.0])
+    ankle = hip1 + thigh1.apply(down + shank_vec)
+    hip = pel.apply([0.0, y, 0.0])
+    d1, d = ankle - hip1, ankle - hip
+    dist = np.linalg.norm(d, axis=1)
+    c = np.clip((dist**2 - lt**2 - ls**2) / (2.0 * lt * ls), -1.0, 1.0)
+    knee = np.arccos(c)
+    n = _least_turn(d1, d).apply(thigh1.apply([0.0, 1.0, 0.0]))
+    e_d = d / dist[:, None]
+    n = n - np.sum(n * e_d, axis=1, keepdims=True) * e_d
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    v = np.column_stack([-ls * np.sin(knee), np.zeros_like(knee), -lt - ls * np.cos(knee)])
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    yy = np.tile([0.0, 1.0, 0.0], (len(knee), 1))
+    local = np.stack([v, yy, np.cross(yy, v)], axis=2)
+    lab = np.stack([e_d, n, np.cross(n, e_d)], axis=2)
+    return Rot.from_matrix(lab @ np.transpose(local, (0, 2, 1))), knee
+
+
+def _least_turn(a: np.ndarray, b: np.ndarray) -> Rot:
+    a = a / np.linalg.norm(a, axis=1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=1, keepdims=True)
+    axis = np.cross(a, b)
+    s = np.linalg.norm(axis, axis=1)
+    angle = np.arctan2(s, np.sum(a * b, axis=1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rv = np.where(s[:, None] > 1e-12, axis / s[:, None] * angle[:, None], 0.0)
+    return Rot.from_rotvec(rv)
 
 
 @dataclass
@@ -261,9 +322,11 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTur
                key([T0, 0.0, 0.4 * tr, 0.8 * tr, tr, T1],
                    [0, 0, 0.3 * p.trunk_lat_release, 0.85 * p.trunk_lat_release,
                     p.trunk_lat_release, p.trunk_lat_release]))
+    pel1 = pel
     if turns is not None:
         turn_p, turn_t = turns.at(t)
         pel, tho = turn_p * pel, turn_t * tho
+    legs = None if turns is None else turns.legs
     angles: dict[str, np.ndarray] = {}
     lum = _relative(pel, tho, SEQ_DEFAULT)
     for i, ax in enumerate(SEQ_DEFAULT):
@@ -287,6 +350,9 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTur
         [T0, 0.0, KNEE_HOLD, p.knee_peak_time, tr, T1],
         [p.knee_ffc - 2, p.knee_ffc, p.knee_ffc + KNEE_HOLD_RISE, p.knee_peak, p.knee_release,
          p.knee_release - 3])(t))
+    if legs is not None:
+        thigh_l, knee_l = leg_reaching(pel1, thigh_l, knee_l, pel, legs.hip_half_width,
+                                       legs.member_hip_half_width, legs)
     shank_l = thigh_l * _ry(knee_l)
     foot_l = _rz(np.radians(-12.0) * np.ones_like(t)) * _ry(  # ...the foot lands a little open
         -key([T0, 0.0, p.foot_flat_time, 0.5 * tr, tr, T1],
@@ -305,6 +371,9 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTur
     thigh_r = _rz(yaw_b) * _ry(-key([T0, 0.0, 0.5 * tr, tr, T1], [-38, -34, 5, bt, bt + 12]))
     # the back foot clears the ground
     knee_r = key([T0, 0.0, 0.5 * tr, tr, T1], [38, 50, p.back_knee_mid, 0.84 * p.back_knee_mid, 60])
+    if legs is not None:
+        thigh_r, knee_r = leg_reaching(pel1, thigh_r, knee_r, pel, -legs.hip_half_width,
+                                       -legs.member_hip_half_width, legs)
     shank_r = thigh_r * _ry(knee_r)
     foot_r = shank_r * _ry(key([T0, tr, T1], [30, 25, 20]))
     hip = _relative(pel, thigh_r, SEQ_DEFAULT)
