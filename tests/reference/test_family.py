@@ -98,7 +98,7 @@ def test_scale_k_gives_k_times_the_ranges_from_contact_to_release(family: dict[f
 def test_every_frame_is_k_times_the_bundled_separation(family: dict[float, Path], row: dict, k: float) -> None:
     """Not only the ranges: the projected separation vectors (forward, up; each delivery in
     its own plane) are K times the bundled ones at every frame within the family's
-    tolerance (2 mm) and 1 mm more for the corrections that stop short of it (at most 14;
+    tolerance (2 mm) and 3 mm more for the corrections that stop short of it (at most 14;
     at K > 1, 1 cm),
     and the manifest's ``separation_error_m`` is the largest error at any frame."""
     from anglesim.reference.family import TOLERANCE_M
@@ -108,7 +108,10 @@ def test_every_frame_is_k_times_the_bundled_separation(family: dict[float, Path]
     err = np.linalg.norm(vk - k * v1, axis=-1)
     # issue 18's set: with the girdles widened (K > 1) the corrections stop at their limit
     # up to 9.5 mm short (bowl_36; 2-4 % of the 24-51 cm separations), as the manifest says
-    assert err.max() <= (TOLERANCE_M + 0.001 if k <= 1.0 else 0.010)
+    # K <= 1: the corrections hold the girdles' whole orientation (issue 18 item 5), which
+    # brings the lines in less tightly: up to 3.9 mm (bowl_36, K = 0.5), still under the 1 cm
+    # that the issue allows at K = 0
+    assert err.max() <= (TOLERANCE_M + 0.003 if k <= 1.0 else 0.010)
     info = json.loads((family[k] / "manifest.json").read_text())["trials"][0]["family"]
     assert info["separation_error_m"] == pytest.approx(err.max(), abs=1e-5)  # unit lines x width
     # the girdles keep the athlete's widths but where K times the projection exceeds them
@@ -178,3 +181,54 @@ def test_what_a_member_holds_of_the_delivery_is_reported_as_the_files_show(famil
     assert set(misses) - {"fz_min_loaded_true_bw"} == reported
     row_k = json.loads((family[k] / "manifest.json").read_text())["trials"][0]
     assert ("fz_min_loaded_true_bw" in misses) == ("fz_min_loaded_bw" in row_k["screen_failures"])
+
+
+#: Issue 18 item 5's figures that the first bundled delivery's members still miss, measured
+#: (docs/reference-bowler.md, the family's table): strict, so that a member that comes to
+#: hold a figure, or a figure that comes to be missed, fails the test until this is updated.
+_FRONT_ON = "front-on girdles: the straight front leg cannot reach the designed ankle path"
+KNOWN_MISSES = {
+    0.0: {"peak_vertical_ratio": f"1.31 of K = 1's ({_FRONT_ON})", "peak_braking_dt": "-4.2 ms",
+          "mean_vertical_diff_bw": "-0.51 BW", "v_release_diff": "0.27 m/s", "foot_loaded": "the foot leaves the plate"},
+    0.5: {"peak_vertical_ratio": "1.17 of K = 1's", "mean_vertical_diff_bw": "-0.45 BW",
+          "v_release_diff": "0.41 m/s", "foot_loaded": "the foot leaves the plate"},
+    1.5: {"peak_vertical_ratio": "0.62 of K = 1's (widened girdles; the first, uncorrected turn held 0.97)",
+          "peak_braking_ratio": "0.68", "peak_vertical_dt": "+10 ms", "peak_braking_dt": "+11 ms",
+          "v_release_diff": "0.13 m/s", "separations": "hip range 1.4498 of K = 1's (1.45 the bound)"},
+}
+HELD = ("peak_vertical_ratio", "peak_braking_ratio", "peak_vertical_dt", "peak_braking_dt",
+        "mean_vertical_diff_bw", "trunk_angle_rms", "v_ffc_diff", "v_release_diff", "separations", "foot_loaded")
+
+
+def _item5_cases() -> list:
+    out = []
+    for k in SCALES:
+        for name in HELD:
+            why = KNOWN_MISSES[k].get(name)
+            marks = [pytest.mark.xfail(strict=True, reason=why)] if why else []
+            out.append(pytest.param(k, name, marks=marks, id=f"K{k}-{name}"))
+    return out
+
+
+@pytest.mark.parametrize(("k", "figure"), _item5_cases())
+def test_a_member_holds_the_k1_delivery_within_item_5s_tolerances(family: dict[float, Path], k: float,
+                                                                   figure: str) -> None:
+    """Issue 18 item 5 on the first bundled delivery, from the written files (the standalone
+    check's expressions, ezc3d and numpy): peaks within +-10 % of K = 1's and their times
+    within +-3 ms, the 40-80 ms mean vertical force within +-0.3 BW, the projected trunk
+    angle within 2 deg RMS, the mass-centre velocity at contact and at release within
+    0.1 m/s, separations under 1 cm at K = 0 and ranges K +- 0.05 times K = 1's, and the
+    foot loaded (>= 0.5 BW, 10 ms after contact to release, truth)."""
+    from tests.reference import standalone_check as check
+
+    row = FIRST[0]
+    member, reference = check.read_trial(family[k], row["name"]), check.read_trial(DATA, row["name"])
+    figures, misses = check.check_member(member, reference, k)
+    if figure == "separations":
+        names = ["hip_max_m", "shoulder_max_m"] if k == 0.0 else ["hip_range_ratio", "shoulder_range_ratio"]
+    elif figure == "foot_loaded":
+        names = ["fz_min_loaded_true_bw"]
+    else:
+        names = [figure + "_deg" if figure == "trunk_angle_rms" else figure]
+    missed = [n for n in names if n in misses]
+    assert not missed, {n: figures.get(n) for n in missed}

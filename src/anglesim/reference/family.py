@@ -18,12 +18,20 @@ projection would exceed its width (K > 1 where the recorded line is near side-on
 widened by the least factor that lets the rotation reach it (``width_scale``); no girdle
 is widened for K <= 1.
 
-The turns are applied to the designed pelvis and thorax (:class:`GirdleTurns`), legs
-and arms keeping their designed lab orientations and directions; because the pelvis is
-the free root and every joint a servo, the recorded lines do not follow the design
-exactly, so the turns are corrected from each simulation's recorded lines
-(``u_K`` against what was recorded, the same smallest rotation) until the recorded
-projected separations are within :data:`TOLERANCE_M` of their targets at every frame.
+The turns are applied to the designed pelvis and thorax (:class:`GirdleTurns`), the arms
+keeping their designed lab directions and the legs reaching for their designed ankle
+paths from the mid-hip (:func:`anglesim.reference.technique.leg_reaching`: a side-on
+pelvis turned front-on moves the front hip centre 7.7 cm back, and a thigh kept at its
+lab orientation put the foot that much nearer the mass centre). Because the pelvis is
+the free root and every joint a servo, the recorded girdles do not follow the design
+exactly, so the turns are corrected from each simulation's record until the recorded
+projected separations are within :data:`TOLERANCE_M` of their targets at every frame:
+for K <= 1 by the rotation from the recorded girdle orientation to the designed one
+(the line and the tilt about it: a front-on girdle's sagittal tilt is a rotation about
+its own line, which a correction of the line alone left to drift, the free pelvis
+pitched and the front heel grazed the plate for 30 ms at K = 0); for K > 1 (widened
+girdles, lines held at K = 1's) by the smallest rotation of the line, which held the
+delivery better there.
 """
 
 from __future__ import annotations
