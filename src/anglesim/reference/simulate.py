@@ -203,7 +203,8 @@ class _Runner:
         self.n_steps = int(round((self.t_end - p.t_start) * SIM_RATE_HZ))
         self.n_steps -= self.n_steps % (STEPS_PER_ANALOG * ANALOG_PER_POINT)
         # legs that reach for their designed ankle paths land the foot where it did already
-        placed = p if turns is not None and turns.legs is not None else _same_foot_placement(p, self.ath, body.hip_scale)
+        reaching = turns is not None and turns.legs is not None
+        placed = p if reaching else _same_foot_placement(p, self.ath, body.hip_scale)
         self.tech: Technique = design(placed, self.t_end + 0.01, turns=turns)
         t = p.t_start + np.arange(self.n_steps + 1) * self.dt
         self.joints = list(self.geo.joints)

@@ -289,8 +289,9 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTur
         Grid step (s).
     turns : GirdleTurns, optional
         Lab rotations of the designed pelvis and thorax (the known-answer family); the
-        legs' lab orientations and the arms' lab directions are designed as without
-        them, so only the hip, lumbar and shoulder angles change.
+        arms' lab directions are designed as without them, and the legs' lab orientations
+        too unless ``turns.legs`` is given, when the legs reach for their designed ankle
+        paths from the mid-hip (:func:`leg_reaching`).
     """
     t0 = p.t_start - 0.02
     t = np.arange(t0, t_end + 0.02 + dt / 2, dt)
