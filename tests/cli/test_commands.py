@@ -29,7 +29,7 @@ def _options(parser: argparse.ArgumentParser) -> set[str]:
 
 def test_every_command_is_there_and_has_quiet():
     commands = dict(_leaf_parsers(build_parser()))
-    assert set(commands) == {("inspect",), ("simulate",), ("fit",), ("evaluate",), ("study",), ("athlete",),
+    assert set(commands) == {("inspect",), ("simulate",), ("fit",), ("evaluate",), ("study",), ("match",), ("optimise",), ("athlete",),
                              ("reference", "build")}
     assert all("--quiet" in _options(p) for p in commands.values()), \
         [c for c, p in commands.items() if "--quiet" not in _options(p)]
