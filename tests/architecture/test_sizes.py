@@ -17,8 +17,8 @@ FUNCTION_LINES = 100
 
 #: Modules above the limit today, and why.
 LARGE_MODULES = {
-    "recording/trial.py": "the recording's hub (reading, events, checks, plane, ground, splines, targets, "
-                          "metadata); issue 23 item 2 makes it a pipeline of steps in their own modules",
+    "recording/plane.py": "the movement plane, the projection and every drive channel of any model (massless "
+                          "segments on any host, the scored trunk line); not yet split into plane and channels",
     "simulation/simulate.py": "Simulator (tabulation, placement, runs, scored series) and SimulationResult in "
                               "one module; not yet split",
     "model/description.py": "every table of the model description's TOML, its type and its validating reader; "
@@ -27,12 +27,11 @@ LARGE_MODULES = {
 
 #: Functions above the limit today, and why.
 LONG_FUNCTIONS = {
-    "recording/trial.py:prepare_trial": "twelve parameters, every step of preparing a trial in one function; "
-                                        "issue 23 item 2 splits it into steps of at most ~60 lines",
     "recording/c3d.py:read_c3d": "reads every group of a C3D file (points, analogs, plates, events, "
                                  "processing) and checks each in one pass; not yet split",
-    "simulation/engine.py:integrate": "the numba-compiled RK4 loop with contact and release events: one "
-                                      "nopython function keeps the state out of Python for the whole run",
+    "model/description.py:_validate": "every cross-table rule of a model description (segments, joints and "
+                                      "their drives, points, contacts, wobbling masses, implement) in one pass; "
+                                      "not yet split by table",
     "simulation/kinematics.py:shape": "the linkage's positions, velocities and accelerations from the drive "
                                       "in one vectorised pass over the segments; not yet split",
     "reference/model.py:build_mjcf": "writes the 3D reference bowler's MuJoCo XML element by element, in "
