@@ -22,7 +22,7 @@ from anglesim.cli import main
 from tests.recording.lab_files import reference_recording, write_events, write_mot, write_trc
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "recordings.md"
-RELEASE_FRAME, END_FRAME = 39, 49  # reference:1 by the paper's rules (frames of the file)
+RELEASE_FRAME, END_FRAME = 41, 51  # reference:1 (bowl_36) by the paper's rules (frames of the file)
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +68,7 @@ CASES = [
     ("segment lengths", ["inspect", "{d}/in_phase.trc", "--forces", "{d}/bowl.mot", "--vertical-axis", "z"], 2,
      ["in_phase.trc", "right_hand", "is not constant"]),
     ("segment lengths", ["inspect", "{d}/after_phase.trc", "--forces", "{d}/bowl.mot", "--vertical-axis", "z"], 0,
-     ["outside the scored phase (not used, not refused): right_hand 34 % off its phase median"]),
+     ["outside the scored phase (not used, not refused): right_hand", "off its phase median"]),
     ("segment lengths", ["simulate", "--trial", "{d}/after_phase.trc", "--forces", "{d}/bowl.mot", "--vertical-axis",
                          "z", "--no-plots", "--quiet", "--out", "{d}/after_phase_run"], 0, []),
     ("plane direction", ["inspect", *TRC, "--plane-direction=-1,0"], 2,
@@ -82,12 +82,12 @@ CASES = [
     ("events file", ["inspect", *TRC, "--events", "{d}/twice.csv"], 2,
      ["twice.csv", "front_foot_contact", "is given twice, at 0.0233 s", "0.0500 s"]),
     ("mapping event label", ["inspect", "reference:1", "--mapping", "{d}/labels.toml"], 2,
-     ["labels.toml", "events.front_foot_contact", "'Foot Plant'", "bowl_02.c3d does not hold",
+     ["labels.toml", "events.front_foot_contact", "'Foot Plant'", "bowl_36.c3d does not hold",
       "Left Front Foot Contact"]),
     ("body", ["inspect", *TRC, "--mass-kg", "80"], 2, ["mass_kg and height_m", "only the mass is given"]),
     ("body", ["inspect", *TRC, "--mass-kg", "800", "--height-m", "1.8"], 2, ["mass_kg", "800 kg", "30-200 kg"]),
     ("ball speed", ["inspect", *TRC, "--ball-speed", "200"], 2,
-     ["bowl.trc", "ball_speed", "200.0 m/s", "the ball marker flies at 42"]),
+     ["bowl.trc", "ball_speed", "200.0 m/s", "the ball marker flies at 40.6 m/s"]),
     ("ball speed", ["inspect", "{d}/noball.trc", "--forces", "{d}/bowl.mot", "--vertical-axis", "z",
                     "--events", "{d}/events.csv", "--ball-speed", "200"], 2, ["noball.trc", "ball_speed", "200.0 m/s, outside 5-75 m/s"]),
     ("ball speed", ["inspect", *TRC, "--ball-release-velocity", "20,-30"], 2,
