@@ -47,7 +47,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-__all__ = ["SIDES", "SegmentGroup", "segment_groups", "lumbar_joint_centre"]
+__all__ = ["SIDES", "SegmentGroup", "joint_centres", "segment_groups", "lumbar_joint_centre"]
 
 SIDES = ("left", "right")
 
@@ -122,6 +122,35 @@ def lumbar_joint_centre(human: object) -> np.ndarray:
     return _vector(human.P.end_pos)
 
 
+def joint_centres(human: object) -> dict[str, np.ndarray]:
+    """Yeadon's joint centres and the trunk's landmarks in the human's current configuration
+    (yeadon global frame, m): ``hip_mid``, ``lumbar``, ``shoulder_mid``, ``head_top`` and, for
+    ``left`` and ``right``, ``_shoulder``, ``_elbow``, ``_wrist``, ``_hand_end`` (the
+    fingernails), ``_hip``, ``_knee``, ``_ankle``, ``_mtp``, ``_toe`` (the toe nails).
+
+    Unlike :func:`segment_groups` this holds in any configuration: it reads positions only.
+    """
+    points = {
+        "hip_mid": _vector(human.P.pos),
+        "lumbar": lumbar_joint_centre(human),
+        # C.solids[0] runs from the nipple level to the shoulder-joint-centre level (Ls4);
+        # torso solids are stacked upwards, so its .end_pos is at Ls4.
+        "shoulder_mid": _vector(human.C.solids[0].end_pos),
+        "head_top": _vector(human.C.end_pos),
+    }
+    for side, upper, lower, thigh, shank_foot in (("left", human.A1, human.A2, human.J1, human.J2),
+                                                  ("right", human.B1, human.B2, human.K1, human.K2)):
+        # lower.solids: elbow->max forearm, ->wrist, ->base of thumb, ->knuckles, ->nails;
+        # arm solids are stacked downwards, so a solid's .pos is its distal end.
+        points.update({f"{side}_shoulder": _vector(upper.pos), f"{side}_elbow": _vector(upper.end_pos),
+                       f"{side}_wrist": _vector(lower.solids[1].pos), f"{side}_hand_end": _vector(lower.end_pos)})
+        # shank_foot.solids: knee->max calf, ->ankle, ->heel, ->arch, ->ball, ->toe nails.
+        points.update({f"{side}_hip": _vector(thigh.pos), f"{side}_knee": _vector(thigh.end_pos),
+                       **{f"{side}_{n}": _vector(shank_foot.solids[i].pos)
+                          for n, i in (("ankle", 1), ("mtp", 4), ("toe", 5))}})
+    return points
+
+
 def segment_groups(human: object) -> dict[str, SegmentGroup]:
     """Each segment group's mass, mass centre and inertia tensor, from a yeadon.Human.
 
@@ -147,33 +176,23 @@ def segment_groups(human: object) -> dict[str, SegmentGroup]:
     bent = [k for k, v in human.CFG.items() if v != 0.0]
     if bent:
         raise ValueError(f"segment groups are read in yeadon's zero configuration; non-zero: {bent}")
-    hip_mid = _vector(human.P.pos)
-    lumbar = lumbar_joint_centre(human)
-    # C.solids[0] runs from the nipple level to the shoulder-joint-centre level (Ls4);
-    # torso solids are stacked upwards, so its .end_pos is at Ls4.
-    shoulder_mid = _vector(human.C.solids[0].end_pos)
-    head_top = _vector(human.C.end_pos)
-    torso = {"hip_mid": hip_mid, "lumbar": lumbar, "shoulder_mid": shoulder_mid, "head_top": head_top}
+    p = joint_centres(human)
+    torso = {k: p[k] for k in ("hip_mid", "lumbar", "shoulder_mid", "head_top")}
     upper_torso = tuple(human.T.solids) + tuple(human.C.solids)
     groups = {
-        "pelvis": _group("pelvis", tuple(human.P.solids), hip_mid, lumbar, torso),
-        "thorax_head": _group("thorax_head", upper_torso, lumbar, head_top, torso),
-        "trunk": _group("trunk", tuple(human.P.solids) + upper_torso, hip_mid, head_top, torso),
+        "pelvis": _group("pelvis", tuple(human.P.solids), p["hip_mid"], p["lumbar"], torso),
+        "thorax_head": _group("thorax_head", upper_torso, p["lumbar"], p["head_top"], torso),
+        "trunk": _group("trunk", tuple(human.P.solids) + upper_torso, p["hip_mid"], p["head_top"], torso),
     }
     for side, upper, lower, thigh, shank_foot in (("left", human.A1, human.A2, human.J1, human.J2),
                                                   ("right", human.B1, human.B2, human.K1, human.K2)):
-        shoulder, elbow = _vector(upper.pos), _vector(upper.end_pos)
-        # lower.solids: elbow->max forearm, ->wrist, ->base of thumb, ->knuckles, ->nails;
-        # arm solids are stacked downwards, so a solid's .pos is its distal end.
-        wrist, hand_end = _vector(lower.solids[1].pos), _vector(lower.end_pos)
+        shoulder, elbow, wrist, hand_end = (p[f"{side}_{n}"] for n in ("shoulder", "elbow", "wrist", "hand_end"))
         arm = {"shoulder": shoulder, "elbow": elbow, "wrist": wrist, "hand_end": hand_end}
         groups[f"{side}_upper_arm"] = _group(f"{side}_upper_arm", tuple(upper.solids), shoulder, elbow, arm)
         groups[f"{side}_forearm"] = _group(f"{side}_forearm", tuple(lower.solids[:2]), elbow, wrist, arm)
         groups[f"{side}_hand"] = _group(f"{side}_hand", tuple(lower.solids[2:]), wrist, hand_end, arm)
         groups[f"{side}_forearm_hand"] = _group(f"{side}_forearm_hand", tuple(lower.solids), elbow, hand_end, arm)
-        hip, knee = _vector(thigh.pos), _vector(thigh.end_pos)
-        # shank_foot.solids: knee->max calf, ->ankle, ->heel, ->arch, ->ball, ->toe nails.
-        ankle, mtp, toe = (_vector(shank_foot.solids[i].pos) for i in (1, 4, 5))
+        hip, knee, ankle, mtp, toe = (p[f"{side}_{n}"] for n in ("hip", "knee", "ankle", "mtp", "toe"))
         leg = {"hip": hip, "knee": knee, "ankle": ankle, "mtp": mtp, "toe": toe}
         groups[f"{side}_thigh"] = _group(f"{side}_thigh", tuple(thigh.solids), hip, knee, leg)
         groups[f"{side}_shank"] = _group(f"{side}_shank", tuple(shank_foot.solids[:2]), knee, ankle, leg)

@@ -66,7 +66,7 @@ import yeadon
 from numpy.typing import ArrayLike
 
 from anglesim.model.description import ModelDescription
-from anglesim.model.segments import SegmentGroup, segment_groups
+from anglesim.model.segments import SegmentGroup, joint_centres, segment_groups
 from anglesim.recording.errors import RecordingError
 from anglesim.recording.plane import SIDES, Layout, add_mid_points, segment_ends
 
@@ -232,21 +232,14 @@ def yeadon_joint_centres(human: yeadon.Human, bowling_arm: str = "right") -> dic
     ``_wrist``, and ``head_top``; each a (3,) array. ``<side>_hand`` is the fingernail
     level (Yeadon's La7/Lb7), ``<side>_toe`` the toe-nail level (Lj9/Lk9).
     """
-    groups = _groups(human, bowling_arm)
-    centres = {"head_top": groups["trunk"].points["head_top"]}
+    p = joint_centres(human)  # positions only: valid in any configuration
+    centres = {"head_top": p["head_top"]}
     for side in SIDES:
-        centres[f"{side}_hip"] = groups[f"{side}_thigh"].proximal
-        centres[f"{side}_knee"] = groups[f"{side}_thigh"].distal
-        centres[f"{side}_ankle"] = groups[f"{side}_shank"].distal
-        centres[f"{side}_mtp"] = groups[f"{side}_rearfoot"].distal
-        centres[f"{side}_toe"] = groups[f"{side}_forefoot"].distal
-        centres[f"{side}_shoulder"] = groups[f"{side}_upper_arm"].proximal
-        centres[f"{side}_elbow"] = groups[f"{side}_upper_arm"].distal
+        for name in ("hip", "knee", "ankle", "mtp", "toe", "shoulder", "elbow"):
+            centres[f"{side}_{name}"] = p[f"{side}_{name}"]
         if side == bowling_arm:
-            centres[f"{side}_wrist"] = groups[f"{side}_forearm"].distal
-            centres[f"{side}_hand"] = groups[f"{side}_hand"].distal
-        else:
-            centres[f"{side}_hand"] = groups[f"{side}_forearm_hand"].distal
+            centres[f"{side}_wrist"] = p[f"{side}_wrist"]
+        centres[f"{side}_hand"] = p[f"{side}_hand_end"]
     return centres
 
 
