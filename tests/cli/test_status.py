@@ -53,7 +53,7 @@ def test_a_diverged_simulation_exits_1_and_says_so_in_quiet_mode(tmp_path, capsy
     assert main(["simulate", "--parameters", str(stiff), "--no-plots", "--quiet", "--out", str(tmp_path / "s")]) == 1
     captured = capsys.readouterr()
     assert captured.out == "" and "TM did not succeed on " in captured.err and ": diverged" in captured.err
-    assert "bowl_02.c3d" in captured.err  # the recording the run diverged on
+    assert "bowl_36.c3d" in captured.err  # the recording the run diverged on (reference:1)
     assert json.loads((tmp_path / "s" / "summary.json").read_text())["success"] is False
 
 

@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from anglesim.model.trial import START_FORCE_TOLERANCE_BW
 from anglesim.recording.athlete import select_model
 from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.series import PointSeries
