@@ -3,6 +3,8 @@ horizontal spring anchored where it lands), on the bundled trials with Table 2's
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -72,8 +74,9 @@ def test_dampers_never_do_positive_work(bowler, reference_recordings, variant):
 
 
 def test_a_point_that_lands_again_is_anchored_where_it_lands(bowler, reference_recordings):
-    """TM with Table 2's values on the first bundled trial, sampled at every step: a point
-    touches down twice or more; after each touch-down its horizontal force stays within
+    """TM with Table 2's values on the first bundled trial, its initial vertical velocity
+    0.6 m/s less downward (the bundled deliveries' loaded feet land once; so started, the
+    heel lands, leaves and lands again), sampled at every step: a point touches down twice; after each touch-down its horizontal force stays within
     the spring's reach of where it landed that time, ``|Rx| <= (s3 |X - X_land| + d4
     |Xdot|) Ry`` (Eq. 2), where the first landing's anchor would not hold it; and the
     run says it bounced (the score's penalty counts every landing)."""
@@ -83,7 +86,8 @@ def test_a_point_that_lands_again_is_anchored_where_it_lands(bowler, reference_r
     shared = paper_parameters("TM")
     step = base.output_interval_s / base.substeps_for(shared)
     sim = Simulator.for_trial(model, "TM", trial, output_interval_s=step)
-    r = sim.run(shared, trial.values)
+    values = replace(trial.values, initial_com_velocity_y=trial.values.initial_com_velocity_y + 0.6)
+    r = sim.run(shared, values)
     assert r.success and r.step_s == pytest.approx(step)
     assert r.scored_series().bounced
     schema = sim.compiled.parameters
