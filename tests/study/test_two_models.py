@@ -53,7 +53,7 @@ def test_every_small_fit_succeeds_with_a_finite_score(study):
         assert results["labels"][label] == {"model": label.split(" ")[1], "variant": label.split(" ")[0]}
         for stage in ("determination", "evaluation"):
             fit = fits[stage]
-            assert fit["status"] == "completed" and not fit["failures"], (label, stage, fit["failures"])
+            assert fit["status"] == 0 and fit["status_name"] == "completed" and not fit["failures"], (label, stage, fit["failures"])
             assert math.isfinite(fit["objective"]) and 0.0 < fit["objective"] < 100.0, (label, stage)
     for row in results["table1"]:
         assert math.isfinite(row["F"]) and math.isfinite(row["F_search_mean"])
