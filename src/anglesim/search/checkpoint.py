@@ -22,6 +22,13 @@ import numpy as np
 
 from anglesim.files import atomic_write_bytes
 from anglesim.score.score import TrialScore
+from anglesim.score.technique import ConstraintCheck, DeliveryMeasures, MatchScore, OptimisationScore
+
+#: The scores a search keeps in its state, by the tag they are saved under: a checkpoint can
+#: rebuild these frozen dataclasses of numbers and names, and no other class.
+SCORE_TYPES = {"trial_score": TrialScore, "match_score": MatchScore, "optimisation_score": OptimisationScore,
+               "delivery_measures": DeliveryMeasures, "constraint_check": ConstraintCheck}
+_TAGS = {cls: f"__{tag}__" for tag, cls in SCORE_TYPES.items()}
 
 FORMAT = "anglesim-search-checkpoint-2"
 
@@ -54,8 +61,8 @@ def to_data(value: Any) -> Any:
         if value.dtype.kind not in "biuf":
             raise TypeError(f"an array of {value.dtype} cannot be saved in a checkpoint")
         return {"__array__": value.dtype.str, "shape": list(value.shape), "data": value.ravel().tolist()}
-    if isinstance(value, TrialScore):
-        return {"__trial_score__": {f.name: to_data(getattr(value, f.name)) for f in dataclasses.fields(value)}}
+    if type(value) in _TAGS:
+        return {_TAGS[type(value)]: {f.name: to_data(getattr(value, f.name)) for f in dataclasses.fields(value)}}
     if isinstance(value, tuple):
         return {"__tuple__": [to_data(v) for v in value]}
     if isinstance(value, list):
@@ -76,8 +83,9 @@ def _tagged(obj: dict[str, Any]) -> Any:
         return np.asarray(obj["data"], dtype=dtype).reshape(obj["shape"])
     if "__tuple__" in obj:
         return tuple(obj["__tuple__"])
-    if "__trial_score__" in obj:
-        return TrialScore(**obj["__trial_score__"])
+    for cls, tag in _TAGS.items():
+        if tag in obj:
+            return cls(**obj[tag])
     return obj
 
 
