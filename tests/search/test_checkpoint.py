@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from anglesim.cli import main
-from anglesim.search.checkpoint import (CheckpointError, from_data, read_checkpoint, to_data, write_checkpoint)
+from anglesim.search.checkpoint import (CheckpointError, from_data, read_checkpoint, same_trial, to_data, trial_digest,
+                                       write_checkpoint)
 from anglesim.search.fit import determine
 from anglesim.search.settings import Checkpointing, ProblemSettings
 from anglesim.search.space import default_bounds_path
@@ -153,3 +154,19 @@ def test_a_cma_es_search_resumed_in_another_process_ends_where_an_uninterrupted_
     b, c = (json.loads((tmp_path / k / "fit.json").read_text()) for k in "bc")
     assert b["evaluations"] == c["evaluations"] >= 120
     assert b["history"] == c["history"] and b["objective"] == c["objective"] and b["shared"] == c["shared"]
+
+
+def test_a_trial_in_its_last_bits_is_the_same_trial_and_a_changed_one_is_not():
+    """An engine-made trial's values move in their last bits with how numba compiled the
+    engine (a fresh compile against a cache load): that must not refuse a resume, while a
+    real change of the data must."""
+    from anglesim.simulation.trials import load_trial
+
+    trial = load_trial("synthetic:1")
+    grf = trial.grf_N
+    ulp = dataclasses.replace(trial, grf_N=grf + np.spacing(grf) * 3)
+    changed = dataclasses.replace(trial, grf_N=grf * (1 + 1e-6))
+    base = trial_digest(trial)
+    assert same_trial(base, trial_digest(ulp))
+    assert not same_trial(base, trial_digest(changed))
+    assert same_trial(base, from_data(json.dumps(to_data(base))))  # as it reads back from a checkpoint

@@ -185,20 +185,65 @@ def _feed(h: Any, value: Any) -> None:
 DRIVE_SAMPLES = 101
 
 
-def trial_digest(trial: Any) -> str:
-    """The content hash of what a search reads of a :class:`RecordedTrial`: its phase,
+#: Two trials' fingerprints agree when every sum does to this relative tolerance: an
+#: engine-made (synthetic) trial's values move in their last bits with how numba compiled
+#: the engine (a fresh compile against a cache load, docs/model.md), far below it.
+FINGERPRINT_RTOL = 1e-9
+
+
+def trial_digest(trial: Any) -> dict[str, Any]:
+    """The fingerprint of what a search reads of a :class:`RecordedTrial`: its phase,
     initial conditions, recorded histories and release values, projected landmarks,
     events and mass, its drive (sampled at :data:`DRIVE_SAMPLES` instants over its span:
     a drive may be made of formulas), and the landmark layout the simulation places the
     foot by. Not its ``source`` path or the rest of its notes, so a recording folder
-    that moved still resumes."""
+    that moved still resumes.
+
+    Returns ``{"structure": hash, "sums": [...]}``: a content hash (:func:`digest`) of
+    everything but the floating-point values (names, shapes, integers, strings), and of
+    those values a few weighted sums per array, compared to :data:`FINGERPRINT_RTOL`
+    (:func:`same_trial`), so that last-bit differences do not refuse a resume.
+    """
     skip = {"source", "metadata", "spline_report", "drive", "name"}
     content = {f.name: getattr(trial, f.name) for f in dataclasses.fields(trial) if f.name not in skip}
     t = np.linspace(trial.drive.t_start, trial.drive.t_end, DRIVE_SAMPLES)
     content["drive"] = {c: tuple(np.asarray(v, dtype=float) for v in triple)
                         for c, triple in trial.drive.evaluate(t).items()}
     content["landmark_layout"] = (trial.metadata or {}).get("landmark_layout")
-    return digest(content)
+    sums: list[float] = []
+    h = hashlib.sha256()
+    _feed(h, _without_floats(content, sums))
+    return {"structure": h.hexdigest(), "sums": sums}
+
+
+def _without_floats(value: Any, sums: list[float]) -> Any:
+    """``value`` with every float replaced by its kind and shape, the floats' sums appended
+    to ``sums`` in a fixed order (each array: its sum and a sum weighted 1..2 along it)."""
+    if isinstance(value, (float, np.floating)):
+        sums.append(float(value))
+        return "float"
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fc":
+        a = np.asarray(value, dtype=float).ravel()
+        finite = np.where(np.isfinite(a), a, 0.0)
+        sums.extend([float(finite.sum()), float(finite @ np.linspace(1.0, 2.0, a.size)) if a.size else 0.0])
+        return ("array", value.dtype.str, value.shape, tuple(np.flatnonzero(~np.isfinite(a)).tolist()))
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return (type(value).__name__, {f.name: _without_floats(getattr(value, f.name), sums)
+                                       for f in dataclasses.fields(value)})
+    if isinstance(value, Mapping):
+        return {str(k): _without_floats(value[k], sums) for k in sorted(value, key=str)}
+    if isinstance(value, (list, tuple)):
+        return tuple(_without_floats(v, sums) for v in value)
+    return value
+
+
+def same_trial(a: Any, b: Any) -> bool:
+    """Whether two :func:`trial_digest` fingerprints are of the same trial."""
+    if not (isinstance(a, Mapping) and isinstance(b, Mapping)) or a.get("structure") != b.get("structure"):
+        return False
+    x, y = np.asarray(a.get("sums", ()), dtype=float), np.asarray(b.get("sums", ()), dtype=float)
+    scale = np.maximum(np.abs(x), np.abs(y))
+    return x.shape == y.shape and bool(np.all(np.abs(x - y) <= FINGERPRINT_RTOL * scale + 1e-300))
 
 
 def model_digest(model: Any) -> str:
@@ -260,7 +305,7 @@ def differences(saved: Mapping[str, Any], asked: Mapping[str, Any], done: int) -
             more = f" and {len(changed) - 3} more" if len(changed) > 3 else ""
             out.append(f"bounds of {', '.join(changed[:3])}{more}")
         elif key == "data" and isinstance(a, dict) and isinstance(b, dict):
-            changed = [n for n in b if n in a and a[n] != b[n]]
+            changed = [n for n in b if n in a and not same_trial(a[n], b[n])]
             if changed:
                 out.append(f"data of {', '.join(changed)} (its content hash)")
             elif a.keys() != b.keys():
