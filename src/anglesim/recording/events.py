@@ -23,7 +23,6 @@ __all__ = [
     "CONTACT_THRESHOLD_N",
     "EVENT_NAMES",
     "named_events",
-    "read_events_csv",
     "ball_release",
     "ball_release_velocity",
     "contact_intervals",
@@ -37,50 +36,6 @@ CONTACT_THRESHOLD_N = 25.0
 EVENT_NAMES = ("front_foot_contact", "ball_release")
 
 
-def read_events_csv(path: str | PathLike[str]) -> dict[str, float]:
-    """Read an events file: a CSV with the header ``event,time_s`` and one row per event.
-
-    Names are ``front_foot_contact`` and ``ball_release`` (or the lab's own labels, named
-    by the mapping's ``[events]``); times are seconds on the recording's time base (from
-    the first frame of a C3D file; the file's own times for TRC and CSV). ``#`` lines are
-    comments.
-
-    Returns
-    -------
-    dict of str to float
-        Event name -> time (s); an event named twice keeps its first time.
-
-    Raises
-    ------
-    RecordingError
-        No such header, a non-numeric time, or a file with no event.
-    """
-    from pathlib import Path
-
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such events file")
-    rows = [line for line in path.read_text(encoding="utf-8-sig").splitlines()
-            if line.strip() and not line.lstrip().startswith("#")]
-    if not rows or [c.strip() for c in rows[0].split(",")][:2] != ["event", "time_s"]:
-        raise RecordingError(path, "header", 0, "must be 'event,time_s'")
-    events: dict[str, float] = {}
-    for k, line in enumerate(rows[1:], start=1):
-        cells = [c.strip() for c in line.split(",")]
-        if len(cells) < 2 or not cells[0]:
-            raise RecordingError(path, "event", k, f"row {line!r} needs a name and a time")
-        try:
-            time = float(cells[1])
-        except ValueError:
-            raise RecordingError(path, cells[0], k, f"has the non-numeric time {cells[1]!r}") from None
-        if not np.isfinite(time):
-            raise RecordingError(path, cells[0], k, f"has the time {cells[1]!r}")
-        events.setdefault(cells[0], time)
-    if not events:
-        raise RecordingError(path, "event", None, "is empty: the file names no event")
-    return events
-
-
 def named_events(available: dict[str, "list[float] | tuple[float, ...] | float"],
                  labels: dict[str, str] | None = None) -> dict[str, float]:
     """The anglesim events found among a recording's or a file's named events.
@@ -88,7 +43,7 @@ def named_events(available: dict[str, "list[float] | tuple[float, ...] | float"]
     Parameters
     ----------
     available : mapping of str to float or sequence of float
-        Event label -> time(s), s (a Recording's ``events``, or :func:`read_events_csv`).
+        Event label -> time(s), s (a Recording's ``events``, or :func:`anglesim.recording.lab_events.read_events_file`).
     labels : mapping of str to str, optional
         anglesim event name -> the lab's own label (a mapping's ``[events]``); without
         one, the anglesim names themselves are looked for.
