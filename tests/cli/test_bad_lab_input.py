@@ -34,6 +34,9 @@ def d(tmp_path_factory) -> Path:
     write_trc(folder / "bowl.trc", times, points, rate_hz=rate)
     write_trc(folder / "noball.trc", times, {n: v for n, v in points.items() if n != "ball"}, rate_hz=rate)
     write_trc(folder / "fast_clock.trc", times / 10.0, points, rate_hz=rate * 10.0)  # 300 Hz labelled 3000 Hz
+    # 300 Hz labelled 30 Hz, with neither plate nor ball marker: only the hand against a given speed shows it
+    write_trc(folder / "slow_clock.trc", times * 10.0, {n: v for n, v in points.items() if n != "ball"},
+              rate_hz=rate / 10.0)
     plate = reference.plates[0]
     write_mot(folder / "bowl.mot", [plate])
     write_mot(folder / "fast_clock.mot", [replace(plate, time_s=plate.time_s / 10.0, rate_hz=plate.rate_hz * 10.0)])
@@ -57,6 +60,7 @@ def d(tmp_path_factory) -> Path:
 
     (folder / "labels.toml").write_text(default_mapping_path().read_text() + '\n[events]\nfront_foot_contact = "Foot Plant"\n')
     write_events(folder / "events.csv", {"front_foot_contact": 0.0233, "ball_release": 0.13})
+    write_events(folder / "slow_events.csv", {"front_foot_contact": 0.233, "ball_release": 1.3})
     (folder / "axis.toml").write_text('vertical_axis = "y"\n')
     return folder
 
@@ -94,6 +98,12 @@ CASES = [
      ["bowl.trc", "ball_release_velocity", "36.1 m/s", "more than 25 % or 15 deg apart"]),
     ("clock", ["inspect", "{d}/fast_clock.trc", "--forces", "{d}/fast_clock.mot", "--vertical-axis", "z"], 2,
      ["fast_clock.trc", "faster than a human body", "3000 Hz"]),
+    ("clock", ["inspect", "{d}/slow_clock.trc", "--vertical-axis", "z", "--events", "{d}/slow_events.csv",
+               "--ball-speed", "40"], 2,
+     ["slow_clock.trc", "'right_hand' moves at 3.8 m/s at release", "0.09 of the given ball speed",
+      "at frame 39 (t = 1.300 s)", "30 Hz"]),
+    ("clock", ["inspect", "{d}/noball.trc", "--vertical-axis", "z", "--events", "{d}/events.csv",
+               "--ball-speed", "40"], 0, ["the given speed along right_hand's velocity at the release frame"]),
     ("force time base", ["inspect", "{d}/bowl.trc", "--forces", "{d}/half_rate.mot", "--vertical-axis", "z"], 2,
      ["half_rate.mot", "'time'", "stamped at another rate"]),
     ("force size", ["inspect", "{d}/bowl.trc", "--forces", "{d}/pounds.mot", "--vertical-axis", "z"], 2,

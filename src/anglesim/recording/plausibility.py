@@ -25,6 +25,12 @@ the clock (mass centre)            the mass centre faster than 13 m/s in the pha
 the clock (segments)               a drive channel's angle faster than 250 rad/s
                                    (``ANGULAR_VELOCITY_MAX_RAD_PER_S``; the bundled bowler's
                                    fastest 64-89 rad/s, a pitcher's shoulder ~160)
+the clock (the hand)               a given ball speed without a ball marker, where the
+                                   hand's end at the release frame moves at under 0.15 or
+                                   over 1.5 times it (``HAND_TO_BALL_SPEED_RANGE``; the
+                                   bundled bowler's 0.99-1.02, a tennis serve's hand 0.23
+                                   of the racket's ball): a clock labelled 10 times slow
+                                   gives 0.1 and, without forces, nothing else shows it
 peak vertical force                outside 0.5-15 body weights over the phase
                                    (``PEAK_VERTICAL_RANGE_BW``; the bundled bowler's 6.0-6.5):
                                    forces in another unit, or another athlete's
@@ -45,12 +51,14 @@ __all__ = [
     "BALL_CONFLICT_ANGLE_DEG",
     "BALL_CONFLICT_SPEED_FRACTION",
     "GROUND_ABOVE_FOOT_M",
+    "HAND_TO_BALL_SPEED_RANGE",
     "MASS_CENTRE_SPEED_MAX_M_PER_S",
     "PEAK_VERTICAL_RANGE_BW",
     "RELEASE_SPEED_RANGE_M_PER_S",
     "check_against_marker",
     "check_clock",
     "check_ground_height",
+    "check_hand_against_speed",
     "check_peak_vertical",
     "check_plane_direction",
     "check_release_speed",
@@ -63,6 +71,10 @@ GROUND_ABOVE_FOOT_M = 0.02
 MASS_CENTRE_SPEED_MAX_M_PER_S = 13.0
 ANGULAR_VELOCITY_MAX_RAD_PER_S = 250.0
 PEAK_VERTICAL_RANGE_BW = (0.5, 15.0)
+#: The hand's end at release over the ball's speed: a thrown ball leaves with the hand's
+#: velocity (1.0; a marker at the wrist gives less), a struck one up to ~4-5 times it
+#: (a racket), so 0.15-1.5 holds both and refuses a clock 10 times off either way.
+HAND_TO_BALL_SPEED_RANGE = (0.15, 1.5)
 
 
 def _rate_hint(rate_hz: float) -> str:
@@ -76,6 +88,19 @@ def check_release_speed(velocity: np.ndarray, source: Path | None, series: str, 
     if np.isfinite(speed) and not low <= speed <= high:
         raise RecordingError(source, series, None, f"gives a release speed of {speed:.1f} m/s, outside {low:g}-{high:g} "
                              "m/s", context="give the speed in m/s" if given else _rate_hint(rate_hz))
+
+
+def check_hand_against_speed(hand_speed: float, ball_speed: float, source: Path | None, hand_end: str, frame: int,
+                             time_s: float, rate_hz: float) -> None:
+    """Refuse a given ball speed (m/s) that the hand's end at the release frame (m/s) does
+    not bear out: a ratio outside :data:`HAND_TO_BALL_SPEED_RANGE`."""
+    low, high = HAND_TO_BALL_SPEED_RANGE
+    ratio = hand_speed / ball_speed if ball_speed > 0 else np.inf
+    if np.isfinite(hand_speed) and not low <= ratio <= high:
+        raise RecordingError(source, hand_end, frame,
+                             f"moves at {hand_speed:.1f} m/s at release, {ratio:.2f} of the given ball speed "
+                             f"({ball_speed:.1f} m/s), outside {low:g}-{high:g}", time_s=time_s,
+                             context=_rate_hint(rate_hz))
 
 
 def check_against_marker(given: np.ndarray, marker: np.ndarray, source: Path | None, option: str,

@@ -18,7 +18,7 @@ from ..landmarks import contact_landmark, measured_points
 from ..newton import impulse_report
 from ..plane import Layout, MovementPlane, add_mid_points
 from ..plates import F1_HORIZONTAL, check_force_gaps
-from ..plausibility import check_against_marker, check_peak_vertical, check_release_speed
+from ..plausibility import check_against_marker, check_hand_against_speed, check_peak_vertical, check_release_speed
 from ..read import RecordingOptions
 from ..series import Recording
 from ..splines import SplineDrive
@@ -80,6 +80,8 @@ def _ball_release_velocity(recording: Recording, model: ModelDescription, layout
         along = in_plane(lab, plane)
         given = float(options.ball_speed) * along / np.linalg.norm(along)
         check_release_speed(given, source, "ball_speed", True, rate)
+        check_hand_against_speed(float(np.linalg.norm(lab)), float(options.ball_speed), source, hand_end, k,
+                                 float(times[k]), rate)
         return given, f"the given speed along {hand_end}'s velocity at the release frame"
     return np.full(2, np.nan), "none (no ball marker and no velocity given)"
 
