@@ -141,37 +141,42 @@ def add_model_options(parser: argparse.ArgumentParser, variants: Sequence[str] =
     parser.add_argument("--variant", default="TM", choices=list(variants), help="model variant (default TM)")
 
 
-def body_from_recordings(args: argparse.Namespace, trials: Sequence[str]) -> None:
+def body_from_recordings(args: argparse.Namespace, specs: Sequence[str]) -> None:
     """Without ``--measurements``, ``--mass-kg``/``--height-m`` or ``--model``, the first C3D
     trial's ``PROCESSING:Bodymass`` and ``Height`` scale the body (put into ``args``, so that
     the model and every trial use them); the bundled athlete's own are his body."""
     from anglesim.recording.body import body_options
     from anglesim.recording.c3d import subject_of
+    from anglesim.model.names import TrialSpec
     from anglesim.recording.trial import trial_path
 
     if any(getattr(args, name, None) is not None for name in ("measurements", "mass_kg", "height_m", "model")):
         return
-    for spec in trials:
-        if str(spec).startswith("synthetic"):
+    for spec in specs:
+        try:
+            parsed = TrialSpec.parse(spec)
+        except ValueError:
+            return  # a malformed spec: refused where the trial is read
+        if parsed.is_synthetic:
             continue
         try:
-            path = trial_path(spec)
+            path = trial_path(parsed)
         except ValueError:
-            return  # a malformed name: refused where the trial is read
+            return  # reference:N beyond the bundled ones: refused where the trial is read
         mass, height = subject_of(path)
         if mass is not None and height is not None:
             args.mass_kg, args.height_m, _ = body_options(None, None, None, None, mass, height, path)
             return
 
 
-def model_from_args(args: argparse.Namespace, trials: Sequence[str] = ()):  # noqa: ANN201
+def model_from_args(args: argparse.Namespace, specs: Sequence[str] = ()):  # noqa: ANN201
     """The model the parsed arguments select (:func:`anglesim.recording.athlete.select_model`),
     with the recordings' own mass and height where nothing else is given
     (:func:`body_from_recordings`)."""
     from anglesim.recording.athlete import select_model
 
-    body_from_recordings(args, trials)
-    return select_model(args.model, args.measurements, trials, bowling_arm=args.bowling_arm,
+    body_from_recordings(args, specs)
+    return select_model(args.model, args.measurements, specs, bowling_arm=args.bowling_arm,
                         front_foot=args.front_foot, mass_kg=args.mass_kg, height_m=args.height_m)
 
 

@@ -37,6 +37,7 @@ import numpy as np
 
 from anglesim.files import read_toml
 from anglesim.model.description import ModelDescription
+from anglesim.model.names import value_of
 from anglesim.model.trial import TRIAL_VALUE_NAMES
 
 
@@ -127,7 +128,7 @@ class ParameterSchema:
         KeyError
             For a name that is neither.
         """
-        key = name.split(":", 1)[-1]
+        key = value_of(name)
         for kind in self.trial:
             if kind.name == key:
                 return kind.unit
@@ -232,7 +233,7 @@ def shared_parameter_names(model: ModelDescription) -> tuple[str, ...]:
 
 def parameter_unit(name: str) -> str:
     """The SI unit of a parameter, from its name."""
-    key = name.rsplit(".", 1)[-1].split(":", 1)[-1]
+    key = value_of(name).rsplit(".", 1)[-1]
     if key in UNITS:
         return UNITS[key]
     raise ParameterError(f"unknown parameter {name!r}")

@@ -188,3 +188,8 @@ class RecordedTrial:
     def values(self) -> TrialValues:
         """The trial's own four values as recorded: where a simulation and a fit start."""
         return TrialValues.starting_from(self.initial, self.ball_release_time_s)
+
+    @property
+    def is_synthetic(self) -> bool:
+        """True for the engine's own ``synthetic:K`` trial: no recording behind it."""
+        return bool((self.metadata or {}).get("synthetic", False))

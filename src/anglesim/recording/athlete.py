@@ -43,6 +43,7 @@ import tomli_w
 import yeadon
 
 from anglesim.model.description import ModelDescription, ModelError, description_to_dict, load_model, model_from_dict
+from anglesim.model.names import TrialSpec, is_synthetic_spec
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.inertia import (
@@ -336,7 +337,7 @@ def regenerate_bundled_model(path: str | PathLike[str], measurement_file: str | 
 def select_model(
     description: str | PathLike[str] | None = None,
     measurement_file: str | PathLike[str] | None = None,
-    trials: Sequence[str] = (),
+    specs: Sequence[str | PathLike[str] | TrialSpec] = (),
     bowling_arm: str | None = None,
     *,
     front_foot: str | None = None,
@@ -352,9 +353,10 @@ def select_model(
     measurement_file : path, optional
         The athlete's Yeadon measurement file: without a description, the model is the
         bundled structure with this athlete's segments (:func:`athlete_model`).
-    trials : sequence of str
-        The trials the model is for: the engine's own ``synthetic`` trials are made with
-        the bundled bowler, so for them alone the athlete does not change the model.
+    specs : sequence of str or TrialSpec
+        The specs of the trials the model is for (:class:`~anglesim.model.names.TrialSpec`):
+        the engine's own ``synthetic:K`` trials are made with the bundled bowler, so for
+        them alone the athlete does not change the model.
     bowling_arm, front_foot : {"right", "left"}, optional
         The model mirrored for a left-hander (:func:`anglesim.model.handedness.handed`).
     mass_kg, height_m : float, optional
@@ -365,7 +367,7 @@ def select_model(
     ModelDescription
         The description, else the athlete's model, else the bundled fast bowler.
     """
-    if trials and all(str(t).split(":", 1)[0] == "synthetic" for t in trials):
+    if specs and all(is_synthetic_spec(s) for s in specs):
         return load_model(description)  # the bundled description is the bundled athlete's
     return model_for(measurement_file, model=description, bowling_arm=bowling_arm, front_foot=front_foot,
                      mass_kg=mass_kg, height_m=height_m)

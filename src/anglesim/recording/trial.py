@@ -35,6 +35,7 @@ from typing import Any
 
 from anglesim.files import atomic_write_text
 from anglesim.model.description import ModelDescription
+from anglesim.model.names import TrialSpec
 from anglesim.model.release_time import ReleaseTimeError, check_release_time
 from anglesim.model.trial import START_FORCE_TOLERANCE_BW, RecordedTrial
 from anglesim.recording.mapping import Mapping as JointCentreMapping
@@ -226,12 +227,12 @@ def write_recording_reports(trials: Sequence[RecordedTrial], folder: str | PathL
     return path
 
 
-def load_recorded_trial(spec: str | PathLike[str], **options: Any) -> RecordedTrial:
+def load_recorded_trial(spec: str | PathLike[str] | TrialSpec, **options: Any) -> RecordedTrial:
     """Resolve a trial named on the command line and prepare it.
 
     Parameters
     ----------
-    spec : str or path
+    spec : str, path or TrialSpec
         ``reference:N`` for the N-th (1-based, by file name) bundled reference recording
         (``data/reference/*.c3d``), or the path of a C3D file.
     **options
@@ -240,29 +241,29 @@ def load_recorded_trial(spec: str | PathLike[str], **options: Any) -> RecordedTr
     Raises
     ------
     ValueError
-        A malformed ``reference:`` name or an N beyond the bundled trials.
+        A malformed ``reference:`` name, an N beyond the bundled trials, or a
+        ``synthetic:K`` (no recording: :func:`anglesim.simulation.trials.load_trial` makes it).
     FileNotFoundError
         An absent file.
     """
     return prepare_trial(trial_path(spec), **options)
 
 
-def trial_path(spec: str | PathLike[str]) -> Path:
-    """The file a trial name stands for: ``reference:N`` (the N-th bundled reference
-    recording, by file name) or a path.
+def trial_path(spec: str | PathLike[str] | TrialSpec) -> Path:
+    """The file a trial spec (:class:`~anglesim.model.names.TrialSpec`) stands for:
+    ``reference:N`` (the N-th bundled reference recording, by file name) or a path.
 
     Raises
     ------
     ValueError
-        A malformed ``reference:`` name or an N beyond the bundled trials.
+        A malformed spec, an N beyond the bundled trials, or a ``synthetic:K`` (which has no file).
     """
-    text = str(spec)
-    if text.startswith("reference:"):
-        number = text.split(":", 1)[1]
-        if not number.isdigit() or int(number) < 1:
-            raise ValueError(f"{text!r}: write reference:N with N = 1, 2, ...")
+    parsed = TrialSpec.parse(spec)
+    if parsed.is_synthetic:
+        raise ValueError(f"trial {str(parsed)!r}: a synthetic trial has no recording file")
+    if parsed.is_reference:
         trials = reference_trials()
-        if int(number) > len(trials):
-            raise ValueError(f"{text!r}: {len(trials)} bundled reference trial(s) in {_bundled('reference')}")
-        return trials[int(number) - 1]
-    return Path(text)
+        if parsed.number > len(trials):
+            raise ValueError(f"trial {str(parsed)!r}: {len(trials)} bundled reference trial(s) in {_bundled('reference')}")
+        return trials[parsed.number - 1]
+    return Path(parsed.path)

@@ -23,6 +23,7 @@ import numpy as np
 
 from anglesim.files import read_toml
 from anglesim.model.description import ModelDescription
+from anglesim.model.names import TrialParameterName, trial_parameter
 from anglesim.model.parameters import TRIAL_PARAMETERS, ParameterError, parameter_schema
 from anglesim.model.trial import TRIAL_VALUE_NAMES, RecordedTrial, TrialValues
 
@@ -121,8 +122,8 @@ class ParameterSpace:
     def split(self, free: np.ndarray) -> tuple[dict[str, float], list[TrialValues]]:
         """Shared values and each trial's own values."""
         named = self.values(free)
-        shared = {k: v for k, v in named.items() if ":" not in k}
-        per_trial = [TrialValues(**{p: named[f"{t}:{p}"] for p in TRIAL_VALUE_NAMES}) for t in self.trials]
+        shared = {k: v for k, v in named.items() if not TrialParameterName.is_per_trial(k)}
+        per_trial = [TrialValues(**{p: named[trial_parameter(t, p)] for p in TRIAL_VALUE_NAMES}) for t in self.trials]
         return shared, per_trial
 
     def engine_values(self, free: np.ndarray, shared_names: tuple[str, ...]) -> tuple[np.ndarray, list[TrialValues]]:
@@ -141,7 +142,7 @@ class ParameterSpace:
             missing = [n for n in shared_names if n not in where]
             if missing:
                 raise ParameterError(f"the space has no parameter(s) {', '.join(missing)}")
-            trials = np.array([[where[f"{t}:{p}"] for p in TRIAL_VALUE_NAMES] for t in self.trials],
+            trials = np.array([[where[trial_parameter(t, p)] for p in TRIAL_VALUE_NAMES] for t in self.trials],
                               dtype=np.int64).reshape(len(self.trials), len(TRIAL_VALUE_NAMES))
             cache[shared_names] = (np.array([where[n] for n in shared_names], dtype=np.int64), trials)
         return cache[shared_names]
@@ -201,7 +202,7 @@ def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds
     per_trial_kinds = bounds.get("trial", {})
     schema = parameter_schema(model)
     shared = schema.names
-    known = set(shared) | {f"{t.name}:{p}" for t in trials for p in TRIAL_PARAMETERS} | set(TRIAL_PARAMETERS)
+    known = set(shared) | {trial_parameter(t.name, p) for t in trials for p in TRIAL_PARAMETERS} | set(TRIAL_PARAMETERS)
     for name in overrides:
         if name not in known:
             raise ParameterError(f"{source}: unknown parameter {name!r} in [parameter]")
@@ -240,12 +241,12 @@ def build_space(model: ModelDescription, trials: Sequence[RecordedTrial], bounds
         for p, unit in TRIAL_PARAMETERS.items():
             spec = dict(per_trial_kinds.get(p, {}))
             spec.update(overrides.get(p, {}))
-            spec.update(overrides.get(f"{t.name}:{p}", {}))
+            spec.update(overrides.get(trial_parameter(t.name, p), {}))
             half = spec.get("evaluation_half_width" if evaluation else "half_width")
             if half is None:
                 raise ParameterError(f"{source}: no half-width for the per-trial value {p}")
             centre = recorded[p]
-            names.append(f"{t.name}:{p}")
+            names.append(trial_parameter(t.name, p))
             lower.append(centre - float(half))
             upper.append(centre + float(half))
             start.append(float(spec.get("fixed", centre)))

@@ -28,6 +28,7 @@ import numpy as np
 
 from anglesim.model.description import ModelDescription
 from anglesim.model.strength import DEFAULT_STRENGTH
+from anglesim.model.names import TrialParameterName, trial_parameter
 from anglesim.model.trial import TRIAL_VALUE_NAMES, RecordedTrial, TrialValues
 from anglesim.score.score import DIVERGED_SCORE, ScoringTarget, TrialScore, score_result
 from anglesim.score.technique import (Constraints, DeliveryMeasures, MatchScore, OptimisationScore,
@@ -80,7 +81,7 @@ class TechniqueProblem(Problem):
         """The activations and the trial's own values of a point of the search."""
         named = self.space.values(np.asarray(free, dtype=float))
         trial = self.trials[0].name
-        values = TrialValues(**{p: named[f"{trial}:{p}"] for p in TRIAL_VALUE_NAMES})
+        values = TrialValues(**{p: named[trial_parameter(trial, p)] for p in TRIAL_VALUE_NAMES})
         return activations_from_values(self.generators, self.ramps, named), values
 
     def scorer(self, threads: int | None = None) -> "TechniqueScorer":
@@ -151,7 +152,7 @@ def _refused(problem: TechniqueProblem, trial: str, exc: Exception):  # noqa: AN
 def _space(entries, trial_space: ParameterSpace, free_trial: bool) -> ParameterSpace:
     """The activation parameters followed by the trial's own four values (free within the
     evaluation bounds, or held at their start)."""
-    keep = [k for k, n in enumerate(trial_space.names) if ":" in n]
+    keep = [k for k, n in enumerate(trial_space.names) if TrialParameterName.is_per_trial(n)]
     fixed = trial_space.fixed[keep] if free_trial else np.ones(len(keep), dtype=bool)
     return ParameterSpace(
         tuple(e.name for e in entries) + tuple(trial_space.names[k] for k in keep),
@@ -283,7 +284,7 @@ def _trial_values_space(trial: RecordedTrial, values: TrialValues) -> ParameterS
     """The trial's own four values held at ``values``."""
     v = [float(values[p]) for p in TRIAL_VALUE_NAMES]
     n = len(v)
-    return ParameterSpace(tuple(f"{trial.name}:{p}" for p in TRIAL_VALUE_NAMES), np.array(v), np.array(v), np.array(v),
+    return ParameterSpace(tuple(trial_parameter(trial.name, p) for p in TRIAL_VALUE_NAMES), np.array(v), np.array(v), np.array(v),
                           np.ones(n, dtype=bool), ("m/s", "m/s", "rad/s", "s"), (trial.name,), np.full(n, math.nan))
 
 

@@ -1,4 +1,5 @@
-"""Trials by name: the one resolver of what a user names on the command line or in Python.
+"""Trials by name: the one resolver of what a user names on the command line or in Python
+(the spec's grammar is :class:`anglesim.model.names.TrialSpec`).
 
 - ``reference:N``: the N-th bundled recording of the 3D reference bowler;
 - ``synthetic:K``: the engine's own simulation of the synthetic phase with known
@@ -17,21 +18,21 @@ from os import PathLike
 from typing import Any, Sequence
 
 from anglesim.model.description import ModelDescription, load_model
+from anglesim.model.names import TrialSpec
 from anglesim.model.trial import RecordedTrial
 from anglesim.recording.trial import load_recorded_trial
 from anglesim.simulation.synthetic import synthetic_recording
 
-SYNTHETIC = "synthetic:"
 
-
-def load_trial(spec_or_path: str | PathLike[str], *, model: ModelDescription | None = None,
+def load_trial(spec_or_path: str | PathLike[str] | TrialSpec, *, model: ModelDescription | None = None,
                **recording_options: Any) -> RecordedTrial:
     """The trial a name stands for (module docstring), as model input and score target.
 
     Parameters
     ----------
-    spec_or_path : str or path
-        ``reference:N``, ``synthetic:K`` or the path of a recording.
+    spec_or_path : str, path or TrialSpec
+        ``reference:N``, ``synthetic:K`` or the path of a recording
+        (:class:`~anglesim.model.names.TrialSpec`).
     model : ModelDescription, optional
         The model a ``synthetic:K`` trial is simulated with (default: the bundled bowler);
         for a recording, the model whose ``[landmarks]`` and segments it is read with
@@ -44,23 +45,18 @@ def load_trial(spec_or_path: str | PathLike[str], *, model: ModelDescription | N
     Raises
     ------
     ValueError
-        A malformed name (``synthetic:x``, ``reference:0``), or a recording that cannot be
-        read (``RecordingError``, naming the file, the series and the frame).
+        A malformed spec (``synthetic:x``, ``reference:0``, named in the message), or a
+        recording that cannot be read (``RecordingError``, naming the file, the series and the frame).
     FileNotFoundError
         An absent file.
     """
-    text = str(spec_or_path)
-    if text.startswith(SYNTHETIC):
-        number = text[len(SYNTHETIC):]
-        if not number.isdigit() or int(number) < 1:
-            raise ValueError(f"{text!r}: a synthetic trial is named synthetic:1, synthetic:2, ...")
-        return synthetic_recording(model if model is not None else load_model(), int(number))
-    if text == "synthetic":
-        raise ValueError("'synthetic': name the synthetic trial by its number, synthetic:1, synthetic:2, ...")
-    return load_recorded_trial(spec_or_path, model=model, **recording_options)
+    spec = TrialSpec.parse(spec_or_path)
+    if spec.is_synthetic:
+        return synthetic_recording(model if model is not None else load_model(), spec.number)
+    return load_recorded_trial(spec, model=model, **recording_options)
 
 
-def load_trials(specs: Sequence[str | PathLike[str]], *, model: ModelDescription | None = None,
+def load_trials(specs: Sequence[str | PathLike[str] | TrialSpec], *, model: ModelDescription | None = None,
                 **recording_options: Any) -> list[RecordedTrial]:
     """The trials of ``specs`` (:func:`load_trial`); two of the same name are refused.
 

@@ -43,6 +43,7 @@ from typing import Any
 
 from anglesim.files import read_toml
 from anglesim.model.description import VARIANTS
+from anglesim.model.names import TrialSpec
 from anglesim.search.annealing import AnnealingSettings
 
 
@@ -208,5 +209,9 @@ def load_config(path: str | Path | None) -> StudyConfig:
     if stray:
         raise ValueError(f"{path}: [study.trial.{stray[0]!r}] names no trial of the study ({', '.join(specs)})")
     for spec in specs:
+        try:
+            TrialSpec.parse(spec)
+        except ValueError as exc:
+            raise ValueError(f"{path}: [study] {exc}") from None
         cfg.options_for(spec)  # refuses an unknown option now, naming the file and the trial
     return cfg

@@ -23,6 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from anglesim.files import atomic_write_text, prepare_output
+from anglesim.model.names import TrialSpec
 from anglesim.study.config import StudyConfig
 from anglesim.study.report import COMPONENTS, table1_rows, write_report
 from anglesim.study.run import StudyOutcome, run_study
@@ -81,13 +82,16 @@ def member_config(config: StudyConfig, folder: Path, scale: float) -> StudyConfi
     recordings = sorted(folder.glob("*.c3d"))
 
     def resolve(spec: str) -> str:
-        number = spec.removeprefix("reference:")
-        if not spec.startswith("reference:") or not number.isdigit() or int(number) < 1:
+        try:
+            parsed = TrialSpec.parse(spec)
+        except ValueError:
+            parsed = None
+        if parsed is None or not parsed.is_reference:
             raise ValueError(f"--dose-response runs the study on the reference bowler's family: trial {spec!r} "
                              "is not a reference:N")
-        if int(number) > len(recordings):
+        if parsed.number > len(recordings):
             raise ValueError(f"trial {spec!r}: the family member in {folder} has {len(recordings)} recording(s)")
-        return str(recordings[int(number) - 1])
+        return str(recordings[parsed.number - 1])
 
     return replace(config, name=f"{config.name}, separation scale K = {scale:g}",
                    determination=tuple(resolve(s) for s in config.determination), evaluation=resolve(config.evaluation))

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from anglesim import plots
+from anglesim.model.names import trial_parameter
 from anglesim.model.parameters import paper_parameters, parameter_unit, shared_parameter_names
 from anglesim.files import atomic_write_text
 from anglesim.study.compare import assumption_comparison, comparison_markdown
@@ -246,7 +247,7 @@ def table2_markdown(outcome: StudyOutcome) -> str:
     for v, o in outcome.variants.items():
         for fit in (o.determination, o.evaluation):
             for t, p in fit.per_trial.items():
-                cells = [_flag(f"{p[k]:{f}}", fit.at_limits.get(f"{t}:{k}", {}).get("limit"))
+                cells = [_flag(f"{p[k]:{f}}", fit.at_limits.get(trial_parameter(t, k), {}).get("limit"))
                          for k, f in (("initial_com_velocity_x", ".3f"), ("initial_com_velocity_y", ".3f"),
                                       ("initial_trunk_angular_velocity", ".3f"), ("ball_release_time", ".4f"))]
                 lines.append(f"| {v} | {t} | " + " | ".join(cells) + " |")

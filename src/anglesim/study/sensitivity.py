@@ -140,7 +140,7 @@ def _prepared_again(trial: RecordedTrial, model: ModelDescription, options, **ch
     one of prepare_trial's settings changed."""
     from anglesim.recording.trial import prepare_trial
 
-    if not trial.source or trial.name.startswith("synthetic"):
+    if not trial.source or trial.is_synthetic:
         raise NotApplicable("a synthetic trial has no recording to prepare again")
     plane = changes.pop("plane_turn_deg", None)
     if plane is not None:
