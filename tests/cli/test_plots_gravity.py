@@ -103,3 +103,26 @@ def test_a_notebook_keeps_its_backend_and_gets_a_figure(trial, tmp_path):
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "ok svg"
 
+
+
+def test_the_recordings_and_the_reference_bowlers_figures_leave_the_backend_too(tmp_path):
+    """``inspect``'s stick figure and the reference bowler's pictures draw under whatever
+    backend the session chose (svg here); only the command line picks Agg."""
+    script = textwrap.dedent(f"""
+        import matplotlib
+        matplotlib.use("svg")
+        from anglesim.recording.inspect import plot_trial
+        from anglesim.recording.trial import reference_trials
+        from anglesim.reference.figures import make_figures
+        from anglesim.simulation.trials import load_trial
+        png = plot_trial(load_trial("reference:1"), {str(tmp_path / "stick.png")!r})
+        assert matplotlib.get_backend() == "svg", matplotlib.get_backend()
+        written = make_figures(reference_trials()[0].parent, {str(tmp_path / "reference")!r})
+        assert matplotlib.get_backend() == "svg", matplotlib.get_backend()
+        print("ok", matplotlib.get_backend(), png.stat().st_size > 0, len(written))
+    """)
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2] / "src")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split()[:3] == ["ok", "svg", "True"] and int(run.stdout.split()[3]) == 3, run.stdout

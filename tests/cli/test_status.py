@@ -85,7 +85,8 @@ def test_checkpoints_by_default_and_none_when_asked(tmp_path):
 
 def test_evaluate_writes_to_its_own_folder_by_default(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    assert main(["fit", "synthetic:1", "synthetic:2", "--budget", "30", "--quiet"]) in (0, 1)
+    # 30 evaluations from the bounds' start on the two synthetic trials: a success (0), measured
+    assert main(["fit", "synthetic:1", "synthetic:2", "--budget", "30", "--quiet"]) == 0
     before = (tmp_path / "fit-output" / "fit.json").read_bytes()
     main(["evaluate", "synthetic:3", "--parameters", "fit-output/parameters.toml", "--budget", "10", "--quiet"])
     assert json.loads((tmp_path / "evaluate-output" / "fit.json").read_text())["stage"] == "evaluation"

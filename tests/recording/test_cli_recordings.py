@@ -132,9 +132,9 @@ def test_a_study_on_recordings_writes_where_each_trials_input_came_from(capsys, 
                       'budget = "tiny"\nrestarts = 1\n')
     out = tmp_path / "study"
     code, text = _run(capsys, "study", config, "--out", out, "--quiet")
-    from tests.study.helpers import expected_exit_code
+    from tests.study.helpers import fit_failures
 
-    assert code == expected_exit_code(out), text
+    assert fit_failures(out) == {} and code == 0, text  # both fits finish on the tiny budget
     reports = json.loads((out / "recordings.json").read_text())
     assert [r["trial"] for r in reports] == ["bowl_36", "bowl_45"]
     for report in reports:

@@ -146,14 +146,14 @@ def test_a_cma_es_search_resumed_in_another_process_ends_where_an_uninterrupted_
     cma = ["fit", "synthetic:1", "--quiet", "--seed", "2", "--optimiser", "cma-es"]
     first = subprocess.run([sys.executable, "-m", "anglesim", *cma, "--budget", "40", "--checkpoint", str(ckpt),
                             "--out", str(tmp_path / "a")], capture_output=True, text=True, timeout=300)
-    assert first.returncode in (0, 1), first.stderr  # success is not the subject: the path is
+    assert first.returncode == 0, first.stderr  # 40 evaluations of CMA-ES, seed 2: a success, measured
     # the resume and the uninterrupted run are each a fresh process too, as a user's are (run in
     # the suite's own process, the resume was refused in two full runs and never alone: some
     # earlier test's state; noted for a later look)
     resumed, whole = (subprocess.run([sys.executable, "-m", "anglesim", *cma, "--budget", "120", *extra,
                                       "--out", str(tmp_path / out)], capture_output=True, text=True, timeout=300)
                       for extra, out in ((["--resume", "--checkpoint", str(ckpt)], "b"), ([], "c")))
-    assert resumed.returncode == whole.returncode, resumed.stderr
+    assert resumed.returncode == whole.returncode == 0, resumed.stderr
     b, c = (json.loads((tmp_path / k / "fit.json").read_text()) for k in "bc")
     assert b["evaluations"] == c["evaluations"] >= 120
     assert b["history"] == c["history"] and b["objective"] == c["objective"] and b["shared"] == c["shared"]

@@ -62,7 +62,7 @@ def _without_wall_time(fit: dict) -> dict:
 def uninterrupted(tmp_path_factory) -> tuple[int, dict]:
     out = tmp_path_factory.mktemp("whole")
     done = _run(out)
-    assert done.returncode in (0, 1), done.stderr
+    assert done.returncode == 0, done.stderr  # 2 x 3000 evaluations, seed 3: a success
     return done.returncode, json.loads((out / "fit.json").read_text())
 
 

@@ -1,4 +1,4 @@
-"""What a study's exit code must be, read from what it wrote."""
+"""What a study wrote about its fits."""
 
 from __future__ import annotations
 
@@ -6,8 +6,10 @@ import json
 from pathlib import Path
 
 
-def expected_exit_code(out: Path) -> int:
-    """1 when a fit did not finish or diverged, else 0: a tiny budget may leave a fit's best
-    point penalised, which the study reports as one of its answers (exit 0)."""
+def fit_failures(out: Path) -> dict[str, list[str]]:
+    """Each fit of the study in ``out`` that did not finish or diverged, with why (from
+    ``results.json``); empty when every fit finished. A penalty at a fit's best point is
+    not among them: on a tiny budget it is one of the study's answers (exit 0)."""
     fits = json.loads((Path(out) / "results.json").read_text())["variants"]
-    return 1 if any(f["failures"] for v in fits.values() for f in v.values()) else 0
+    return {f"{v} {stage}": f["failures"] for v, stages in fits.items() for stage, f in stages.items()
+            if f["failures"]}

@@ -16,7 +16,7 @@ from anglesim.cli import main
 from anglesim.study.config import StudyConfig
 from anglesim.study.dose import member_config, member_dir, member_is_built, parse_scales
 
-from tests.study.helpers import expected_exit_code
+from tests.study.helpers import fit_failures
 
 SCALES = (0.0, 1.0)
 
@@ -34,7 +34,8 @@ def dose(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
 
 def test_the_table_and_figure_have_every_scale_and_variant(dose: tuple[Path, int]) -> None:
     out, code = dose
-    assert code == max(expected_exit_code(out / f"K{k:g}") for k in SCALES)
+    # every fit on both family members finishes (exit 0): a diverged or unfinished one fails here
+    assert {k: fit_failures(out / f"K{k:g}") for k in SCALES} == {k: {} for k in SCALES} and code == 0
     with (out / "dose_response.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert {(float(r["K"]), r["variant"]) for r in rows} == {(k, v) for k in SCALES for v in ("PM", "HM", "TM")}

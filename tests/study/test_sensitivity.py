@@ -12,7 +12,7 @@ import pytest
 from anglesim.cli import main
 from anglesim.study.sensitivity import changes
 
-from tests.study.helpers import expected_exit_code
+from tests.study.helpers import fit_failures
 
 TRIALS = "reference:1,reference:2,reference:3,reference:4"
 EXPECTED = ("release time -5 ms", "release time +5 ms", "ball seat -2 cm", "ball seat +2 cm", "ball law",
@@ -30,7 +30,8 @@ def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("sensitivity")
     code = main(["study", "--trials", TRIALS, "--budget", "tiny", "--restarts", "1", "--sensitivity",
                  "--out", str(out), "--quiet"])
-    assert code == expected_exit_code(out)
+    # every fit of the tiny budget finishes (exit 0): a diverged or unfinished one fails here
+    assert fit_failures(out) == {} and code == 0
     return out
 
 

@@ -13,7 +13,7 @@ import pytest
 
 from anglesim.cli import main
 
-from tests.study.helpers import expected_exit_code
+from tests.study.helpers import fit_failures
 
 TRIALS = "synthetic:1,synthetic:2,synthetic:3"
 MODELS = ("fast_bowler", "fast_bowler_two_segment_trunk")
@@ -25,7 +25,8 @@ def study(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("two_models")
     code = main(["study", "--trials", TRIALS, "--budget", "tiny", "--models", ",".join(MODELS), "--out", str(out),
                  "--quiet"])
-    assert code == expected_exit_code(out)
+    # every fit on both models finishes (exit 0): a diverged or unfinished one fails here
+    assert fit_failures(out) == {} and code == 0
     return out
 
 

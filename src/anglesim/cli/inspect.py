@@ -43,6 +43,9 @@ def run(args: argparse.Namespace) -> int:
         if trial is None:
             summary["problems"].append(f"no plot: the trial could not be prepared, so {args.plot} was not drawn")
         else:
+            import matplotlib
+
+            matplotlib.use("Agg")  # the command line only writes figures: no display needed
             summary["plot"] = str(plot_trial(trial, args.plot))
     if trial is None:  # on stderr, with --quiet too
         problems = "; ".join(str(p) for p in summary.get("problems", [])) or "the trial could not be prepared"

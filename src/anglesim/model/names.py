@@ -15,7 +15,7 @@ results (``bowl_02:initial_com_velocity_x``). The trial is the recorded trial's 
 (a file ``a:b.c3d``); a value's never does, so the name splits at its last colon.
 
 This module is the one place either is split or put together
-(``tests/architecture/test_names.py`` holds every other module to it).
+(``tests/architecture/test_name_grammar.py`` holds every other module to it).
 """
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ from anglesim.model.trial import TRIAL_VALUE_NAMES
 
 #: The forms of a trial spec that are not a path, by prefix.
 REFERENCE, SYNTHETIC = "reference", "synthetic"
-_NUMBERED = {REFERENCE: "the N-th bundled reference recording", SYNTHETIC: "the K-th synthetic trial"}
+_NUMBERED = {REFERENCE: "reference:N is the N-th bundled reference recording, by file name",
+             SYNTHETIC: "synthetic:K is the K-th variation of the synthetic phase, its own seed"}
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import io
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -75,6 +75,7 @@ __all__ = [
     "WOBBLING_MASS_SOURCES",
     "PlanarSegment",
     "load_human",
+    "planar_segment",
     "planar_segments",
     "planar_segments_from_human",
     "yeadon_joint_centres",
@@ -243,13 +244,17 @@ def yeadon_joint_centres(human: yeadon.Human, bowling_arm: str = "right") -> dic
     return centres
 
 
-def _planar(name: str, group: SegmentGroup, ends: tuple[str, str]) -> PlanarSegment:
-    mass = group.mass_kg
-    com = group.proximal + group.com_m
-    # About the x axis (perpendicular to yeadon's sagittal y-z plane) through the mass centre.
-    inertia = float(group.inertia_kg_m2[0, 0])
+def planar_segment(name: str, group: SegmentGroup, ends: tuple[str, str], point_names: Sequence[str],
+                   frame_from: np.ndarray | None = None, frame_to: np.ndarray | None = None) -> PlanarSegment:
+    """A Yeadon group (:mod:`anglesim.model.segments`) as a planar segment.
 
-    proximal, distal = yeadon_to_plane(group.proximal), yeadon_to_plane(group.distal)
+    Its frame runs from ``frame_from`` to ``frame_to`` (yeadon frame, m; default the group's
+    own proximal and distal ends), x along that line, y across it in the plane; its mass
+    centre and the points ``point_names`` are in that frame, its inertia about the mass
+    centre and yeadon's x axis (perpendicular to the sagittal y-z plane), kg m^2.
+    """
+    proximal = yeadon_to_plane(group.proximal if frame_from is None else frame_from)
+    distal = yeadon_to_plane(group.distal if frame_to is None else frame_to)
     axis = distal - proximal
     length = float(np.linalg.norm(axis))
     e = axis / length
@@ -259,18 +264,20 @@ def _planar(name: str, group: SegmentGroup, ends: tuple[str, str]) -> PlanarSegm
         d = yeadon_to_plane(point3) - proximal
         return (float(d @ e), float(d @ n))
 
-    kind = name.removeprefix("left_").removeprefix("right_")
-    points = {key: frame(group.points[key]) for key in _SEGMENT_POINTS[kind]}
     return PlanarSegment(
         name=name,
-        mass_kg=mass,
-        com_m=frame(com),
-        inertia_kg_m2=inertia,
+        mass_kg=group.mass_kg,
+        com_m=frame(group.proximal + group.com_m),
+        inertia_kg_m2=float(group.inertia_kg_m2[0, 0]),
         length_m=length,
-        points=MappingProxyType(points),
+        points=MappingProxyType({key: frame(group.points[key]) for key in point_names}),
         proximal=ends[0],
         distal=ends[1],
     )
+
+
+def _planar(name: str, group: SegmentGroup, ends: tuple[str, str]) -> PlanarSegment:
+    return planar_segment(name, group, ends, _SEGMENT_POINTS[name.removeprefix("left_").removeprefix("right_")])
 
 
 def planar_segments_from_human(human: yeadon.Human, bowling_arm: str = "right") -> dict[str, PlanarSegment]:

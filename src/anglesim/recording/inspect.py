@@ -357,10 +357,7 @@ def plot_trial(trial: RecordedTrial, path: str | PathLike[str], instants: int = 
     instants : int
         Number of figures drawn, evenly spread from contact to the end of the phase.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # the backend is the user's: the command line picks Agg
 
     path = Path(path)
     points = add_mid_points(trial.projected_points)

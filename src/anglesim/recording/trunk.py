@@ -37,11 +37,9 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from anglesim.model.description import ModelDescription, description_to_dict, load_model, model_from_dict
-from anglesim.model.segments import SegmentGroup, segment_groups
-from anglesim.recording.inertia import PlanarSegment, load_human, yeadon_to_plane
+from anglesim.model.segments import segment_groups
+from anglesim.recording.inertia import PlanarSegment, load_human, planar_segment
 
 __all__ = ["LUMBAR_LANDMARK", "TWO_SEGMENT_TRUNK", "trunk_pieces", "two_segment_trunk_model"]
 
@@ -50,26 +48,6 @@ LUMBAR_LANDMARK = "lumbar"
 
 #: The bundled two-segment model's name (``data/models/<name>.toml``).
 TWO_SEGMENT_TRUNK = "fast_bowler_two_segment_trunk"
-
-
-def _piece(name: str, group: SegmentGroup, proximal3: np.ndarray, distal3: np.ndarray, point_names: tuple[str, ...],
-           ends: tuple[str, str]) -> PlanarSegment:
-    """A planar segment of a Yeadon group (:mod:`anglesim.model.segments`) in the frame from
-    ``proximal3`` to ``distal3`` (yeadon frame, m): the pelvis's runs down from the lumbar joint."""
-    proximal, distal = yeadon_to_plane(proximal3), yeadon_to_plane(distal3)
-    axis = distal - proximal
-    length = float(np.linalg.norm(axis))
-    e = axis / length
-    n = np.array([-e[1], e[0]])
-
-    def frame(p3: np.ndarray) -> tuple[float, float]:
-        d = yeadon_to_plane(p3) - proximal
-        return (float(d @ e), float(d @ n))
-
-    # about yeadon's x (perpendicular to its sagittal y-z plane) through the group's mass centre
-    return PlanarSegment(name=name, mass_kg=group.mass_kg, com_m=frame(group.proximal + group.com_m),
-                         inertia_kg_m2=float(group.inertia_kg_m2[0, 0]), length_m=length,
-                         points={k: frame(group.points[k]) for k in point_names}, proximal=ends[0], distal=ends[1])
 
 
 def trunk_pieces(measurement_file: str | PathLike[str], *, density_set: str = "Dempster") -> dict[str, PlanarSegment]:
@@ -94,9 +72,11 @@ def trunk_pieces(measurement_file: str | PathLike[str], *, density_set: str = "D
     groups = segment_groups(load_human(measurement_file, density_set=density_set))
     pelvis, thorax = groups["pelvis"], groups["thorax_head"]
     lumbar = pelvis.points["lumbar"]
-    lower = _piece("lower_trunk", pelvis, lumbar, pelvis.points["hip_mid"], ("hip_mid",), (LUMBAR_LANDMARK, "hip_mid"))
-    upper = _piece("upper_trunk", thorax, lumbar, thorax.points["head_top"], ("lumbar", "shoulder_mid", "head_top"),
-                   (LUMBAR_LANDMARK, "head_top"))
+    # both pieces' frames start at the lumbar joint: the pelvis's runs down from it
+    lower = planar_segment("lower_trunk", pelvis, (LUMBAR_LANDMARK, "hip_mid"), ("hip_mid",),
+                           lumbar, pelvis.points["hip_mid"])
+    upper = planar_segment("upper_trunk", thorax, (LUMBAR_LANDMARK, "head_top"), ("lumbar", "shoulder_mid", "head_top"),
+                           lumbar, thorax.points["head_top"])
     return {"lower_trunk": lower, "upper_trunk": upper}
 
 

@@ -45,10 +45,7 @@ def make_figures(data_dir: str | Path, out_dir: str | Path) -> list[Path]:
 
     Returns the paths written.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # the backend is the user's (MPLBACKEND=Agg where there is no display)
 
     data_dir, out_dir = Path(data_dir), Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -44,15 +44,15 @@ class Simulation:
         The shared viscoelastic parameters simulated.
     values : TrialValues
         The per-trial values simulated (initial velocities, release time).
-    trial : str
-        The trial's name.
+    trial_name : str
+        The recorded trial's name (:attr:`~anglesim.model.trial.RecordedTrial.name`).
     """
 
     result: SimulationResult
     simulator: Simulator | TorqueSimulator
     parameters: dict[str, float]
     values: TrialValues
-    trial: str
+    trial_name: str
 
     @property
     def success(self) -> bool:

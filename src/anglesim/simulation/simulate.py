@@ -430,7 +430,7 @@ class Simulator:
                                  "throughout), or build the simulator with Simulator.for_trial")
         return out
 
-    def run(self, shared: Mapping[str, float] | np.ndarray, trial: Mapping[str, float] | None = None,
+    def run(self, shared: Mapping[str, float] | np.ndarray, values: Mapping[str, float] | None = None,
             substeps: int | None = None) -> SimulationResult:
         """Simulate one parameter set.
 
@@ -439,8 +439,8 @@ class Simulator:
         shared : mapping or array
             The shared viscoelastic parameters (``anglesim.model.parameters``), by name or
             as the shared vector (:meth:`~anglesim.model.parameters.ParameterSchema.vector`).
-        trial : TrialValues or mapping, optional
-            The per-trial values (:meth:`trial_values`): ``initial_com_velocity_x``,
+        values : TrialValues or mapping, optional
+            The trial's own values (:meth:`trial_values`): ``initial_com_velocity_x``,
             ``initial_com_velocity_y`` (m/s), ``initial_trunk_angular_velocity`` (rad/s),
             ``ball_release_time`` (s, drive time). Those left out take the simulator's
             defaults (a recorded trial's own values).
@@ -448,7 +448,7 @@ class Simulator:
             RK4 steps per output interval (default: the stable choice of
             :meth:`substeps_for`). For convergence studies.
         """
-        run = self.prepare(self._shared_vector(shared), trial, substeps)
+        run = self.prepare(self._shared_vector(shared), values, substeps)
         return self._result(run, self._simulate(run))
 
     def _shared_vector(self, shared: Mapping[str, float] | np.ndarray) -> np.ndarray:
@@ -467,25 +467,25 @@ class Simulator:
         engine.integrate(self.kernel, data, self.output_interval_s / k, k * (self.n_out - 1), k)
         return data
 
-    def prepare(self, shared: np.ndarray, trial: Mapping[str, float] | None = None,
+    def prepare(self, shared: np.ndarray, values: Mapping[str, float] | None = None,
                 substeps: int | None = None) -> PreparedRun:
         """The inputs of one run (:class:`PreparedRun`) of a checked shared vector
         (``compiled.parameters.vector`` or ``check_vector``)."""
-        values = self.trial_values(trial)
-        return PreparedRun(substeps or self._substeps(shared), values, _release(values), shared)
+        chosen = self.trial_values(values)
+        return PreparedRun(substeps or self._substeps(shared), chosen, _release(chosen), shared)
 
     def run_many(self, shared_sets: Sequence[Mapping[str, float]],
-                 trials: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
+                 values: Sequence[Mapping[str, float] | None]) -> list[SimulationResult]:
         """Simulate many parameter sets at once, spread over threads (:class:`SimulatorGroup`);
         each result is bit for bit the one :meth:`run` gives.
 
-        ``trials`` holds each set's per-trial values (as :meth:`run`'s ``trial``).
+        ``values`` holds each set's per-trial values (as :meth:`run`'s ``values``).
         """
-        if len(shared_sets) != len(trials):
+        if len(shared_sets) != len(values):
             raise ValueError("one per-trial mapping is needed for each parameter set")
         if self._group is None:
             self._group = SimulatorGroup([self])
-        return self._group.run([(0, s, t) for s, t in zip(shared_sets, trials)])
+        return self._group.run([(0, s, t) for s, t in zip(shared_sets, values)])
 
     # -- output -----------------------------------------------------------------------
 
