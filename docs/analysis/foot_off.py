@@ -40,6 +40,7 @@ import numpy as np
 
 import anglesim as an
 from anglesim.model.description import wobbling_split
+from anglesim.model.names import trial_parameter
 from anglesim.model.parameters import load_trial_values
 from anglesim.recording.landmarks import model_with_landmarks
 from anglesim.recording.splines import fit_quintic
@@ -540,7 +541,7 @@ def constrained_search(study: Study, link: str, start: str, budget: int, seed: i
     space = build_space(study.model, trials, shared_start=fit["shared"])
     named = dict(zip(space.names, space.start))
     for trial in trials:
-        named.update({f"{trial.name}:{k}": v for k, v in fit["values"][trial.name].items()})
+        named.update({trial_parameter(trial.name, k): v for k, v in fit["values"][trial.name].items()})
     x0 = np.clip(space.internal(np.array([named[n] for n in space.names])), space.free_lower, space.free_upper)
     sims = [study.sim(link, t) for t in trials]
     limits = sims[0].compiled.penalty_limits

@@ -96,7 +96,7 @@ class Simulation:
 
     def summary(self) -> dict[str, Any]:
         """The key figures, JSON-ready, units in the keys (``summary.json``)."""
-        return summary(self.simulator, self.result, {"trial": self.trial})
+        return summary(self.simulator, self.result, {"trial": self.trial_name})
 
     def to_csv(self, path: str | PathLike[str]) -> Path:
         """Write :meth:`columns` as CSV (written whole or not at all); return the path."""
@@ -106,7 +106,7 @@ class Simulation:
 
     def write(self, folder: str | PathLike[str], extra: Mapping[str, Any] | None = None) -> dict[str, Path]:
         """``timeseries.csv`` and ``summary.json`` in ``folder``; return their paths."""
-        return write_result(self.simulator, self.result, folder, {"trial": self.trial, **(extra or {})})
+        return write_result(self.simulator, self.result, folder, {"trial": self.trial_name, **(extra or {})})
 
 
 def shared_parameters(model: ModelDescription, variant: str,
