@@ -264,6 +264,7 @@ def trial_path(spec: str | PathLike[str] | TrialSpec) -> Path:
     if parsed.is_reference:
         trials = reference_trials()
         if parsed.number > len(trials):
-            raise ValueError(f"trial {str(parsed)!r}: {len(trials)} bundled reference trial(s) in {_bundled('reference')}")
+            raise ValueError(f"trial {str(parsed)!r}: {len(trials)} bundled reference trial(s) in "
+                             f"{_bundled('reference')}")
         return trials[parsed.number - 1]
     return Path(parsed.path)
