@@ -130,3 +130,16 @@ def test_a_search_space_names_each_trials_values_as_before(synthetic):
     shared, values = space.split(space.internal(space.start))
     assert dict(values[0]) == pytest.approx(dict(synthetic.values), rel=1e-12)
     assert set(shared) == set(space.names) - set(per_trial)
+
+
+def test_a_study_refuses_a_malformed_spec_before_it_runs_naming_it(tmp_path, capsys):
+    from anglesim.cli import main
+    from anglesim.study.config import load_config
+
+    assert main(["study", "--trials", "reference:1,synthetic:x", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "--trials: trial 'synthetic:x': write synthetic:1" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+    config = tmp_path / "study.toml"
+    config.write_text('[study]\ndetermination = ["reference:1", "reference:0"]\nevaluation = "reference:2"\n')
+    with pytest.raises(ValueError, match=r"study.toml: \[study\] trial 'reference:0': write reference:1"):
+        load_config(config)

@@ -23,6 +23,7 @@ def run(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")  # the command line only writes figures: no display needed
+    from anglesim.model.names import TrialSpec
     from anglesim.recording.trial import recording_notes, write_recording_reports
     from anglesim.study.config import load_config
     from anglesim.study.report import write_report
@@ -45,6 +46,11 @@ def run(args: argparse.Namespace) -> int:
         specs = [s.strip() for s in args.trials.split(",") if s.strip()]
         if len(specs) < 2:
             raise ValueError("--trials needs at least two trials: determination first, evaluation last")
+        for spec in specs:
+            try:
+                TrialSpec.parse(spec)
+            except ValueError as exc:
+                raise ValueError(f"--trials: {exc}") from None
         changes.update(determination=tuple(specs[:-1]), evaluation=specs[-1], name=f"trials {', '.join(specs)}")
     config = replace(config, **changes)
     if args.sensitivity and len(config.model_specs) > 1:
