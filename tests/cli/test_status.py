@@ -64,7 +64,7 @@ def test_simulate_takes_the_per_trial_values_a_parameter_file_gives_its_trial(tm
     given.write_text(paper + f'\n[trials."{name}"]\nball_release_time = 0.125\ninitial_com_velocity_x = 4.5\n')
     code = main(["simulate", "--parameters", str(given), "--no-plots", "--quiet", "--out", str(tmp_path / "s")])
     summary = json.loads((tmp_path / "s" / "summary.json").read_text())
-    assert code == (0 if summary["success"] else 1)
+    assert (code, summary["success"]) == (0, True)
     assert summary["ball_release_time_s"] == pytest.approx(0.125, abs=1e-12)
 
 

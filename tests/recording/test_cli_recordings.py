@@ -44,7 +44,9 @@ def _run(capsys, *args: object) -> tuple[int, str]:
 
 
 def _fit_code(folder) -> int:  # noqa: ANN001
-    """A fit's exit code says whether it succeeded (a dozen evaluations may leave a penalty)."""
+    """The exit code ``fit.json`` says the fit should have given: 0 for a success, else 1.
+    Each fit here must be a success: a dozen CMA-ES evaluations on these recordings end
+    without a penalty at the best point (measured), and a diverged one would fail."""
     return 0 if json.loads((folder / "fit.json").read_text())["success"] else 1
 
 
@@ -73,13 +75,13 @@ def test_a_foreign_recording_end_to_end(lab, capsys, tmp_path):
 
     code, text = _run(capsys, "fit", lab / "pitch.trc", *given, "--budget", 12, "--optimiser", "cma-es",
                       "--quiet", "--out", tmp_path / "fit")
-    assert code == _fit_code(tmp_path / "fit"), text
+    assert (code, _fit_code(tmp_path / "fit")) == (0, 0), text
     recordings = json.loads((tmp_path / "fit" / "recordings.json").read_text())
     assert recordings[0]["body"]["approximate"] is True and recordings[0]["score_components_omitted"] == []
 
     code, text = _run(capsys, "evaluate", lab / "pitch.trc", *given, "--parameters", tmp_path / "fit" / "parameters.toml",
                       "--budget", 6, "--optimiser", "cma-es", "--out", tmp_path / "eval")
-    assert code == _fit_code(tmp_path / "eval"), text
+    assert (code, _fit_code(tmp_path / "eval")) == (0, 0), text
     assert "approximation:" in text
 
 
@@ -94,7 +96,7 @@ def test_a_recording_without_plate_or_ball_is_inspected_simulated_and_fitted(lab
     assert "left out of the score (this recording cannot give them): F1, F4" in text
     code, text = _run(capsys, "fit", lab / "pitch.trc", *given, "--budget", 12, "--optimiser", "cma-es",
                       "--out", tmp_path / "f")
-    assert code == _fit_code(tmp_path / "f"), text
+    assert (code, _fit_code(tmp_path / "f")) == (0, 0), text
     fit = json.loads((tmp_path / "f" / "fit.json").read_text())
     assert fit["scores"][0]["omitted"] == ["F1", "F4"]
 
