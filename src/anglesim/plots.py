@@ -268,21 +268,21 @@ def trial_marks(trial: RecordedTrial) -> dict[str, float | None]:
             "true release": (trial.metadata or {}).get("true_ball_release_s")}
 
 
-def trial_forces(study: Any, trial: str, path: str | Path | None = None) -> Figure:
+def trial_forces(study: Any, trial_name: str, path: str | Path | None = None) -> Figure:
     """One trial's horizontal and vertical ground reaction force, body weights: recorded
     dashed, each variant's simulation solid, each variant's release (its fitted value)
     dotted and foot-off (all contact points off the ground) dash-dotted in its colour, and
     the recording's :func:`trial_marks` as grey lines."""
-    labels = [v for v, o in study.variants.items() if trial in o.simulations]
-    recorded = _trials_of(study, labels[0])[trial] if labels else study.trials[trial]
+    labels = [v for v, o in study.variants.items() if trial_name in o.simulations]
+    recorded = _trials_of(study, labels[0])[trial_name] if labels else study.trials[trial_name]
     g = _study_gravity(study, labels[0]) if labels else _checked_gravity(study.model.gravity_m_per_s2)
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharex=True)
-    mass = study.variants[labels[0]].simulations[trial].athlete_mass_kg if labels else recorded.athlete_mass_kg
+    mass = study.variants[labels[0]].simulations[trial_name].athlete_mass_kg if labels else recorded.athlete_mass_kg
     bw = mass * g
     for k, ax in enumerate(axes):
         ax.plot(recorded.times_s * 1000, recorded.grf_N[:, k] / bw, "k--", label="recorded")
         for label in labels:
-            r, colour = study.variants[label].simulations[trial], variant_colour(label)
+            r, colour = study.variants[label].simulations[trial_name], variant_colour(label)
             ax.plot(r.time_s * 1000, r.grf_N[:, k] / bw, color=colour, label=f"{label} simulated")
             if np.isfinite(r.ball_release_time_s):
                 ax.axvline(r.ball_release_time_s * 1000, color=colour, ls=":", lw=1)
