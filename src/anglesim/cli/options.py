@@ -145,9 +145,9 @@ def body_from_recordings(args: argparse.Namespace, specs: Sequence[str]) -> None
     """Without ``--measurements``, ``--mass-kg``/``--height-m`` or ``--model``, the first C3D
     trial's ``PROCESSING:Bodymass`` and ``Height`` scale the body (put into ``args``, so that
     the model and every trial use them); the bundled athlete's own are his body."""
+    from anglesim.model.names import TrialSpec
     from anglesim.recording.body import body_options
     from anglesim.recording.c3d import subject_of
-    from anglesim.model.names import TrialSpec
     from anglesim.recording.trial import trial_path
 
     if any(getattr(args, name, None) is not None for name in ("measurements", "mass_kg", "height_m", "model")):
