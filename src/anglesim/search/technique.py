@@ -235,7 +235,8 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
           schedule: ScheduleBounds | None = None, start: Activations | None = None,
           search: SearchSettings | None = None, parallel: Parallelism | None = None,
           checkpoint: Checkpointing | None = None, problem: ProblemSettings | None = None, progress: bool = False,
-          free_trial_values: bool = True, strength: str = DEFAULT_STRENGTH, **search_fields: Any) -> TechniqueFit:
+          free_trial_values: bool = True, strength: str = DEFAULT_STRENGTH, start_values: TrialValues | None = None,
+          **search_fields: Any) -> TechniqueFit:
     """Match the torque-driven ``model`` to one delivery.
 
     Parameters
@@ -249,7 +250,11 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
     schedule : ScheduleBounds, optional
         Ramps per generator and the bounds of each activation parameter.
     start : activations, optional
-        Where the search starts (default: the schedule's start values).
+        Where the search starts (default: the schedule's start values; a good start is
+        :func:`anglesim.search.playback.playback_activations`, the moment playback's).
+    start_values : TrialValues, optional
+        Where the trial's own four values start (default: the recorded ones), clipped
+        into their bounds: an angle-driven evaluation's, say.
     search, parallel, checkpoint, problem
         As :func:`anglesim.search.fit.determine` (budget default 4,000 evaluations).
     free_trial_values : bool
@@ -269,6 +274,8 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
     generators = generator_names(joints)
     bounds = settings.bounds if isinstance(settings.bounds, Mapping) else load_bounds(settings.bounds)
     trial_space = build_space(model, [trial], bounds, shared_fixed=shared, evaluation=True)
+    if start_values is not None:
+        trial_space = _started(trial_space, trial.name, start_values)
     space = _space(activation_entries(generators, schedule, start), trial_space, free_trial_values)
     space.check_start()
     step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
@@ -277,6 +284,16 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
                           ramps=schedule.ramps, strength=str(strength), **step)
     searches = run_searches(tp, search, parallel or Parallelism(), checkpoint or Checkpointing(), progress)
     return _fit(tp, searches)
+
+
+def _started(space: ParameterSpace, trial: str, values: TrialValues) -> ParameterSpace:
+    """``space`` with the trial's own values starting at ``values`` (clipped into the bounds)."""
+    start = space.start.copy()
+    for k, n in enumerate(space.names):
+        p = n.split(":", 1)[1] if n.startswith(f"{trial}:") else None
+        if p in TRIAL_VALUE_NAMES and math.isfinite(float(values[p])):
+            start[k] = min(max(float(values[p]), space.lower[k]), space.upper[k])
+    return replace(space, start=start)
 
 
 def _trial_values_space(trial: RecordedTrial, values: TrialValues) -> ParameterSpace:

@@ -86,12 +86,12 @@ class TorqueRunner:
 
 #: The bundled bowler's joints a technique run drives by torque unless told otherwise:
 #: the front (left) leg's hip and knee, the front-foot-contact technique of Felton, Yeadon
-#: & King (2020); the bowling arm stays prescribed (relative to the trunk), so a faster
-#: ball comes from how the leg braces and turns the trunk over it. The one-piece trunk is
-#: the root, free in every model. (With the bundled strength preset the bowling arm's
-#: generators act far from their optimum angles on these recordings: a torque-driven
-#: arm released the ball at 5.5 m/s against 41.5 m/s recorded at the tiny budget.)
-DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee")
+#: & King (2020), and the bowling (right) arm's shoulder and elbow, so that the ball's
+#: speed comes from generators that can change it. The one-piece trunk is the root, free
+#: in every model. (The representative preset cannot drive the arm: its shoulder generators
+#: act 100-150 deg from their optimum angles on these recordings and the arm turns faster
+#: than their omega_max; a technique run uses the calibrated preset, docs/technique.md.)
+DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee", "right_shoulder", "right_elbow")
 
 
 def torque_model(model: ModelDescription, joints: Sequence[str] = ()) -> ModelDescription:

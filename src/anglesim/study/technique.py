@@ -8,7 +8,8 @@ A TOML file (every key optional)::
     variant = "TM"
     study = ""                    # the study configuration of the determination (default: bundled)
     determination = ""            # a study's output folder (or a parameters.toml) to reuse
-    torque_joints = []            # joints made torque-driven (default: the torque model's)
+    torque_joints = []            # joints made torque-driven (default: front hip and knee, bowling shoulder and elbow)
+    strength = ""                 # the generators' preset (default: fast_bowler_delivery_calibrated)
     budget = "default"            # "tiny", "default" (< 30 min on 2 cores), "paper", or a number
     optimiser = ""                # "annealing" or "cma-es" (default: the budget's)
     restarts = 0                  # independent searches of each (default: the budget's)
@@ -52,10 +53,17 @@ from anglesim.search.activations import PERTURBATIONS, ScheduleBounds
 from anglesim.search.annealing import AnnealingSettings
 from anglesim.search.fit import FitResult, evaluate
 from anglesim.search.settings import Checkpointing, Parallelism, SearchSettings
+from anglesim.model.strength import load_strength
+from anglesim.search.playback import demand_rows, playback_activations, strength_demand
 from anglesim.search.technique import TechniqueFit, match, optimise
 from anglesim.simulation.trials import load_trials
 from anglesim.study.config import BUDGETS, StudyConfig, load_config
 from anglesim.study.run import study_model
+
+
+#: The strength of a technique run unless the config names one: the bundled bowler's
+#: torque-driven joints calibrated to his own delivery (docs/technique.md, "Strength").
+TECHNIQUE_STRENGTH = "fast_bowler_delivery_calibrated"
 
 
 @dataclass(frozen=True)
@@ -110,6 +118,7 @@ class TechniqueConfig:
     study: str | None = None
     determination: str | None = None
     torque_joints: tuple[str, ...] = ()
+    strength: str = TECHNIQUE_STRENGTH
     budget: TechniqueBudget = field(default_factory=lambda: TECHNIQUE_BUDGETS["default"])
     optimiser: str | None = None
     restarts: int | None = None
@@ -155,17 +164,21 @@ def load_technique_config(path: str | Path | None) -> TechniqueConfig:
     raw = read_toml(Path(path), ValueError, "technique configuration").get("technique", {})
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: [technique] must be a table")
-    known = {"delivery", "variant", "study", "determination", "torque_joints", "budget", "optimiser", "restarts",
-             "seed", "activation", "constraints", "robustness"}
+    known = {"delivery", "variant", "study", "determination", "torque_joints", "strength", "budget", "optimiser",
+             "restarts", "seed", "activation", "constraints", "robustness"}
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ValueError(f"{path}: unknown key(s) in [technique]: {', '.join(unknown)}")
     changes: dict[str, Any] = {"source": str(path)}
-    for key in ("delivery", "variant", "study", "determination", "optimiser"):
+    if isinstance(raw.get("strength"), str) and raw["strength"].endswith(".toml") and not Path(raw["strength"]).is_absolute():
+        raw["strength"] = str(Path(path).parent / raw["strength"])  # a preset beside the config
+    for key in ("delivery", "variant", "study", "determination", "optimiser", "strength"):
         if key in raw:
             if not isinstance(raw[key], str):
                 raise ValueError(f"{path}: [technique] {key} must be a string, not {raw[key]!r}")
             changes[key] = raw[key] or None
+    if changes.get("strength", "") is None:
+        del changes["strength"]  # "" is the default preset
     if "torque_joints" in raw:
         changes["torque_joints"] = tuple(str(j) for j in raw["torque_joints"])
     if "budget" in raw:
@@ -225,6 +238,8 @@ class TechniqueOutcome:
     matched: TechniqueFit
     optimised: TechniqueFit | None
     elapsed_s: dict[str, float]
+    strength_demand: list[dict[str, Any]] = field(default_factory=list)
+    playback_start: Any = None
 
 
 class TechniqueInterrupted(RuntimeError):
@@ -292,11 +307,16 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
     angle = evaluate(model, config.variant, trial, shared, search=replace(search, optimiser="annealing",
                                                                           budget=BUDGETS[config.budget.study].evaluation_evaluations),
                      checkpoint=_checkpoint(out, "angle-evaluation", resume, 1), progress=progress)
-    say(f"angle-driven F = {angle.objective:.2f} %; torque-driven match of {trial.name}: joints "
-        f"{', '.join(j.name for j in tm.joints if j.drive == 'torque')}, {n} searches x {search.budget} evaluations")
+    values = angle.per_trial[trial.name]
+    say(f"angle-driven F = {angle.objective:.2f} %; its net joint moments played back as activations "
+        f"({config.strength}): the match's start")
+    demand = strength_demand(tm, config.variant, trial, shared, values, config.strength)
+    start = playback_activations(demand, config.schedule)
+    say(f"torque-driven match of {trial.name}: joints {', '.join(j.name for j in tm.joints if j.drive == 'torque')}, "
+        f"{n} searches x {search.budget} evaluations")
     matched = match(tm, config.variant, trial, shared, schedule=config.schedule, search=search,
                     parallel=Parallelism(n, workers, scheduler), checkpoint=_checkpoint(out, "match", resume, n),
-                    progress=progress)
+                    progress=progress, strength=config.strength, start=start, start_values=values)
     _stopped(matched, "match")
     elapsed["match_s"] = time.monotonic() - t1
     say(f"matched: score {matched.score.score:.2f} % (angle-driven {angle.objective:.2f} %)")
@@ -313,7 +333,8 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
         _stopped(optimised, "optimisation")
         elapsed["optimise_s"] = time.monotonic() - t2
     elapsed["total_s"] = time.monotonic() - t0
-    return TechniqueOutcome(config, model, tm, trial, shared, source, angle, matched, optimised, elapsed)
+    return TechniqueOutcome(config, model, tm, trial, shared, source, angle, matched, optimised, elapsed,
+                            demand_rows(demand, load_strength(config.strength, model=tm)), start)
 
 
 __all__ = ["TECHNIQUE_BUDGETS", "TechniqueBudget", "TechniqueConfig", "TechniqueInterrupted", "TechniqueOutcome",

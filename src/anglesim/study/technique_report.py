@@ -26,6 +26,7 @@ import numpy as np
 
 from anglesim.files import atomic_write_text
 from anglesim.score.technique import OptimisationScore
+from anglesim.search.activations import history_dict
 from anglesim.search.technique import TechniqueFit, TechniqueScorer, activation_changes
 from anglesim.search.torque_runs import joint_limits_rad, recorded_joint_angles, stick_figure
 from anglesim.study import technique_figures as figures
@@ -107,7 +108,10 @@ def outcome_json(o: TechniqueOutcome, matched: DeliveryRun, optimised: DeliveryR
                     "recorded_ball_speed_m_per_s": float(math.hypot(*rec_v)) if np.isfinite(rec_v).all() else None,
                     "fit": m.as_dict()},
         "loads": loads,
+        "strength": {"preset": o.config.strength, "demand": o.strength_demand},
     }
+    if o.playback_start is not None:
+        out["matched"]["start"] = {g: history_dict(h) for g, h in o.playback_start.items()}
     if optimised is not None and o.optimised is not None:
         s: OptimisationScore = o.optimised.score
         base = _speed(matched)
@@ -180,6 +184,8 @@ def html_report(data: dict[str, Any], figs: dict[str, Path]) -> str:
     parts = [f"<h1>How could {html.escape(data['delivery'])} be bowled faster?</h1>",
              f"<p>Torque-driven joints: {html.escape(', '.join(data['torque_joints']))}; variant {data['variant']}; "
              f"shared parameters from {html.escape(data['determination']['source'])}.</p>",
+             f"<p>Strength preset {html.escape(str(data['strength']['preset']))}; the match started from the "
+             "angle-driven run's net joint moments played back as activations.</p>",
              "<h2>Match</h2>",
              f"<p>Score {m['score']:.2f} % (torque-driven: F1-F4 and each joint's angle RMS) against "
              f"{m['angle_driven_score']:.2f} % angle-driven (F1-F4). Joint angle RMS (deg): "
