@@ -227,7 +227,9 @@ def run_search(problem: Problem, optimiser: str = "annealing", *, budget: int, s
         if optimiser == "annealing":
             return anneal(single, space.free_lower, space.free_upper, space.free_start,
                           settings=settings or AnnealingSettings(), **common)
-        return cma_es(many, space.free_lower, space.free_upper, space.free_start, **common)
+        # a problem may start near its answer (a technique match from the moment playback): a smaller first step
+        return cma_es(many, space.free_lower, space.free_upper, space.free_start,
+                      sigma0=getattr(problem, "cma_sigma0", 0.25), **common)
     finally:
         objective.close()
 

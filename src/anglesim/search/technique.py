@@ -52,7 +52,8 @@ class TechniqueProblem(Problem):
     Beside a fit's fields: ``task`` (``"match"`` or ``"optimise"``), the fixed shared
     viscoelastic parameters, the generators searched and their ramps per chain; for an
     optimisation the constraints, the matched delivery's measures they compare with, and
-    the onset perturbations (names, shift in s).
+    the onset perturbations (names, shift in s). ``cma_sigma0``: CMA-ES's first step, a
+    fraction of each range (0.25 a fit's; smaller from a good start).
     """
 
     task: str = "match"
@@ -64,13 +65,14 @@ class TechniqueProblem(Problem):
     perturbation_names: tuple[str, ...] = ("none",)
     shift_s: float = 0.005
     strength: str = DEFAULT_STRENGTH
+    cma_sigma0: float = 0.25
 
     @cached_property
     def key(self) -> str:
         return hashlib.sha1(pickle.dumps((super().key, self.task, sorted(self.shared.items()), self.generators,
                                           self.ramps, self.constraints, self.matched, self.perturbation_names,
                                           self.shift_s, self.space.names, self.space.start.tolist(),
-                                          str(self.strength)))).hexdigest()[:16]
+                                          str(self.strength), self.cma_sigma0))).hexdigest()[:16]
 
     @property
     def joints(self) -> tuple[str, ...]:
@@ -236,7 +238,7 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
           search: SearchSettings | None = None, parallel: Parallelism | None = None,
           checkpoint: Checkpointing | None = None, problem: ProblemSettings | None = None, progress: bool = False,
           free_trial_values: bool = True, strength: str = DEFAULT_STRENGTH, start_values: TrialValues | None = None,
-          **search_fields: Any) -> TechniqueFit:
+          cma_sigma0: float = 0.25, **search_fields: Any) -> TechniqueFit:
     """Match the torque-driven ``model`` to one delivery.
 
     Parameters
@@ -255,6 +257,8 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
     start_values : TrialValues, optional
         Where the trial's own four values start (default: the recorded ones), clipped
         into their bounds: an angle-driven evaluation's, say.
+    cma_sigma0 : float
+        CMA-ES's first step, a fraction of each parameter's range (smaller from a good start).
     search, parallel, checkpoint, problem
         As :func:`anglesim.search.fit.determine` (budget default 4,000 evaluations).
     free_trial_values : bool
@@ -281,7 +285,7 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
     step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
     tp = TechniqueProblem(model, variant, (trial,), space, scoring_window=settings.scoring_window,
                           placement=settings.placement, task="match", shared=dict(shared), generators=generators,
-                          ramps=schedule.ramps, strength=str(strength), **step)
+                          ramps=schedule.ramps, strength=str(strength), cma_sigma0=cma_sigma0, **step)
     searches = run_searches(tp, search, parallel or Parallelism(), checkpoint or Checkpointing(), progress)
     return _fit(tp, searches)
 
@@ -345,7 +349,8 @@ def optimise_problem(tp: TechniqueProblem, *, search: SearchSettings | None = No
 def optimise(matched: TechniqueFit, *, constraints: Constraints | None = None, shift_ms: float = 5.0,
              perturbation_names: Sequence[str] | None = None, schedule: ScheduleBounds | None = None,
              search: SearchSettings | None = None, parallel: Parallelism | None = None,
-             checkpoint: Checkpointing | None = None, progress: bool = False, **search_fields: Any) -> TechniqueFit:
+             checkpoint: Checkpointing | None = None, progress: bool = False, cma_sigma0: float | None = None,
+             **search_fields: Any) -> TechniqueFit:
     """Maximise the ball's release speed from the match ``matched``.
 
     The activations of the match are the start; the trial's own values (the run-up's
@@ -354,7 +359,7 @@ def optimise(matched: TechniqueFit, *, constraints: Constraints | None = None, s
     default all five: the delivery itself, all onsets ``shift_ms`` later or earlier, the
     proximal half later and the distal earlier or the reverse) with the penalties of
     ``constraints`` at the worst-penalised perturbation; the constraints compare with the
-    matched delivery.
+    matched delivery. ``cma_sigma0``: CMA-ES's first step (default: the match's).
     """
     base = matched.problem
     settings = ProblemSettings(max_step_s=base.max_step_s, scoring_window=base.scoring_window,
@@ -363,6 +368,7 @@ def optimise(matched: TechniqueFit, *, constraints: Constraints | None = None, s
                               matched.values, schedule=schedule or ScheduleBounds(ramps=base.ramps),
                               constraints=constraints, shift_ms=shift_ms, perturbation_names=perturbation_names,
                               problem=settings, strength=base.strength)
+    tp = replace(tp, cma_sigma0=base.cma_sigma0 if cma_sigma0 is None else cma_sigma0)
     return optimise_problem(tp, search=search, parallel=parallel, checkpoint=checkpoint, progress=progress,
                             **search_fields)
 

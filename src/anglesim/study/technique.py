@@ -78,16 +78,20 @@ class TechniqueBudget:
     restarts: int
     optimiser: str
     annealing: AnnealingSettings = field(default_factory=AnnealingSettings)
+    #: CMA-ES's first step (a fraction of each range): the match starts at the moment
+    #: playback's activations and the optimisation at the match, both near their answers
+    cma_sigma0: float = 0.1
 
 
 TECHNIQUE_BUDGETS = {
     "tiny": TechniqueBudget("tiny", "tiny", 40, 30, 1, "annealing",
                             AnnealingSettings(initial_temperature=1.0, sweeps_per_adjustment=1,
                                               adjustments_per_temperature=1)),
-    # sized on this machine's measured speed to end within 30 minutes on 2 cores (docs/technique.md)
-    # 2 searches (one a core) of 3,000 match and 1,500 optimisation evaluations (7,500 runs:
-    # each point's 5 perturbed deliveries), after the study's demo determination of TM
-    "default": TechniqueBudget("default", "demo", 3000, 1500, 2, "cma-es"),
+    # sized on this machine's measured CPU time to end within 30 minutes on 2 cores (docs/technique.md):
+    # the study's demo determination of TM (about 620 CPU-s), then 2 CMA-ES searches (one a core)
+    # of 4,000 match and 1,200 optimisation evaluations (6,000 runs: each point's 5 perturbed
+    # deliveries) at about 30 ms CPU a torque-driven run: about 5 min a core
+    "default": TechniqueBudget("default", "demo", 4000, 1200, 2, "cma-es"),
     # the group's size of search: Corana's schedule, five searches
     "paper": TechniqueBudget("paper", "paper", 200_000, 100_000, 5, "annealing",
                              AnnealingSettings(initial_temperature=5.0, temperature_reduction=0.85,
@@ -316,7 +320,8 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
         f"{n} searches x {search.budget} evaluations")
     matched = match(tm, config.variant, trial, shared, schedule=config.schedule, search=search,
                     parallel=Parallelism(n, workers, scheduler), checkpoint=_checkpoint(out, "match", resume, n),
-                    progress=progress, strength=config.strength, start=start, start_values=values)
+                    progress=progress, strength=config.strength, start=start, start_values=values,
+                    cma_sigma0=config.budget.cma_sigma0)
     _stopped(matched, "match")
     elapsed["match_s"] = time.monotonic() - t1
     say(f"matched: score {matched.score.score:.2f} % (angle-driven {angle.objective:.2f} %)")
