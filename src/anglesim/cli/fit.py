@@ -14,6 +14,7 @@ from anglesim.cli.options import (
     add_output_option,
     add_quiet_option,
     add_recording_options,
+    add_search_run_options,
     model_from_args,
     positive_float,
     positive_int,
@@ -136,19 +137,17 @@ def _add_search_options(p: argparse.ArgumentParser, budget: int, command: str, o
     add_model_options(p)
     add_recording_options(p)
     p.add_argument("--bounds", default=None, help="bounds TOML (default: the bundled data/bounds/default.toml)")
-    p.add_argument("--optimiser", default="annealing", choices=["annealing", "cma-es"],
-                   help="simulated annealing (Corana et al. 1987) or CMA-ES (default annealing)")
     p.add_argument("--budget", type=positive_int, default=budget,
                    help=f"objective evaluations per search (default {budget})")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--temperature", type=positive_float, default=2.0,
                    help="annealing's initial temperature, score points")
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786): run there")
     p.add_argument("--checkpoint", default=None,
                    help=f"checkpoint file, written every minute and on Ctrl-C or SIGTERM (default OUT/{command}.ckpt; "
                         "several searches add .0, .1, ...)")
     p.add_argument("--no-checkpoint", action="store_true", help="write no checkpoint (a stopped search is lost)")
-    p.add_argument("--resume", action="store_true", help="continue the search saved in the checkpoint")
+    add_search_run_options(p, optimiser="annealing", seed=0, restarts=1 if command == "fit" else False,
+                           restarts_help="independent searches in parallel; the best is kept",
+                           resume_help="continue the search saved in the checkpoint")
     add_output_option(p, out)
     add_quiet_option(p, "no progress bar, print nothing but errors")
 
@@ -161,9 +160,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                                      "C3D files, reference:N (the bundled bowler) or synthetic:K.")
     fit.add_argument("trials", nargs="+", help="the trials fitted together (the paper: three)")
     _add_search_options(fit, budget=20000, command="fit", out="fit-output")
-    fit.add_argument("--restarts", type=positive_int, default=1,
-                     help="independent searches in parallel; the best is kept")
-    fit.add_argument("--workers", type=positive_int, default=None, help="local processes (default: one per restart)")
     fit.set_defaults(func=run_fit)
 
     ev = sub.add_parser("evaluate", help="match a further trial with the shared parameters fixed",

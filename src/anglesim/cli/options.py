@@ -66,6 +66,25 @@ def prepare_output(args: argparse.Namespace) -> None:
     prepare(args.out, "--out")
 
 
+def add_search_run_options(parser: argparse.ArgumentParser, *, optimiser: str | None = None, seed: int | None = None,
+                           restarts: int | None | bool = None, restarts_help: str = "independent searches",
+                           resume_help: str = "continue from the checkpoints in the output folder") -> None:
+    """How a command's searches run, the options of ``fit``, ``evaluate``, ``study``,
+    ``match`` and ``optimise`` alike: ``--optimiser``, ``--seed``, ``--restarts`` and
+    ``--workers`` (unless ``restarts`` is False), ``--scheduler``, ``--resume``. A default
+    of None leaves the choice to the command's config or budget."""
+    parser.add_argument("--optimiser", default=optimiser, choices=["annealing", "cma-es"],
+                        help="simulated annealing (Corana et al. 1987) or CMA-ES"
+                             + (f" (default {optimiser})" if optimiser else " (default: the budget's)"))
+    parser.add_argument("--seed", type=int, default=seed,
+                        help=f"random seed (default {seed})" if seed is not None else "random seed (default: the config's)")
+    if restarts is not False:
+        parser.add_argument("--restarts", type=positive_int, default=restarts, help=restarts_help)
+        parser.add_argument("--workers", type=positive_int, default=None, help="local processes (default: one per restart)")
+    parser.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786): run the searches there")
+    parser.add_argument("--resume", action="store_true", help=resume_help)
+
+
 def add_quiet_option(parser: argparse.ArgumentParser, what: str = "print nothing but errors") -> None:
     """``--quiet``: every command has it."""
     parser.add_argument("--quiet", action="store_true", help=what)

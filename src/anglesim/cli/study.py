@@ -12,7 +12,7 @@ from anglesim.cli.options import (
     EXIT_OK,
     add_output_option,
     add_quiet_option,
-    positive_int,
+    add_search_run_options,
 )
 
 
@@ -126,11 +126,8 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                          "e.g. fast_bowler,fast_bowler_two_segment_trunk: Table 1, Figure 4, the mechanism table, "
                          "results.json and the report show them side by side, with comparison.md (which assumption "
                          "costs more); default: the config's models, else its one model (the paper's)")
-    st.add_argument("--optimiser", default=None, choices=["annealing", "cma-es"])
-    st.add_argument("--restarts", type=positive_int, default=None,
-                    help="independent searches per variant, each with its own evaluation (default: the budget's, "
-                         "3 at demo, 5 at paper)")
-    st.add_argument("--seed", type=int, default=None)
+    add_search_run_options(st, restarts_help="independent searches per variant, each with its own evaluation "
+                                             "(default: the budget's, 3 at demo, 5 at paper)")
     st.add_argument("--sensitivity", action="store_true",
                     help="then rerun each variant's evaluation with one thing changed at a time (release time "
                          "±5 ms, ball seat ±2 cm, ball law, wobbling fraction ±0.1, scoring window, spline error "
@@ -141,9 +138,6 @@ def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                          ".csv and .png: combined F and F1-F4 per variant against the separation scale K")
     st.add_argument("--scales", default="0,0.5,1,1.5",
                     help="the family's separation scales K for --dose-response (default 0,0.5,1,1.5)")
-    st.add_argument("--workers", type=positive_int, default=None, help="local processes (default: one per restart)")
-    st.add_argument("--scheduler", default=None, help="Dask scheduler address: run the searches there")
-    st.add_argument("--resume", action="store_true", help="continue from the checkpoints in the output folder")
     add_output_option(st, "study-output")
     add_quiet_option(st, "no progress, print nothing but errors")
     st.set_defaults(func=run)

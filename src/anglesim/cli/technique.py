@@ -7,7 +7,8 @@ import argparse
 import sys
 from dataclasses import replace
 
-from anglesim.cli.options import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, add_output_option, add_quiet_option, positive_int
+from anglesim.cli.options import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, add_output_option, add_quiet_option,
+                                  add_search_run_options)
 
 
 def _config(args: argparse.Namespace):  # noqa: ANN202
@@ -68,12 +69,7 @@ def _common(p: argparse.ArgumentParser, default_out: str) -> None:
     p.add_argument("--determination", default=None,
                    help="a study's output folder (or parameters.toml) whose shared parameters to fix "
                         "(default: run or reuse OUT/determination)")
-    p.add_argument("--optimiser", default=None, choices=["annealing", "cma-es"])
-    p.add_argument("--restarts", type=positive_int, default=None, help="independent searches (default: the budget's)")
-    p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--workers", type=positive_int, default=None, help="local processes (default: one per search)")
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address: run the searches there")
-    p.add_argument("--resume", action="store_true", help="continue from the checkpoints in the output folder")
+    add_search_run_options(p, restarts_help="independent searches (default: the budget's)")
     p.add_argument("--no-animation", action="store_true", help="skip the stick-figure GIF")
     add_output_option(p, default_out)
     add_quiet_option(p, "no progress, print nothing but errors")

@@ -80,7 +80,7 @@ class GeneratorDemand:
                 "median_need_N_m": float(np.median(self.need_N_m[on])),
                 "median_maximum_N_m": float(np.median(self.maximum_N_m[on])),
                 "beyond_maximum_share": float(np.mean(r > 1.0)), "median_ratio": float(np.median(r)),
-                "p90_ratio": float(np.percentile(r, 90))}
+                "p90_ratio": float(np.percentile(r, 90, method="higher"))}
 
 
 def strength_demand(model: ModelDescription, variant: str, trial: RecordedTrial, shared: Mapping[str, float],
@@ -221,7 +221,7 @@ def calibrated_generator(demand: GeneratorDemand, base: Mapping[str, Any], mass_
                     for a, v in zip(demand.angle_rad[on], demand.concentric_velocity_rad_per_s[on])])
     with np.errstate(divide="ignore"):
         ratio = np.where(cap > 0, w / cap, np.inf)
-    entry["T0_N_m_per_kg"] *= max(1.0, float(np.percentile(ratio, quantile)))
+    entry["T0_N_m_per_kg"] *= max(1.0, float(np.percentile(ratio, quantile, method="higher")))
     return entry
 
 
