@@ -111,3 +111,17 @@ def test_perturbations_shift_onsets_by_the_stated_amount():
     assert all(r["change"] == pytest.approx(-5.0) for r in first) and len(first) == 6
     with pytest.raises(ParameterError, match="unknown onset perturbation"):
         perturbations(["hip"], 0.005, ["sideways"])
+
+
+def test_joint_ranges_are_set_on_the_model_and_constrain_the_optimisation():
+    from anglesim.model.description import load_model
+    from anglesim.search.torque_runs import joint_limits_rad, torque_model, with_ranges
+    from anglesim.study.technique import TechniqueConfig
+
+    model = with_ranges(torque_model(load_model()), TechniqueConfig().joint_ranges_deg)
+    lo, hi = joint_limits_rad(model)["right_elbow"]
+    assert (math.degrees(lo), math.degrees(hi)) == pytest.approx((-10.0, 10.0))
+    with pytest.raises(ParameterError, match="no such joint"):
+        with_ranges(model, {"right_wrist_x": (-1.0, 1.0)})
+    with pytest.raises(ParameterError, match="lower < upper"):
+        with_ranges(model, {"right_elbow": (5.0, -5.0)})

@@ -102,6 +102,30 @@ def torque_model(model: ModelDescription, joints: Sequence[str] = ()) -> ModelDe
     return with_drive(model, tuple(joints) or DEFAULT_TORQUE_JOINTS)
 
 
+def with_ranges(model: ModelDescription, ranges_deg: Mapping[str, Sequence[float]]) -> ModelDescription:
+    """``model`` with the anatomical ranges ``ranges_deg`` (joint -> (lower, upper), degrees)
+    set on those joints: the optimisation's joint-range constraint, and the passive limit
+    beyond which a torque-driven joint meets its spring-damper.
+
+    Raises
+    ------
+    ParameterError
+        An unknown joint, or a range whose lower end is not below its upper.
+    """
+    import math
+    from dataclasses import replace
+
+    names = {j.name for j in model.joints}
+    for joint, r in ranges_deg.items():
+        if joint not in names:
+            raise ParameterError(f"joint range of {joint!r}: the model has no such joint ({', '.join(sorted(names))})")
+        if len(r) != 2 or not float(r[0]) < float(r[1]):
+            raise ParameterError(f"joint range of {joint}: [lower, upper] in degrees with lower < upper, not {r!r}")
+    return replace(model, joints=tuple(replace(j, range_rad=(math.radians(float(ranges_deg[j.name][0])),
+                                                             math.radians(float(ranges_deg[j.name][1]))))
+                                       if j.name in ranges_deg else j for j in model.joints))
+
+
 @dataclass(frozen=True)
 class DriveWithAngles:
     """A trial's drive whose torque-driven joints' channels are a run's simulated angles

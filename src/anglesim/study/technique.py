@@ -10,6 +10,9 @@ A TOML file (every key optional)::
     determination = ""            # a study's output folder (or a parameters.toml) to reuse
     torque_joints = []            # joints made torque-driven (default: front hip and knee, bowling shoulder and elbow)
     strength = ""                 # the generators' preset (default: fast_bowler_delivery_calibrated)
+
+    [technique.joint_ranges_deg]  # anatomical ranges set on the model (constraint and passive limit)
+    right_elbow = [-10.0, 10.0]   # the default: the recorded -4..6 deg widened by 5 deg each way
     budget = "default"            # "tiny", "default" (< 30 min on 2 cores), "paper", or a number
     optimiser = ""                # "annealing" or "cma-es" (default: the budget's)
     restarts = 0                  # independent searches of each (default: the budget's)
@@ -41,7 +44,7 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 from anglesim.files import prepare_output, read_toml
 from anglesim.model.description import ModelDescription
@@ -64,6 +67,10 @@ from anglesim.study.run import study_model
 #: The strength of a technique run unless the config names one: the bundled bowler's
 #: torque-driven joints calibrated to his own delivery (docs/technique.md, "Strength").
 TECHNIQUE_STRENGTH = "fast_bowler_delivery_calibrated"
+#: Joint ranges a technique run sets unless the config names others: the bowling elbow kept
+#: within 5 deg of its recorded -4..6 deg (the laws of cricket limit its straightening to
+#: 15 deg; a faster ball must not come from throwing). The bundled model names no ranges.
+TECHNIQUE_JOINT_RANGES_DEG = {"right_elbow": (-10.0, 10.0)}
 
 
 @dataclass(frozen=True)
@@ -123,6 +130,7 @@ class TechniqueConfig:
     determination: str | None = None
     torque_joints: tuple[str, ...] = ()
     strength: str = TECHNIQUE_STRENGTH
+    joint_ranges_deg: Mapping[str, tuple[float, float]] = field(default_factory=lambda: dict(TECHNIQUE_JOINT_RANGES_DEG))
     budget: TechniqueBudget = field(default_factory=lambda: TECHNIQUE_BUDGETS["default"])
     optimiser: str | None = None
     restarts: int | None = None
@@ -169,7 +177,7 @@ def load_technique_config(path: str | Path | None) -> TechniqueConfig:
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: [technique] must be a table")
     known = {"delivery", "variant", "study", "determination", "torque_joints", "strength", "budget", "optimiser",
-             "restarts", "seed", "activation", "constraints", "robustness"}
+             "restarts", "seed", "activation", "constraints", "robustness", "joint_ranges_deg"}
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ValueError(f"{path}: unknown key(s) in [technique]: {', '.join(unknown)}")
@@ -195,6 +203,11 @@ def load_technique_config(path: str | Path | None) -> TechniqueConfig:
             if not isinstance(raw[key], int) or isinstance(raw[key], bool) or raw[key] < 0:
                 raise ValueError(f"{path}: [technique] {key} must be a whole number, not {raw[key]!r}")
             changes[key] = raw[key] or (None if key == "restarts" else 0)
+    if "joint_ranges_deg" in raw:
+        ranges = raw["joint_ranges_deg"]
+        if not isinstance(ranges, dict) or not all(isinstance(v, list) and len(v) == 2 for v in ranges.values()):
+            raise ValueError(f"{path}: [technique.joint_ranges_deg] maps a joint to [lower, upper] in degrees")
+        changes["joint_ranges_deg"] = {str(j): (float(v[0]), float(v[1])) for j, v in ranges.items()}
     if "activation" in raw:
         changes["schedule"] = ScheduleBounds.from_dict(raw["activation"], f"{path}: [technique.activation]")
     if "constraints" in raw:
@@ -289,7 +302,7 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
                   scheduler: str | None = None) -> TechniqueOutcome:
     """The determination (run or reused), the angle-driven evaluation of the delivery, its
     torque-driven match and (``optimise_too``) the optimisation, checkpointed in ``out``."""
-    from anglesim.search.torque_runs import torque_model
+    from anglesim.search.torque_runs import torque_model, with_ranges
 
     out = prepare_output(out, "--out")
     elapsed: dict[str, float] = {}
@@ -304,6 +317,10 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
     model = model_with_landmarks(model, trials[:len(specs)])  # as the study placed the contact points
     trial = trials[specs.index(config.delivery)] if not extra else trials[-1]
     tm = torque_model(model, config.torque_joints)
+    ranges = config.joint_ranges_deg
+    if ranges == TECHNIQUE_JOINT_RANGES_DEG:  # the default is the bundled bowler's: other models may lack the joint
+        ranges = {j: r for j, r in ranges.items() if any(x.name == j and x.drive == "torque" for x in tm.joints)}
+    tm = with_ranges(tm, ranges)
     n = config.searches
     search = SearchSettings(config.chosen_optimiser, config.budget.match_evaluations, config.seed, config.budget.annealing)
     t1 = time.monotonic()
