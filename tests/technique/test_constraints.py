@@ -116,9 +116,7 @@ def test_perturbations_shift_onsets_by_the_stated_amount():
 def test_joint_ranges_are_set_on_the_model_and_constrain_the_optimisation():
     from anglesim.model.description import load_model
     from anglesim.search.torque_runs import joint_limits_rad, torque_model, with_ranges
-    from anglesim.study.technique import TechniqueConfig
-
-    model = with_ranges(torque_model(load_model()), TechniqueConfig().joint_ranges_deg)
+    model = with_ranges(torque_model(load_model(), ("left_knee", "right_elbow")), {"right_elbow": (-10.0, 10.0)})
     lo, hi = joint_limits_rad(model)["right_elbow"]
     assert (math.degrees(lo), math.degrees(hi)) == pytest.approx((-10.0, 10.0))
     with pytest.raises(ParameterError, match="no such joint"):

@@ -44,7 +44,8 @@ def test_fitted_ramps_recover_known_ramps():
 
 @pytest.fixture(scope="module")
 def bowler():
-    return torque_model(load_model()), load_trial("reference:4"), dict(paper_parameters("TM"))
+    joints = ("left_hip", "left_knee", "right_shoulder", "right_elbow")  # the calibrated preset's
+    return torque_model(load_model(), joints), load_trial("reference:4"), dict(paper_parameters("TM"))
 
 
 def test_the_representative_preset_cannot_give_the_bowling_shoulders_moment(bowler):

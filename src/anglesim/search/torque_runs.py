@@ -86,12 +86,15 @@ class TorqueRunner:
 
 #: The bundled bowler's joints a technique run drives by torque unless told otherwise:
 #: the front (left) leg's hip and knee, the front-foot-contact technique of Felton, Yeadon
-#: & King (2020), and the bowling (right) arm's shoulder and elbow, so that the ball's
-#: speed comes from generators that can change it. The one-piece trunk is the root, free
-#: in every model. (The representative preset cannot drive the arm: its shoulder generators
-#: act 100-150 deg from their optimum angles on these recordings and the arm turns faster
-#: than their omega_max; a technique run uses the calibrated preset, docs/technique.md.)
-DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee", "right_shoulder", "right_elbow")
+#: & King (2020), and the bowling (right) shoulder, so that the ball's speed comes from
+#: generators that can change it. The bowling elbow stays prescribed as recorded: the
+#: laws of cricket limit its straightening to 15 deg, and with it torque-driven the
+#: optimum straightened it to 12.4 deg beyond the recorded 5.6 (docs/technique.md). The
+#: one-piece trunk is the root, free in every model. (The representative preset cannot
+#: drive the arm: its shoulder generators act 100-150 deg from their optimum angles on
+#: these recordings and the arm turns faster than their omega_max; a technique run uses
+#: the calibrated preset, docs/technique.md.)
+DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee", "right_shoulder")
 
 
 def torque_model(model: ModelDescription, joints: Sequence[str] = ()) -> ModelDescription:

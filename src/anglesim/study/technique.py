@@ -8,11 +8,11 @@ A TOML file (every key optional)::
     variant = "TM"
     study = ""                    # the study configuration of the determination (default: bundled)
     determination = ""            # a study's output folder (or a parameters.toml) to reuse
-    torque_joints = []            # joints made torque-driven (default: front hip and knee, bowling shoulder and elbow)
+    torque_joints = []            # joints made torque-driven (default: front hip and knee, bowling shoulder)
     strength = ""                 # the generators' preset (default: fast_bowler_delivery_calibrated)
 
     [technique.joint_ranges_deg]  # anatomical ranges set on the model (constraint and passive limit)
-    right_elbow = [-10.0, 10.0]   # the default: the recorded -4..6 deg widened by 5 deg each way
+    right_elbow = [-10.0, 10.0]   # (none by default)
     budget = "default"            # "tiny", "default" (< 30 min on 2 cores), "paper", or a number
     optimiser = ""                # "annealing" or "cma-es" (default: the budget's)
     restarts = 0                  # independent searches of each (default: the budget's)
@@ -67,10 +67,9 @@ from anglesim.study.run import study_model
 #: The strength of a technique run unless the config names one: the bundled bowler's
 #: torque-driven joints calibrated to his own delivery (docs/technique.md, "Strength").
 TECHNIQUE_STRENGTH = "fast_bowler_delivery_calibrated"
-#: Joint ranges a technique run sets unless the config names others: the bowling elbow kept
-#: within 5 deg of its recorded -4..6 deg (the laws of cricket limit its straightening to
-#: 15 deg; a faster ball must not come from throwing). The bundled model names no ranges.
-TECHNIQUE_JOINT_RANGES_DEG = {"right_elbow": (-10.0, 10.0)}
+#: Joint ranges a technique run sets unless the config names some (the bundled model names
+#: none): a torque-driven bowling elbow would want one, e.g. ``right_elbow = [-10, 10]``.
+TECHNIQUE_JOINT_RANGES_DEG: dict[str, tuple[float, float]] = {}
 
 
 @dataclass(frozen=True)
