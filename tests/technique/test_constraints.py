@@ -72,6 +72,16 @@ def test_the_objective_is_the_worst_speed_and_the_worst_penalised_perturbation()
     assert [c.name for c in s.binding()] == ["peak_braking_force", "peak_vertical_force"]  # the matched forces are the limits
 
 
+def test_each_perturbed_delivery_is_held_to_the_matched_one_under_the_same_perturbation():
+    # a perturbed match lands harder than the match itself: against the unperturbed
+    # limits the match would be infeasible; against its own perturbed deliveries it is not
+    matched, heavy = _measures(), _measures(speed=32.0, fy=5100.0)
+    assert worst_over("t", [matched, heavy], matched, Constraints(), {}).penalty > 0
+    assert worst_over("t", [matched, heavy], [matched, heavy], Constraints(), {}).penalty == 0.0
+    with pytest.raises(ValueError, match="against 1 matched"):
+        worst_over("t", [matched, heavy], [matched], Constraints(), {})
+
+
 def test_delivery_measures_read_up_to_release():
     t = np.linspace(0.0, 0.1, 11)
     grf = np.stack([-np.linspace(0, 1000, 11), np.linspace(0, 2000, 11)], axis=1)

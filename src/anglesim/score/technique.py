@@ -322,8 +322,14 @@ class OptimisationScore:
                 "binding_constraints": [c.as_dict() for c in self.binding()]}
 
 
-def worst_over(trial: str, measures: Sequence[DeliveryMeasures], matched: DeliveryMeasures, constraints: Constraints,
+def worst_over(trial: str, measures: Sequence[DeliveryMeasures],
+               matched: DeliveryMeasures | Sequence[DeliveryMeasures], constraints: Constraints,
                joint_limits_rad: Mapping[str, tuple[float, float]]) -> OptimisationScore:
-    """The optimisation score of one point from its perturbed deliveries' measures."""
-    checks = tuple(tuple(constraint_checks(m, matched, constraints, joint_limits_rad)) for m in measures)
+    """The optimisation score of one point from its perturbed deliveries' measures, each
+    checked against ``matched`` (one delivery, or the matched delivery under the same
+    perturbation, one per measure: then the match itself breaks no constraint)."""
+    refs = list(matched) if isinstance(matched, (list, tuple)) else [matched] * len(measures)
+    if len(refs) != len(measures):
+        raise ValueError(f"{len(measures)} perturbed deliveries against {len(refs)} matched ones")
+    checks = tuple(tuple(constraint_checks(m, r, constraints, joint_limits_rad)) for m, r in zip(measures, refs))
     return OptimisationScore(trial, tuple(m.ball_speed_m_per_s for m in measures), tuple(measures), checks)

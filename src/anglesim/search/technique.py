@@ -62,6 +62,8 @@ class TechniqueProblem(Problem):
     ramps: int = 2
     constraints: Constraints = field(default_factory=Constraints)
     matched: DeliveryMeasures | None = None
+    #: the matched delivery under each perturbation: what each perturbed delivery's constraints compare with
+    matched_perturbed: tuple[DeliveryMeasures, ...] = ()
     perturbation_names: tuple[str, ...] = ("none",)
     shift_s: float = 0.005
     strength: str = DEFAULT_STRENGTH
@@ -70,7 +72,9 @@ class TechniqueProblem(Problem):
     @cached_property
     def key(self) -> str:
         return hashlib.sha1(pickle.dumps((super().key, self.task, sorted(self.shared.items()), self.generators,
-                                          self.ramps, self.constraints, self.matched, self.perturbation_names,
+                                          self.ramps, self.constraints, self.matched,
+                                          *((self.matched_perturbed,) if self.matched_perturbed else ()),
+                                          self.perturbation_names,
                                           self.shift_s, self.space.names, self.space.start.tolist(),
                                           str(self.strength), self.cma_sigma0))).hexdigest()[:16]
 
@@ -133,7 +137,8 @@ class TechniqueScorer:
                         for p in self.perturbations]
         except (ValueError, FloatingPointError) as exc:  # a point the engine refuses
             return _refused(self.problem, trial.name, exc)
-        return worst_over(trial.name, measured, self.problem.matched, self.problem.constraints, self.joint_limits)
+        return worst_over(trial.name, measured, self.problem.matched_perturbed or self.problem.matched,
+                          self.problem.constraints, self.joint_limits)
 
     def score_points(self, points: Sequence[np.ndarray]) -> list[list[Any]]:
         return [[self.score(0, p)] for p in points]
@@ -332,9 +337,12 @@ def optimisation_problem(model: ModelDescription, variant: str, trial: RecordedT
     scorer = TechniqueScorer(tp)
     try:
         measured = scorer.measures(scorer.runner.run(tp.shared, values, activations))
+        # the match's own perturbed deliveries are the limits of the optimum's: the match is feasible
+        perturbed = tuple(scorer.measures(scorer.runner.run(tp.shared, values, p.apply(activations)))
+                          for p in scorer.perturbations)
     finally:
         scorer.close()
-    return replace(tp, matched=measured)
+    return replace(tp, matched=measured, matched_perturbed=perturbed)
 
 
 def optimise_problem(tp: TechniqueProblem, *, search: SearchSettings | None = None, parallel: Parallelism | None = None,
