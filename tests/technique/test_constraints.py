@@ -72,6 +72,16 @@ def test_the_objective_is_the_worst_speed_and_the_worst_penalised_perturbation()
     assert [c.name for c in s.binding()] == ["peak_braking_force", "peak_vertical_force"]  # the matched forces are the limits
 
 
+def test_each_perturbed_delivery_is_held_to_the_matched_one_under_the_same_perturbation():
+    # a perturbed match lands harder than the match itself: against the unperturbed
+    # limits the match would be infeasible; against its own perturbed deliveries it is not
+    matched, heavy = _measures(), _measures(speed=32.0, fy=5100.0)
+    assert worst_over("t", [matched, heavy], matched, Constraints(), {}).penalty > 0
+    assert worst_over("t", [matched, heavy], [matched, heavy], Constraints(), {}).penalty == 0.0
+    with pytest.raises(ValueError, match="against 1 matched"):
+        worst_over("t", [matched, heavy], [matched], Constraints(), {})
+
+
 def test_delivery_measures_read_up_to_release():
     t = np.linspace(0.0, 0.1, 11)
     grf = np.stack([-np.linspace(0, 1000, 11), np.linspace(0, 2000, 11)], axis=1)
@@ -111,3 +121,15 @@ def test_perturbations_shift_onsets_by_the_stated_amount():
     assert all(r["change"] == pytest.approx(-5.0) for r in first) and len(first) == 6
     with pytest.raises(ParameterError, match="unknown onset perturbation"):
         perturbations(["hip"], 0.005, ["sideways"])
+
+
+def test_joint_ranges_are_set_on_the_model_and_constrain_the_optimisation():
+    from anglesim.model.description import load_model
+    from anglesim.search.torque_runs import joint_limits_rad, torque_model, with_ranges
+    model = with_ranges(torque_model(load_model(), ("left_knee", "right_elbow")), {"right_elbow": (-10.0, 10.0)})
+    lo, hi = joint_limits_rad(model)["right_elbow"]
+    assert (math.degrees(lo), math.degrees(hi)) == pytest.approx((-10.0, 10.0))
+    with pytest.raises(ParameterError, match="no such joint"):
+        with_ranges(model, {"right_wrist_x": (-1.0, 1.0)})
+    with pytest.raises(ParameterError, match="lower < upper"):
+        with_ranges(model, {"right_elbow": (5.0, -5.0)})

@@ -53,7 +53,8 @@ class TechniqueProblem(Problem):
     Beside a fit's fields: ``task`` (``"match"`` or ``"optimise"``), the fixed shared
     viscoelastic parameters, the generators searched and their ramps per chain; for an
     optimisation the constraints, the matched delivery's measures they compare with, and
-    the onset perturbations (names, shift in s).
+    the onset perturbations (names, shift in s). ``cma_sigma0``: CMA-ES's first step, a
+    fraction of each range (0.25 a fit's; smaller from a good start).
     """
 
     task: str = "match"
@@ -62,16 +63,21 @@ class TechniqueProblem(Problem):
     ramps: int = 2
     constraints: Constraints = field(default_factory=Constraints)
     matched: DeliveryMeasures | None = None
+    #: the matched delivery under each perturbation: what each perturbed delivery's constraints compare with
+    matched_perturbed: tuple[DeliveryMeasures, ...] = ()
     perturbation_names: tuple[str, ...] = ("none",)
     shift_s: float = 0.005
     strength: str = DEFAULT_STRENGTH
+    cma_sigma0: float = 0.25
 
     @cached_property
     def key(self) -> str:
         return hashlib.sha1(pickle.dumps((super().key, self.task, sorted(self.shared.items()), self.generators,
-                                          self.ramps, self.constraints, self.matched, self.perturbation_names,
+                                          self.ramps, self.constraints, self.matched,
+                                          *((self.matched_perturbed,) if self.matched_perturbed else ()),
+                                          self.perturbation_names,
                                           self.shift_s, self.space.names, self.space.start.tolist(),
-                                          str(self.strength)))).hexdigest()[:16]
+                                          str(self.strength), self.cma_sigma0))).hexdigest()[:16]
 
     @property
     def joints(self) -> tuple[str, ...]:
@@ -132,7 +138,8 @@ class TechniqueScorer:
                         for p in self.perturbations]
         except (ValueError, FloatingPointError) as exc:  # a point the engine refuses
             return _refused(self.problem, trial.name, exc)
-        return worst_over(trial.name, measured, self.problem.matched, self.problem.constraints, self.joint_limits)
+        return worst_over(trial.name, measured, self.problem.matched_perturbed or self.problem.matched,
+                          self.problem.constraints, self.joint_limits)
 
     def score_points(self, points: Sequence[np.ndarray]) -> list[list[Any]]:
         return [[self.score(0, p)] for p in points]
@@ -236,7 +243,8 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
           schedule: ScheduleBounds | None = None, start: Activations | None = None,
           search: SearchSettings | None = None, parallel: Parallelism | None = None,
           checkpoint: Checkpointing | None = None, problem: ProblemSettings | None = None, progress: bool = False,
-          free_trial_values: bool = True, strength: str = DEFAULT_STRENGTH, **search_fields: Any) -> TechniqueFit:
+          free_trial_values: bool = True, strength: str = DEFAULT_STRENGTH, start_values: TrialValues | None = None,
+          cma_sigma0: float = 0.25, **search_fields: Any) -> TechniqueFit:
     """Match the torque-driven ``model`` to one delivery.
 
     Parameters
@@ -250,7 +258,13 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
     schedule : ScheduleBounds, optional
         Ramps per generator and the bounds of each activation parameter.
     start : activations, optional
-        Where the search starts (default: the schedule's start values).
+        Where the search starts (default: the schedule's start values; a good start is
+        :func:`anglesim.search.playback.playback_activations`, the moment playback's).
+    start_values : TrialValues, optional
+        Where the trial's own four values start (default: the recorded ones), clipped
+        into their bounds: an angle-driven evaluation's, say.
+    cma_sigma0 : float
+        CMA-ES's first step, a fraction of each parameter's range (smaller from a good start).
     search, parallel, checkpoint, problem
         As :func:`anglesim.search.fit.determine` (budget default 4,000 evaluations).
     free_trial_values : bool
@@ -270,14 +284,26 @@ def match(model: ModelDescription, variant: str, trial: RecordedTrial, shared: M
     generators = generator_names(joints)
     bounds = settings.bounds if isinstance(settings.bounds, Mapping) else load_bounds(settings.bounds)
     trial_space = build_space(model, [trial], bounds, shared_fixed=shared, evaluation=True)
+    if start_values is not None:
+        trial_space = _started(trial_space, trial.name, start_values)
     space = _space(activation_entries(generators, schedule, start), trial_space, free_trial_values)
     space.check_start()
     step = {"max_step_s": settings.max_step_s} if settings.max_step_s else {}
     tp = TechniqueProblem(model, variant, (trial,), space, scoring_window=settings.scoring_window,
                           placement=settings.placement, task="match", shared=dict(shared), generators=generators,
-                          ramps=schedule.ramps, strength=str(strength), **step)
+                          ramps=schedule.ramps, strength=str(strength), cma_sigma0=cma_sigma0, **step)
     searches = run_searches(tp, search, parallel or Parallelism(), checkpoint or Checkpointing(), progress)
     return _fit(tp, searches)
+
+
+def _started(space: ParameterSpace, trial: str, values: TrialValues) -> ParameterSpace:
+    """``space`` with the trial's own values starting at ``values`` (clipped into the bounds)."""
+    start = space.start.copy()
+    for k, n in enumerate(space.names):
+        p = n.split(":", 1)[1] if n.startswith(f"{trial}:") else None
+        if p in TRIAL_VALUE_NAMES and math.isfinite(float(values[p])):
+            start[k] = min(max(float(values[p]), space.lower[k]), space.upper[k])
+    return replace(space, start=start)
 
 
 def _trial_values_space(trial: RecordedTrial, values: TrialValues) -> ParameterSpace:
@@ -312,9 +338,12 @@ def optimisation_problem(model: ModelDescription, variant: str, trial: RecordedT
     scorer = TechniqueScorer(tp)
     try:
         measured = scorer.measures(scorer.runner.run(tp.shared, values, activations))
+        # the match's own perturbed deliveries are the limits of the optimum's: the match is feasible
+        perturbed = tuple(scorer.measures(scorer.runner.run(tp.shared, values, p.apply(activations)))
+                          for p in scorer.perturbations)
     finally:
         scorer.close()
-    return replace(tp, matched=measured)
+    return replace(tp, matched=measured, matched_perturbed=perturbed)
 
 
 def optimise_problem(tp: TechniqueProblem, *, search: SearchSettings | None = None, parallel: Parallelism | None = None,
@@ -329,7 +358,8 @@ def optimise_problem(tp: TechniqueProblem, *, search: SearchSettings | None = No
 def optimise(matched: TechniqueFit, *, constraints: Constraints | None = None, shift_ms: float = 5.0,
              perturbation_names: Sequence[str] | None = None, schedule: ScheduleBounds | None = None,
              search: SearchSettings | None = None, parallel: Parallelism | None = None,
-             checkpoint: Checkpointing | None = None, progress: bool = False, **search_fields: Any) -> TechniqueFit:
+             checkpoint: Checkpointing | None = None, progress: bool = False, cma_sigma0: float | None = None,
+             **search_fields: Any) -> TechniqueFit:
     """Maximise the ball's release speed from the match ``matched``.
 
     The activations of the match are the start; the trial's own values (the run-up's
@@ -338,7 +368,7 @@ def optimise(matched: TechniqueFit, *, constraints: Constraints | None = None, s
     default all five: the delivery itself, all onsets ``shift_ms`` later or earlier, the
     proximal half later and the distal earlier or the reverse) with the penalties of
     ``constraints`` at the worst-penalised perturbation; the constraints compare with the
-    matched delivery.
+    matched delivery. ``cma_sigma0``: CMA-ES's first step (default: the match's).
     """
     base = matched.problem
     settings = ProblemSettings(max_step_s=base.max_step_s, scoring_window=base.scoring_window,
@@ -347,6 +377,7 @@ def optimise(matched: TechniqueFit, *, constraints: Constraints | None = None, s
                               matched.values, schedule=schedule or ScheduleBounds(ramps=base.ramps),
                               constraints=constraints, shift_ms=shift_ms, perturbation_names=perturbation_names,
                               problem=settings, strength=base.strength)
+    tp = replace(tp, cma_sigma0=base.cma_sigma0 if cma_sigma0 is None else cma_sigma0)
     return optimise_problem(tp, search=search, parallel=parallel, checkpoint=checkpoint, progress=progress,
                             **search_fields)
 

@@ -86,12 +86,15 @@ class TorqueRunner:
 
 #: The bundled bowler's joints a technique run drives by torque unless told otherwise:
 #: the front (left) leg's hip and knee, the front-foot-contact technique of Felton, Yeadon
-#: & King (2020); the bowling arm stays prescribed (relative to the trunk), so a faster
-#: ball comes from how the leg braces and turns the trunk over it. The one-piece trunk is
-#: the root, free in every model. (With the bundled strength preset the bowling arm's
-#: generators act far from their optimum angles on these recordings: a torque-driven
-#: arm released the ball at 5.5 m/s against 41.5 m/s recorded at the tiny budget.)
-DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee")
+#: & King (2020), and the bowling (right) shoulder, so that the ball's speed comes from
+#: generators that can change it. The bowling elbow stays prescribed as recorded: the
+#: laws of cricket limit its straightening to 15 deg, and with it torque-driven the
+#: optimum straightened it to 12.4 deg beyond the recorded 5.6 (docs/technique.md). The
+#: one-piece trunk is the root, free in every model. (The representative preset cannot
+#: drive the arm: its shoulder generators act 100-150 deg from their optimum angles on
+#: these recordings and the arm turns faster than their omega_max; a technique run uses
+#: the calibrated preset, docs/technique.md.)
+DEFAULT_TORQUE_JOINTS = ("left_hip", "left_knee", "right_shoulder")
 
 
 def torque_model(model: ModelDescription, joints: Sequence[str] = ()) -> ModelDescription:
@@ -100,6 +103,30 @@ def torque_model(model: ModelDescription, joints: Sequence[str] = ()) -> ModelDe
     if not joints and any(j.drive == "torque" for j in model.joints):
         return model
     return with_drive(model, tuple(joints) or DEFAULT_TORQUE_JOINTS)
+
+
+def with_ranges(model: ModelDescription, ranges_deg: Mapping[str, Sequence[float]]) -> ModelDescription:
+    """``model`` with the anatomical ranges ``ranges_deg`` (joint -> (lower, upper), degrees)
+    set on those joints: the optimisation's joint-range constraint, and the passive limit
+    beyond which a torque-driven joint meets its spring-damper.
+
+    Raises
+    ------
+    ParameterError
+        An unknown joint, or a range whose lower end is not below its upper.
+    """
+    import math
+    from dataclasses import replace
+
+    names = {j.name for j in model.joints}
+    for joint, r in ranges_deg.items():
+        if joint not in names:
+            raise ParameterError(f"joint range of {joint!r}: the model has no such joint ({', '.join(sorted(names))})")
+        if len(r) != 2 or not float(r[0]) < float(r[1]):
+            raise ParameterError(f"joint range of {joint}: [lower, upper] in degrees with lower < upper, not {r!r}")
+    return replace(model, joints=tuple(replace(j, range_rad=(math.radians(float(ranges_deg[j.name][0])),
+                                                             math.radians(float(ranges_deg[j.name][1]))))
+                                       if j.name in ranges_deg else j for j in model.joints))
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,11 @@ A TOML file (every key optional)::
     variant = "TM"
     study = ""                    # the study configuration of the determination (default: bundled)
     determination = ""            # a study's output folder (or a parameters.toml) to reuse
-    torque_joints = []            # joints made torque-driven (default: the torque model's)
+    torque_joints = []            # joints made torque-driven (default: front hip and knee, bowling shoulder)
+    strength = ""                 # the generators' preset (default: fast_bowler_delivery_calibrated)
+
+    [technique.joint_ranges_deg]  # anatomical ranges set on the model (constraint and passive limit)
+    right_elbow = [-10.0, 10.0]   # (none by default)
     budget = "default"            # "tiny", "default" (< 30 min on 2 cores), "paper", or a number
     optimiser = ""                # "annealing" or "cma-es" (default: the budget's)
     restarts = 0                  # independent searches of each (default: the budget's)
@@ -40,7 +44,7 @@ import math
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 from anglesim.files import prepare_output, read_toml
 from anglesim.model.description import ModelDescription
@@ -52,10 +56,20 @@ from anglesim.search.activations import PERTURBATIONS, ScheduleBounds
 from anglesim.search.annealing import AnnealingSettings
 from anglesim.search.fit import FitResult, evaluate
 from anglesim.search.settings import Checkpointing, Parallelism, SearchSettings
+from anglesim.model.strength import load_strength
+from anglesim.search.playback import demand_rows, playback_activations, strength_demand
 from anglesim.search.technique import TechniqueFit, match, optimise
 from anglesim.simulation.trials import load_trials
 from anglesim.study.config import BUDGETS, StudyConfig, load_config
 from anglesim.study.run import study_model
+
+
+#: The strength of a technique run unless the config names one: the bundled bowler's
+#: torque-driven joints calibrated to his own delivery (docs/technique.md, "Strength").
+TECHNIQUE_STRENGTH = "fast_bowler_delivery_calibrated"
+#: Joint ranges a technique run sets unless the config names some (the bundled model names
+#: none): a torque-driven bowling elbow would want one, e.g. ``right_elbow = [-10, 10]``.
+TECHNIQUE_JOINT_RANGES_DEG: dict[str, tuple[float, float]] = {}
 
 
 @dataclass(frozen=True)
@@ -70,16 +84,20 @@ class TechniqueBudget:
     restarts: int
     optimiser: str
     annealing: AnnealingSettings = field(default_factory=AnnealingSettings)
+    #: CMA-ES's first step (a fraction of each range): the match starts at the moment
+    #: playback's activations and the optimisation at the match, both near their answers
+    cma_sigma0: float = 0.1
 
 
 TECHNIQUE_BUDGETS = {
     "tiny": TechniqueBudget("tiny", "tiny", 40, 30, 1, "annealing",
                             AnnealingSettings(initial_temperature=1.0, sweeps_per_adjustment=1,
                                               adjustments_per_temperature=1)),
-    # sized on this machine's measured speed to end within 30 minutes on 2 cores (docs/technique.md)
-    # 2 searches (one a core) of 3,000 match and 1,500 optimisation evaluations (7,500 runs:
-    # each point's 5 perturbed deliveries), after the study's demo determination of TM
-    "default": TechniqueBudget("default", "demo", 3000, 1500, 2, "cma-es"),
+    # sized on this machine's measured CPU time to end within 30 minutes on 2 cores (docs/technique.md):
+    # the study's demo determination of TM (about 620 CPU-s), then 2 CMA-ES searches (one a core)
+    # of 4,000 match and 1,200 optimisation evaluations (6,000 runs: each point's 5 perturbed
+    # deliveries) at about 30 ms CPU a torque-driven run: about 5 min a core
+    "default": TechniqueBudget("default", "demo", 4000, 1200, 2, "cma-es"),
     # the group's size of search: Corana's schedule, five searches
     "paper": TechniqueBudget("paper", "paper", 200_000, 100_000, 5, "annealing",
                              AnnealingSettings(initial_temperature=5.0, temperature_reduction=0.85,
@@ -110,6 +128,8 @@ class TechniqueConfig:
     study: str | None = None
     determination: str | None = None
     torque_joints: tuple[str, ...] = ()
+    strength: str = TECHNIQUE_STRENGTH
+    joint_ranges_deg: Mapping[str, tuple[float, float]] = field(default_factory=lambda: dict(TECHNIQUE_JOINT_RANGES_DEG))
     budget: TechniqueBudget = field(default_factory=lambda: TECHNIQUE_BUDGETS["default"])
     optimiser: str | None = None
     restarts: int | None = None
@@ -155,17 +175,21 @@ def load_technique_config(path: str | Path | None) -> TechniqueConfig:
     raw = read_toml(Path(path), ValueError, "technique configuration").get("technique", {})
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: [technique] must be a table")
-    known = {"delivery", "variant", "study", "determination", "torque_joints", "budget", "optimiser", "restarts",
-             "seed", "activation", "constraints", "robustness"}
+    known = {"delivery", "variant", "study", "determination", "torque_joints", "strength", "budget", "optimiser",
+             "restarts", "seed", "activation", "constraints", "robustness", "joint_ranges_deg"}
     unknown = sorted(set(raw) - known)
     if unknown:
         raise ValueError(f"{path}: unknown key(s) in [technique]: {', '.join(unknown)}")
     changes: dict[str, Any] = {"source": str(path)}
-    for key in ("delivery", "variant", "study", "determination", "optimiser"):
+    if isinstance(raw.get("strength"), str) and raw["strength"].endswith(".toml") and not Path(raw["strength"]).is_absolute():
+        raw["strength"] = str(Path(path).parent / raw["strength"])  # a preset beside the config
+    for key in ("delivery", "variant", "study", "determination", "optimiser", "strength"):
         if key in raw:
             if not isinstance(raw[key], str):
                 raise ValueError(f"{path}: [technique] {key} must be a string, not {raw[key]!r}")
             changes[key] = raw[key] or None
+    if changes.get("strength", "") is None:
+        del changes["strength"]  # "" is the default preset
     if "torque_joints" in raw:
         changes["torque_joints"] = tuple(str(j) for j in raw["torque_joints"])
     if "budget" in raw:
@@ -178,6 +202,11 @@ def load_technique_config(path: str | Path | None) -> TechniqueConfig:
             if not isinstance(raw[key], int) or isinstance(raw[key], bool) or raw[key] < 0:
                 raise ValueError(f"{path}: [technique] {key} must be a whole number, not {raw[key]!r}")
             changes[key] = raw[key] or (None if key == "restarts" else 0)
+    if "joint_ranges_deg" in raw:
+        ranges = raw["joint_ranges_deg"]
+        if not isinstance(ranges, dict) or not all(isinstance(v, list) and len(v) == 2 for v in ranges.values()):
+            raise ValueError(f"{path}: [technique.joint_ranges_deg] maps a joint to [lower, upper] in degrees")
+        changes["joint_ranges_deg"] = {str(j): (float(v[0]), float(v[1])) for j, v in ranges.items()}
     if "activation" in raw:
         changes["schedule"] = ScheduleBounds.from_dict(raw["activation"], f"{path}: [technique.activation]")
     if "constraints" in raw:
@@ -225,6 +254,8 @@ class TechniqueOutcome:
     matched: TechniqueFit
     optimised: TechniqueFit | None
     elapsed_s: dict[str, float]
+    strength_demand: list[dict[str, Any]] = field(default_factory=list)
+    playback_start: Any = None
 
 
 class TechniqueInterrupted(RuntimeError):
@@ -270,7 +301,7 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
                   scheduler: str | None = None) -> TechniqueOutcome:
     """The determination (run or reused), the angle-driven evaluation of the delivery, its
     torque-driven match and (``optimise_too``) the optimisation, checkpointed in ``out``."""
-    from anglesim.search.torque_runs import torque_model
+    from anglesim.search.torque_runs import torque_model, with_ranges
 
     out = prepare_output(out, "--out")
     elapsed: dict[str, float] = {}
@@ -285,6 +316,10 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
     model = model_with_landmarks(model, trials[:len(specs)])  # as the study placed the contact points
     trial = trials[specs.index(config.delivery)] if not extra else trials[-1]
     tm = torque_model(model, config.torque_joints)
+    ranges = config.joint_ranges_deg
+    if ranges == TECHNIQUE_JOINT_RANGES_DEG:  # the default is the bundled bowler's: other models may lack the joint
+        ranges = {j: r for j, r in ranges.items() if any(x.name == j and x.drive == "torque" for x in tm.joints)}
+    tm = with_ranges(tm, ranges)
     n = config.searches
     search = SearchSettings(config.chosen_optimiser, config.budget.match_evaluations, config.seed, config.budget.annealing)
     t1 = time.monotonic()
@@ -292,11 +327,17 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
     angle = evaluate(model, config.variant, trial, shared, search=replace(search, optimiser="annealing",
                                                                           budget=BUDGETS[config.budget.study].evaluation_evaluations),
                      checkpoint=_checkpoint(out, "angle-evaluation", resume, 1), progress=progress)
-    say(f"angle-driven F = {angle.objective:.2f} %; torque-driven match of {trial.name}: joints "
-        f"{', '.join(j.name for j in tm.joints if j.drive == 'torque')}, {n} searches x {search.budget} evaluations")
+    values = angle.per_trial[trial.name]
+    say(f"angle-driven F = {angle.objective:.2f} %; its net joint moments played back as activations "
+        f"({config.strength}): the match's start")
+    demand = strength_demand(tm, config.variant, trial, shared, values, config.strength)
+    start = playback_activations(demand, config.schedule)
+    say(f"torque-driven match of {trial.name}: joints {', '.join(j.name for j in tm.joints if j.drive == 'torque')}, "
+        f"{n} searches x {search.budget} evaluations")
     matched = match(tm, config.variant, trial, shared, schedule=config.schedule, search=search,
                     parallel=Parallelism(n, workers, scheduler), checkpoint=_checkpoint(out, "match", resume, n),
-                    progress=progress)
+                    progress=progress, strength=config.strength, start=start, start_values=values,
+                    cma_sigma0=config.budget.cma_sigma0)
     _stopped(matched, "match")
     elapsed["match_s"] = time.monotonic() - t1
     say(f"matched: score {matched.score.score:.2f} % (angle-driven {angle.objective:.2f} %)")
@@ -313,7 +354,8 @@ def run_technique(config: TechniqueConfig, out: str | Path, *, optimise_too: boo
         _stopped(optimised, "optimisation")
         elapsed["optimise_s"] = time.monotonic() - t2
     elapsed["total_s"] = time.monotonic() - t0
-    return TechniqueOutcome(config, model, tm, trial, shared, source, angle, matched, optimised, elapsed)
+    return TechniqueOutcome(config, model, tm, trial, shared, source, angle, matched, optimised, elapsed,
+                            demand_rows(demand, load_strength(config.strength, model=tm)), start)
 
 
 __all__ = ["TECHNIQUE_BUDGETS", "TechniqueBudget", "TechniqueConfig", "TechniqueInterrupted", "TechniqueOutcome",
