@@ -300,8 +300,9 @@ def _started(space: ParameterSpace, trial: str, values: TrialValues) -> Paramete
     """``space`` with the trial's own values starting at ``values`` (clipped into the bounds)."""
     start = space.start.copy()
     for k, n in enumerate(space.names):
-        p = n.split(":", 1)[1] if n.startswith(f"{trial}:") else None
-        if p in TRIAL_VALUE_NAMES and math.isfinite(float(values[p])):
+        name = TrialParameterName.parse(n) if TrialParameterName.is_per_trial(n) else None
+        p = name.value if name is not None and name.trial == trial else None
+        if p is not None and math.isfinite(float(values[p])):
             start[k] = min(max(float(values[p]), space.lower[k]), space.upper[k])
     return replace(space, start=start)
 
