@@ -31,12 +31,39 @@ from numba import njit
 
 from anglesim.model.strength import (AMIN, FORM, K, OMEGA_1, OMEGA_C, OMEGA_MAX, OMEGA_R, QUADRATIC, T0,
                                      THETA_OPT, TMAX, WIDTH)
+from anglesim.simulation.laws import FASTMATH
 
 #: The columns of one ramp: onset (s from the phase's start), duration (s), end level.
 ONSET, DURATION, LEVEL = 0, 1, 2
 
 
-@njit(cache=True, inline="always")
+#: The columns of a generator's derived constants (:func:`generator_constants`): what the
+#: laws below compute from the nine parameters before they read an angle or a velocity, so
+#: that the engine's inner loop computes them once a run and divides less.
+(C_T0, C_TMAX, C_TC, C_C, C_OMEGA_C, C_OMEGA_E, C_E, C_AMIN, C_RATE, C_OMEGA_1, C_THETA_OPT, C_CURVATURE,
+ C_FORM) = range(13)
+CONSTANT_COLUMNS = 13
+_TWO_PI = 2.0 * math.pi
+_ONE_OVER_TWO_PI = 1.0 / (2.0 * math.pi)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _tetanic_constants(t0: float, tmax: float, omega_max: float, omega_c: float, k: float) -> tuple:
+    """``Tc``, ``C``, ``omega_e`` and ``E`` of :func:`tetanic_torque`."""
+    tc = t0 * omega_c / omega_max
+    omega_e = (tmax - t0) * omega_max * omega_c / (k * t0 * (omega_max + omega_c))
+    return tc, tc * (omega_max + omega_c), omega_e, -(tmax - t0) * omega_e
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _tetanic(omega: float, tmax: float, tc: float, c: float, omega_c: float, omega_e: float, e: float) -> float:
+    """:func:`tetanic_torque` from its constants."""
+    if omega >= 0.0:
+        return c / (omega_c + omega) - tc
+    return e / (omega_e - omega) + tmax
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def tetanic_torque(omega: float, t0: float, tmax: float, omega_max: float, omega_c: float, k: float) -> float:
     """The tetanic torque at concentric angular velocity ``omega`` (rad/s), N m.
 
@@ -47,21 +74,37 @@ def tetanic_torque(omega: float, t0: float, tmax: float, omega_max: float, omega
     and ``E = -(Tmax - T0) omega_e``: continuous at 0, its slope there ``k`` times the
     concentric one, rising to ``Tmax`` as ``omega -> -inf``.
     """
-    if omega >= 0.0:
-        tc = t0 * omega_c / omega_max
-        return tc * (omega_max + omega_c) / (omega_c + omega) - tc
-    omega_e = (tmax - t0) * omega_max * omega_c / (k * t0 * (omega_max + omega_c))
-    return -(tmax - t0) * omega_e / (omega_e - omega) + tmax
+    tc, c, omega_e, e = _tetanic_constants(t0, tmax, omega_max, omega_c, k)
+    return _tetanic(omega, tmax, tc, c, omega_c, omega_e, e)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _differential(omega: float, amin: float, rate: float, omega_1: float) -> float:
+    """:func:`differential_activation` with ``rate = 1 / omega_r``."""
+    return amin + (1.0 - amin) / (1.0 + math.exp((omega_1 - omega) * rate))
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def differential_activation(omega: float, amin: float, omega_r: float, omega_1: float) -> float:
     """The ratio of maximum voluntary to tetanic torque at ``omega`` (rad/s): ``amin`` far
-    into the eccentric range, 1 far into the concentric range, mid-way at ``omega_1``."""
-    return amin + (1.0 - amin) / (1.0 + math.exp(-(omega - omega_1) / omega_r))
+    into the eccentric range, 1 far into the concentric range, mid-way at ``omega_1``:
+    ``amin + (1 - amin) / (1 + exp(-(omega - omega_1) / omega_r))``."""
+    return _differential(omega, amin, 1.0 / omega_r, omega_1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _angle_factor(theta: float, theta_opt: float, curvature: float, form: int) -> float:
+    """:func:`torque_angle_factor` with ``curvature = 1 / (2 width^2)``."""
+    d = theta - theta_opt
+    # a joint angle is known only up to whole turns (an unwrapped series may sit a turn away)
+    d = d - _TWO_PI * math.floor((d + math.pi) * _ONE_OVER_TWO_PI)
+    x = d * d * curvature
+    if form == QUADRATIC:
+        return max(0.0, 1.0 - x)
+    return math.exp(-x)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
 def torque_angle_factor(theta: float, theta_opt: float, width: float, form: int) -> float:
     """The torque-angle factor at joint angle ``theta`` (rad): 1 at ``theta_opt``.
 
@@ -69,24 +112,36 @@ def torque_angle_factor(theta: float, theta_opt: float, width: float, form: int)
     ``max(0, 1 - (theta - theta_opt)^2 / (2 width^2))``, the Gaussian's Taylor polynomial
     of degree 2 (the same curvature at the optimum), zero beyond ``sqrt(2) width``.
     """
-    d = theta - theta_opt
-    # a joint angle is known only up to whole turns (an unwrapped series may sit a turn away)
-    d = d - 2.0 * math.pi * math.floor((d + math.pi) / (2.0 * math.pi))
-    x = d * d / (2.0 * width * width)
-    if form == QUADRATIC:
-        return max(0.0, 1.0 - x)
-    return math.exp(-x)
+    return _angle_factor(theta, theta_opt, 1.0 / (2.0 * width * width), form)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=FASTMATH)
+def generator_constants(p: np.ndarray, out: np.ndarray) -> None:
+    """A generator's derived constants (columns ``C_*``) from its parameter row ``p``, into ``out``."""
+    tc, c, omega_e, e = _tetanic_constants(p[T0], p[TMAX], p[OMEGA_MAX], p[OMEGA_C], p[K])
+    out[C_T0], out[C_TMAX], out[C_TC], out[C_C] = p[T0], p[TMAX], tc, c
+    out[C_OMEGA_C], out[C_OMEGA_E], out[C_E] = p[OMEGA_C], omega_e, e
+    out[C_AMIN], out[C_RATE], out[C_OMEGA_1] = p[AMIN], 1.0 / p[OMEGA_R], p[OMEGA_1]
+    out[C_THETA_OPT], out[C_CURVATURE], out[C_FORM] = p[THETA_OPT], 1.0 / (2.0 * p[WIDTH] * p[WIDTH]), p[FORM]
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def voluntary_torque(theta: float, omega: float, c: np.ndarray) -> float:
+    """:func:`maximum_voluntary_torque` from the generator's constants ``c`` (:func:`generator_constants`)."""
+    tw = _tetanic(omega, c[C_TMAX], c[C_TC], c[C_C], c[C_OMEGA_C], c[C_OMEGA_E], c[C_E])
+    if tw <= 0.0:
+        return 0.0
+    return (tw * _differential(omega, c[C_AMIN], c[C_RATE], c[C_OMEGA_1])
+            * _angle_factor(theta, c[C_THETA_OPT], c[C_CURVATURE], int(c[C_FORM])))
+
+
+@njit(cache=True)
 def maximum_voluntary_torque(theta: float, omega: float, p: np.ndarray) -> float:
     """The generator's torque at full activation (row ``p``, columns above), N m: never
     negative (beyond ``omega_max`` a generator exerts nothing rather than pulling back)."""
-    tw = tetanic_torque(omega, p[T0], p[TMAX], p[OMEGA_MAX], p[OMEGA_C], p[K])
-    if tw <= 0.0:
-        return 0.0
-    return (tw * differential_activation(omega, p[AMIN], p[OMEGA_R], p[OMEGA_1])
-            * torque_angle_factor(theta, p[THETA_OPT], p[WIDTH], int(p[FORM])))
+    c = np.empty(CONSTANT_COLUMNS)
+    generator_constants(p, c)
+    return voluntary_torque(theta, omega, c)
 
 
 @njit(cache=True, inline="always")
@@ -117,6 +172,23 @@ def activation(t: float, initial: float, ramps: np.ndarray, n: int) -> float:
             a = a + (target - a) * quintic_step((t - onset) / duration)
             break
     return a
+
+
+@njit(cache=True)
+def stage_activations(h: float, n_steps: int, initial: np.ndarray, ramps: np.ndarray, n_ramps: np.ndarray,
+                      out: np.ndarray) -> None:
+    """Every generator's :func:`activation` at every RK4 stage time of ``n_steps`` steps of
+    ``h`` s, into ``out`` (a row per half step, a column per generator): row ``2 s`` at
+    ``s h``, row ``2 s + 1`` at ``s h + h / 2``, the times the engine's stages are at,
+    computed as it computes them. Activations depend on time alone, so a run evaluates
+    them once here rather than at each of the four stages (two of which share a time)."""
+    for r in range(2 * n_steps + 1):
+        step = r // 2
+        t = step * h
+        if r % 2 == 1:
+            t = t + 0.5 * h
+        for g in range(initial.shape[0]):
+            out[r, g] = activation(t, initial[g], ramps[g], n_ramps[g])
 
 
 def activation_series(t: np.ndarray, initial: float, ramps: np.ndarray) -> np.ndarray:

@@ -30,7 +30,9 @@ from numba import njit
 
 from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5
 from anglesim.simulation.engine import COMPLETED, DIVERGED
-from anglesim.simulation.generators import TMAX, activation, maximum_voluntary_torque
+from anglesim.simulation.generators import (C_TMAX, CONSTANT_COLUMNS, activation, generator_constants,
+                                            stage_activations, voluntary_torque)
+from anglesim.simulation.interpolation import interpolate_row
 from anglesim.simulation.laws import (FASTMATH, foot_ground_force, implement_force, rate_seen, touch_down_fraction,
                                       touch_down_x, wobbling_force)
 
@@ -38,6 +40,10 @@ ROOT_COORDINATES = 3  # X, Y, theta
 WORK_STATES = 3  # torque, ground, damper
 #: Columns of a tabulated point or joint offset: x, y, rate x, rate y, acceleration x, y.
 POINT_COLUMNS = 6
+#: Columns of a body's inertia: I about its mass centre, its rate, and the rate of the
+#: angular momentum of its parts' motion relative to its frame (kg m², kg m²/s, N m;
+#: nonzero for a composite body only).
+INERTIA_COLUMNS = 3
 _POSITION_LIMIT_M = 1.0e3
 _ANGULAR_VELOCITY_LIMIT = 1.0e3
 
@@ -51,16 +57,17 @@ class Tree(NamedTuple):
 
     parent: np.ndarray  # (nb,) int, -1 for the root
     free_coordinate: np.ndarray  # (nb,) int: the coordinate of a torque-driven joint, else -1
-    angle_col: np.ndarray  # (nb,) int: a prescribed joint's q, qdot, qddot
+    angle_col: np.ndarray  # (nb,) int: the prescribed angle from the parent's frame, its rate and acceleration
     offset_col: np.ndarray  # (nb,) int: the joint centre on the parent (POINT_COLUMNS, parent frame)
     com_col: np.ndarray  # (nb,) int: the body's mass centre (POINT_COLUMNS, own frame)
-    inertia_col: np.ndarray  # (nb,) int: I and its rate (kg m², kg m²/s)
+    inertia_col: np.ndarray  # (nb,) int: INERTIA_COLUMNS
     mass: np.ndarray  # (nb,) kg (a wobbling segment's fixed part)
     chain_coordinate: np.ndarray  # (nb, depth) int: the coordinates that move a segment
     chain_pivot: np.ndarray  # (nb, depth) int: the segment whose origin each turns about (-1: a translation)
     chain_length: np.ndarray  # (nb,) int
     point_segment: np.ndarray  # (np,) int: contacts, then wobbling attachments, then the ball's seat
     point_col: np.ndarray  # (np,) int (POINT_COLUMNS, own frame)
+    point_rate_col: np.ndarray  # (np,) int: the point's own segment's angular velocity relative to the body (-1: 0)
     free_segment: np.ndarray  # (k,) int: the child segment of each torque-driven joint
     limits: np.ndarray  # (k, 2) rad: the anatomical range (-inf, inf where none)
     wobbling_mass: np.ndarray  # (nw,) kg
@@ -105,24 +112,6 @@ class TreeOutput(NamedTuple):
     contact_starts: np.ndarray  # (nc,) int
 
 
-@njit(cache=True, error_model="numpy")
-def _interpolate_row(table, s, out):
-    """The table at fractional row ``s``: degree-5 Lagrange interpolation on 6 rows (the rows
-    are half a step apart and smooth, so its error, of order (h/2)^6 times the sixth
-    derivative, is far below the integration's). For the split step at release."""
-    n = table.shape[0]
-    base = min(max(int(math.floor(s)) - 2, 0), n - 6)
-    for c in range(table.shape[1]):
-        out[c] = 0.0
-    for i in range(6):
-        wi = 1.0
-        for j in range(6):
-            if j != i:
-                wi *= (s - (base + j)) / (i - j)
-        for c in range(table.shape[1]):
-            out[c] += wi * table[base + i, c]
-
-
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def _frame_point(row, col, ox, oy, vx, vy, ax, ay, c, s, w, al):
     """A point tabulated in a frame (``col``: local x, y and their rates) in global terms:
@@ -158,27 +147,28 @@ def kinematics(tree, row, y, nq, phi, w, al, o):
         px, py, vx, vy, ax, ay = _frame_point(row, tree.offset_col[i], o[p, 0], o[p, 1], o[p, 2], o[p, 3], o[p, 4],
                                               o[p, 5], o[p, 6], o[p, 7], w[p], al[p])
         o[i, 0], o[i, 1], o[i, 2], o[i, 3], o[i, 4], o[i, 5] = px, py, vx, vy, ax, ay
+        ph, wi, ai = phi[p], w[p], al[p]
+        c = tree.angle_col[i]
+        if c >= 0:  # prescribed: a joint's angle, or a composite's turn from its frame to the joint's parent
+            ph += row[c]
+            wi += row[c + 1]
+            ai += row[c + 2]
         f = tree.free_coordinate[i]
         if f >= 0:
-            phi[i] = phi[p] + y[f]
-            w[i] = w[p] + y[nq + f]
-            al[i] = al[p]
-        else:
-            c = tree.angle_col[i]
-            phi[i] = phi[p] + row[c]
-            w[i] = w[p] + row[c + 1]
-            al[i] = al[p] + row[c + 2]
-        o[i, 6] = math.cos(phi[i])
-        o[i, 7] = math.sin(phi[i])
+            ph += y[f]
+            wi += y[nq + f]
+        phi[i], w[i], al[i] = ph, wi, ai
+        o[i, 6] = math.cos(ph)
+        o[i, 7] = math.sin(ph)
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def segment_point(tree, row, col, i, phi, w, al, o):
     """A point tabulated on segment ``i`` (``col``), global: position, velocity, bias acceleration."""
     return _frame_point(row, col, o[i, 0], o[i, 1], o[i, 2], o[i, 3], o[i, 4], o[i, 5], o[i, 6], o[i, 7], w[i], al[i])
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def _apply_force(tree, i, px, py, fx, fy, o, q_force):
     """Add the generalised force of a force (fx, fy) at (px, py) on segment ``i``."""
     for a in range(tree.chain_length[i]):
@@ -209,7 +199,8 @@ def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
         com[2] += m * vx
         com[3] += m * vy
         inertia = row[tree.inertia_col[i]]
-        inertia_rate = row[tree.inertia_col[i] + 1]
+        # d/dt of I w, but for the coordinates' accelerations, with a composite's inner motion
+        spin = inertia * al[i] + row[tree.inertia_col[i] + 1] * w[i] + row[tree.inertia_col[i] + 2]
         n = tree.chain_length[i]
         for a in range(n):
             pv = tree.chain_pivot[i, a]
@@ -222,7 +213,7 @@ def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
                 jx[a] = -(py - o[pv, 1])
                 jy[a] = px - o[pv, 0]
                 jw[a] = 1.0
-            h_out[c] += m * (jx[a] * ax + jy[a] * (ay + g)) + jw[a] * (inertia * al[i] + inertia_rate * w[i])
+            h_out[c] += m * (jx[a] * ax + jy[a] * (ay + g)) + jw[a] * spin
             for b in range(a + 1):
                 d = tree.chain_coordinate[i, b]
                 # the lower triangle only (what the Cholesky reads): along a chain the
@@ -256,10 +247,12 @@ def cholesky_solve(m, rhs, n, x):
         x[i] = s / m[i, i]
 
 
-@njit(cache=True, error_model="numpy")
-def joint_torques(tree, data, row, t, y, nq, torque, act, share):
-    """The torque on each torque-driven joint (generators and passive limits), N m; each
-    generator's activation and its torque over its ``Tmax`` into ``act`` and ``share``."""
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def joint_torques(tree, data, constants, a, row, y, nq, torque, act, share):
+    """The torque on each torque-driven joint (generators and passive limits), N m, with the
+    generators' activations ``a`` (the stage's, :func:`~anglesim.simulation.generators.stage_activations`)
+    and derived constants (``constants``, :func:`~anglesim.simulation.generators.generator_constants`);
+    each generator's activation and its torque over its ``Tmax`` into ``act`` and ``share``."""
     k = tree.free_segment.shape[0]
     use_generators = data.generators.shape[0] == 2 * k
     for j in range(k):
@@ -271,12 +264,11 @@ def joint_torques(tree, data, row, t, y, nq, torque, act, share):
             sign = data.extension_sign[j]
             for side in range(2):
                 gi = 2 * j + side
-                a = activation(t, data.initial_activation[gi], data.ramps[gi], data.n_ramps[gi])
                 direction = 1.0 if side == 0 else -1.0  # the flexor shortens while the joint flexes
-                p = data.generators[gi]
-                tg = a * maximum_voluntary_torque(q, direction * sign * qd, p) if a > 0.0 else 0.0
-                act[gi] = a
-                share[gi] = tg / p[TMAX]
+                c = constants[gi]
+                tg = a[gi] * voluntary_torque(q, direction * sign * qd, c) if a[gi] > 0.0 else 0.0
+                act[gi] = a[gi]
+                share[gi] = tg / c[C_TMAX]
                 tau += direction * sign * tg
         if data.torque_col >= 0:
             tau += row[data.torque_col + j]
@@ -287,6 +279,22 @@ def joint_torques(tree, data, row, t, y, nq, torque, act, share):
         elif q < lo:
             tau -= data.passive[0] * (q - lo) + data.passive[1] * qd
         torque[j] = tau
+
+
+@njit(cache=True)
+def generator_table(data):
+    """Each generator's derived constants (a row each), once a run."""
+    out = np.zeros((data.generators.shape[0], CONSTANT_COLUMNS))
+    for g in range(data.generators.shape[0]):
+        generator_constants(data.generators[g], out[g])
+    return out
+
+
+@njit(cache=True)
+def activations_at(data, t, out):
+    """Each generator's activation at ``t`` (s from the phase's start), into ``out``."""
+    for g in range(out.shape[0]):
+        out[g] = activation(t, data.initial_activation[g], data.ramps[g], data.n_ramps[g])
 
 
 class Work(NamedTuple):
@@ -312,21 +320,24 @@ class Work(NamedTuple):
     x0: np.ndarray  # each point's X at the start of the step
     yc0: np.ndarray  # and its compression coordinate
     point: np.ndarray  # (np, 4) each force point's position and velocity at the last evaluation
+    constants: np.ndarray  # (2k, CONSTANT_COLUMNS) each generator's derived constants
+    stage_act: np.ndarray  # (rows, 2k) each generator's activation at each row's time
+    split_act: np.ndarray  # (3, 2k) the same at the stages of a step split at release
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _rhs(tree, data, ws, row, t, y, held, dy, forces):
-    """The state's derivatives (module docstring) into ``dy``; ``forces`` gets each contact's
-    force, each wobbling force on its mass and the force on the ball (N, global)."""
+def _dynamics(tree, data, ws, row, a, y, held, dy, forces):
+    """The state's derivatives (module docstring) into ``dy``, after :func:`kinematics` at
+    ``(row, y)`` (in ``ws``); ``a``: the generators' activations. ``forces`` gets each
+    contact's force, each wobbling force on its mass and the force on the ball (N, global)."""
     nq = ROOT_COORDINATES + tree.free_segment.shape[0]
     nc = data.contact.shape[0]
     nw = tree.wobbling_mass.shape[0]
     g = tree.gravity
-    kinematics(tree, row, y, nq, ws.phi, ws.w, ws.al, ws.o)
     mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
     qf = ws.q_force
-    for a in range(nq):
-        qf[a] = 0.0
+    for a_ in range(nq):
+        qf[a_] = 0.0
     ground_power = 0.0
     damper_power = 0.0
     for i in range(nc):
@@ -359,8 +370,11 @@ def _rhs(tree, data, ws, row, t, y, held, dy, forces):
         px, py, vx, vy, _, _ = segment_point(tree, row, tree.point_col[pi], seg, ws.phi, ws.w, ws.al, ws.o)
         ws.point[pi, 0], ws.point[pi, 1], ws.point[pi, 2], ws.point[pi, 3] = px, py, vx, vy
         ux, uy = y[k] - px, y[k + 1] - py
+        host = ws.w[seg]  # the angular velocity of the point's own segment
+        if tree.point_rate_col[pi] >= 0:
+            host += row[tree.point_rate_col[pi]]
         # the rate the host sees at the body's location (the damper then never does positive work)
-        udx, udy = rate_seen(ux, uy, y[k + 2] - vx, y[k + 3] - vy, ws.w[seg])
+        udx, udy = rate_seen(ux, uy, y[k + 2] - vx, y[k + 3] - vy, host)
         if j < nw:
             fx, fy = wobbling_force(ux, uy, udx, udy, data.wobbling[j, S5], data.wobbling[j, D6], tree.wobbling_law[j])
             sx, sy = wobbling_force(ux, uy, 0.0, 0.0, data.wobbling[j, S5], 0.0, tree.wobbling_law[j])
@@ -377,48 +391,59 @@ def _rhs(tree, data, ws, row, t, y, held, dy, forces):
         forces[2 * pi + 1] = fy
         dy[k + 2] = fx / mass
         dy[k + 3] = fy / mass - g
-    joint_torques(tree, data, row, t, y, nq, ws.torque, ws.act, ws.share)
+    joint_torques(tree, data, ws.constants, a, row, y, nq, ws.torque, ws.act, ws.share)
     torque_power = 0.0
     for j in range(tree.free_segment.shape[0]):
         qf[ROOT_COORDINATES + j] += ws.torque[j]
         torque_power += ws.torque[j] * y[nq + ROOT_COORDINATES + j]
-    for a in range(nq):
-        qf[a] -= ws.h[a]
+    for a_ in range(nq):
+        qf[a_] -= ws.h[a_]
     cholesky_solve(ws.m, qf, nq, ws.qdd)
-    for a in range(nq):
-        dy[a] = y[nq + a]
-        dy[nq + a] = ws.qdd[a]
+    for a_ in range(nq):
+        dy[a_] = y[nq + a_]
+        dy[nq + a_] = ws.qdd[a_]
     w0 = base + 4 * (nw + 1)
     dy[w0] = torque_power
     dy[w0 + 1] = ground_power
     dy[w0 + 2] = damper_power
 
 
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _rhs(tree, data, ws, row, a, y, held, dy, forces):
+    """:func:`_dynamics` with its :func:`kinematics`."""
+    kinematics(tree, row, y, ROOT_COORDINATES + tree.free_segment.shape[0], ws.phi, ws.w, ws.al, ws.o)
+    _dynamics(tree, data, ws, row, a, y, held, dy, forces)
+
+
 def derivatives(tree: Tree, data: TreeData, ws: Work, row: np.ndarray, t: float, y: np.ndarray, held: bool,
                 dy: np.ndarray, forces: np.ndarray) -> None:
     """The state's derivatives at one instant (the kernel's own right-hand side), for checks.
 
-    ``ws.in_contact``, ``ws.x_touch``, ``ws.x0`` and ``ws.yc0`` say where each contact
-    point stands (:class:`Work`); ``t`` is the time from the phase's start, s."""
-    _rhs(tree, data, ws, row, t, y, held, dy, forces)
+    ``ws`` (:func:`work_arrays`): ``ws.in_contact``, ``ws.x_touch``, ``ws.x0`` and ``ws.yc0``
+    say where each contact point stands (:class:`Work`); ``t`` is the time from the phase's
+    start, s."""
+    a = np.zeros(data.initial_activation.shape[0])
+    activations_at(data, t, a)
+    _rhs(tree, data, ws, row, a, y, held, dy, forces)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _rk4_step(tree, data, ws, rows, t, h, y, held, ks, forces):
-    """One RK4 step from ``t`` over ``h`` with the rows at ``t``, ``t + h/2``, ``t + h``
-    (``rows``: 3 x columns); ``ks``: 5 x n scratch (four stages and a trial state)."""
+def _rk4_step(tree, data, ws, rows, acts, h, y, held, ks, forces):
+    """One RK4 step over ``h`` with the rows at its start, middle and end (``rows``: 3 x
+    columns) and the activations there (``acts``: 3 x generators); ``ks``: 5 x n scratch
+    (four stages and a trial state). ``ks[0]`` already holds the first stage, evaluated at
+    ``(rows[0], y)``."""
     n = y.shape[0]
     k1, k2, k3, k4, tmp = ks[0], ks[1], ks[2], ks[3], ks[4]
-    _rhs(tree, data, ws, rows[0], t, y, held, k1, forces)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(tree, data, ws, rows[1], t + 0.5 * h, tmp, held, k2, forces)
+    _rhs(tree, data, ws, rows[1], acts[1], tmp, held, k2, forces)
     for i in range(n):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(tree, data, ws, rows[1], t + 0.5 * h, tmp, held, k3, forces)
+    _rhs(tree, data, ws, rows[1], acts[1], tmp, held, k3, forces)
     for i in range(n):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(tree, data, ws, rows[2], t + h, tmp, held, k4, forces)
+    _rhs(tree, data, ws, rows[2], acts[2], tmp, held, k4, forces)
     for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -486,7 +511,9 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
     table = data.table
     release = data.ball[2]
     athlete_mass = tree.mass.sum() + tree.wobbling_mass.sum()
-    ws = work_arrays(tree, data, nq)
+    ws = work_arrays(tree, data, nq, 2 * n_steps + 1)
+    stage_activations(h, n_steps, data.initial_activation, data.ramps, data.n_ramps, ws.stage_act)
+    act, split_act = ws.stage_act, ws.split_act
     y = y0.copy()
     ks = np.empty((5, n))
     forces = np.empty(out.forces.shape[1])
@@ -509,25 +536,35 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
     status = COMPLETED
     for step in range(n_steps + 1):
         t = step * h
+        r0 = 2 * step
+        # ws holds the kinematics at (table[r0], y) (the last step's end): the first stage's
+        _dynamics(tree, data, ws, table[r0], act[r0], y, t < release, ks[0], forces)
         if step % out_every == 0 and written < n_out:
-            _rhs(tree, data, ws, table[2 * step], t, y, t < release, ks[0], forces)
             _write(tree, data, ws, y, ks[0], forces, out, written, athlete_mass)
             written += 1
         if step == n_steps:
             break
         if t < release < t + h:
             h1 = release - t
+            h2 = h - h1
             s0 = 2.0 * step
-            rows[0, :] = table[2 * step]
-            _interpolate_row(table, s0 + h1 / h, rows[1])
-            _interpolate_row(table, s0 + 2.0 * h1 / h, rows[2])
-            _rk4_step(tree, data, ws, rows, t, h1, y, True, ks, forces)
+            rows[0, :] = table[r0]
+            interpolate_row(table, s0 + h1 / h, rows[1])
+            interpolate_row(table, s0 + 2.0 * h1 / h, rows[2])
+            split_act[0, :] = act[r0]
+            activations_at(data, t + 0.5 * h1, split_act[1])
+            activations_at(data, t + h1, split_act[2])
+            _rk4_step(tree, data, ws, rows, split_act, h1, y, True, ks, forces)
             rows[0, :] = rows[2]
-            _interpolate_row(table, s0 + 2.0 * h1 / h + (h - h1) / h, rows[1])
-            rows[2, :] = table[2 * step + 2]
-            _rk4_step(tree, data, ws, rows, release, h - h1, y, False, ks, forces)
+            interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, rows[1])
+            rows[2, :] = table[r0 + 2]
+            activations_at(data, release, split_act[0])
+            activations_at(data, release + 0.5 * h2, split_act[1])
+            split_act[2, :] = act[r0 + 2]
+            _rhs(tree, data, ws, rows[0], split_act[0], y, False, ks[0], forces)
+            _rk4_step(tree, data, ws, rows, split_act, h2, y, False, ks, forces)
         else:
-            _rk4_step(tree, data, ws, table[2 * step:2 * step + 3], t, h, y, t < release, ks, forces)
+            _rk4_step(tree, data, ws, table[r0:r0 + 3], act[r0:r0 + 3], h, y, t < release, ks, forces)
         ok = True
         for i in range(n):
             if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M * 1e3:
@@ -540,8 +577,8 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
         if not ok:
             status = DIVERGED
             break
-        end = table[2 * step + 2]
-        kinematics(tree, end, y, nq, ws.phi, ws.w, ws.al, ws.o)
+        end = table[r0 + 2]
+        kinematics(tree, end, y, nq, ws.phi, ws.w, ws.al, ws.o)  # the contacts' and the next first stage's
         for i in range(nc):
             x, yc = _contact_coordinates(tree, data, ws, end, y, i)
             if yc < 0.0 and not ws.in_contact[i]:  # landed in this step: anchor the spring there
@@ -565,13 +602,16 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
 
 
 @njit(cache=True)
-def work_arrays(tree, data, nq):
-    """:func:`work_arrays`, compiled (the integrator makes its own)."""
+def work_arrays(tree, data, nq, rows=1):
+    """The scratch arrays of a run (:class:`Work`) with ``rows`` rows of stage activations
+    (the integrator makes its own), its generators' constants computed."""
     nb = tree.parent.shape[0]
     nc = data.contact.shape[0]
     k = tree.free_segment.shape[0]
     depth = tree.chain_coordinate.shape[1]
+    ng = data.initial_activation.shape[0]
     return Work(np.zeros(nb), np.zeros(nb), np.zeros(nb), np.zeros((nb, 8)), np.zeros((nq, nq)), np.zeros(nq),
                 np.zeros(nq), np.zeros(nq), np.zeros(depth), np.zeros(depth), np.zeros(depth), np.zeros(4),
                 np.zeros(k), np.zeros(2 * k), np.zeros(2 * k), np.zeros(nc, dtype=np.bool_), np.zeros(nc),
-                np.zeros(nc), np.zeros(nc), np.zeros((tree.point_segment.shape[0], 4)))
+                np.zeros(nc), np.zeros(nc), np.zeros((tree.point_segment.shape[0], 4)), generator_table(data),
+                np.zeros((rows, ng)), np.zeros((3, ng)))

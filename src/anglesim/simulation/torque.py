@@ -238,16 +238,20 @@ class TorqueSimulator:
                           shared: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
         """Kinetic, gravitational and elastic energy of athlete and ball at each sample, J
         (elastic: the wobbling springs and the held ball's; the ground's springs are in the
-        ground's work, ``result.work_J["ground"]``)."""
+        ground's work, ``result.work_J["ground"]``). Summed over the segments (the tree with
+        a body per segment), not the run's composite bodies: an independent check of them."""
         checked = self.compiled.parameters.check(paper_parameters(self.variant) if shared is None else shared)
         contact, wob = self.compiled.engine_arrays(checked)
         k = int(round(result.n_steps / (self.angle.n_out - 1)))
-        rows = np.ascontiguousarray(self._table(k)[::2 * k])
+        segments = self.layout.lumping.base if self.layout.lumping is not None else self.layout
+        t = self.table_times(k)[::2 * k]
+        t[-1] = min(t[-1], self.angle.t_end)
+        rows = np.ascontiguousarray(tree_table(self.model, self.variant, segments, self.angle.drive, t))
         data = TreeData(rows, contact, wob, np.array([self.angle.s7, self.angle.d8, 0.0]),
                         np.zeros((0, GENERATOR_COLUMNS)), self._signs, np.zeros(0), np.zeros((0, 1, 3)),
                         np.zeros(0, dtype=np.int64), self._passive, -1)
         out = np.empty((result.time_s.size, 3))
-        tree_checks.tree_energy(self.layout.tree, data, rows, np.ascontiguousarray(result.state),
+        tree_checks.tree_energy(segments.tree, data, rows, np.ascontiguousarray(result.state),
                               result.time_s < result.ball_release_time_s, out)
         return {"kinetic": out[:, 0], "gravitational": out[:, 1], "elastic": out[:, 2], "total": out.sum(axis=1)}
 

@@ -19,7 +19,7 @@ from anglesim.model.compiled import compile_model
 from anglesim.model.description import ModelDescription, ModelError, wobbling_split
 from anglesim.model.drive import Drive, check_drive
 from anglesim.simulation.kinematics import Vec, rotate
-from anglesim.simulation.multibody import POINT_COLUMNS, ROOT_COORDINATES, Tree
+from anglesim.simulation.multibody import INERTIA_COLUMNS, POINT_COLUMNS, ROOT_COORDINATES, Tree
 
 
 def with_drive(model: ModelDescription, torque_driven: Sequence[str]) -> ModelDescription:
@@ -34,13 +34,27 @@ def with_drive(model: ModelDescription, torque_driven: Sequence[str]) -> ModelDe
 
 
 @dataclass(frozen=True)
+class Lumping:
+    """How a composite layout's bodies are made of the segments of its ``base`` (indices
+    of the base tree's segments): ``host[s]``, the body segment ``s`` is part of (itself for
+    the root and the child of a torque-driven joint; else its parent's host); ``kept``, the
+    segments that are bodies, in order."""
+
+    base: "TreeLayout"
+    host: tuple[int, ...]
+    kept: tuple[int, ...]
+
+
+@dataclass(frozen=True)
 class TreeLayout:
-    """A compiled tree and what its table's columns hold (:func:`tree_table`)."""
+    """A compiled tree and what its table's columns hold (:func:`tree_table`); a composite
+    tree's columns are made from its ``lumping.base``'s."""
 
     tree: Tree
     free_joints: tuple[str, ...]
     columns: int
     entries: tuple[tuple[int, str, tuple], ...]  # (first column, kind, what)
+    lumping: Lumping | None = None
 
     @property
     def n_coordinates(self) -> int:
@@ -63,8 +77,21 @@ def _local_point(model: ModelDescription, variant: str, segment: str, local: tup
     return value, first, second
 
 
-def compile_tree(model: ModelDescription, variant: str) -> TreeLayout:
-    """The compiled tree of ``model`` in ``variant``, its torque-driven joints free."""
+def compile_tree(model: ModelDescription, variant: str, composite: bool = True) -> TreeLayout:
+    """The compiled tree of ``model`` in ``variant``, its torque-driven joints free.
+
+    ``composite``: each segment whose joints up to the nearest torque-driven joint (or the
+    root) are all prescribed is lumped into the body of that joint's child (or the root),
+    a composite body whose mass centre, inertia and inner motion the table gives at each
+    row (docs/model.md, "Composite bodies"): the same dynamics with fewer bodies to move
+    at each stage. ``False``: a body per segment.
+    """
+    base = _segment_tree(model, variant)
+    return _composite_tree(base) if composite else base
+
+
+def _segment_tree(model: ModelDescription, variant: str) -> TreeLayout:
+    """:func:`compile_tree`, a body per segment."""
     compiled = compile_model(model, variant)
     order = model.segment_order()
     index = {s: i for i, s in enumerate(order)}
@@ -110,7 +137,7 @@ def compile_tree(model: ModelDescription, variant: str) -> TreeLayout:
         else:
             mass[i] = seg.mass_kg
         com_col[i] = take(POINT_COLUMNS, "com", (name,))
-        inertia_col[i] = take(2, "inertia", (name,))
+        inertia_col[i] = take(INERTIA_COLUMNS, "inertia", (name,))
     points = [(c.segment, "segment_point", (c.segment, c.point)) for c in model.contact_points]
     points += [(w.segment, "attachment", (w.name,)) for w in model.wobbling_masses]
     imp = model.implement
@@ -137,10 +164,126 @@ def compile_tree(model: ModelDescription, variant: str) -> TreeLayout:
     wob_mass = np.array([model.segments[w.segment].mass_kg * w.fraction for w in model.wobbling_masses])
     tree = Tree(parent, free_coordinate, angle_col, offset_col, com_col, inertia_col, mass, chain_coordinate,
                 chain_pivot, np.array([len(c) for c in chains], dtype=np.int64), point_segment, point_col,
+                np.full(point_col.size, -1, dtype=np.int64),
                 np.array(free_segment, dtype=np.int64), np.array(limits, dtype=float).reshape(-1, 2), wob_mass,
                 compiled.wobbling_laws, int(compiled.implement_law), float(imp.mass_kg if imp is not None else 1.0),
                 float(model.gravity_m_per_s2))
     return TreeLayout(tree, tuple(free), col, tuple(entries))
+
+
+def _composite_tree(base: TreeLayout) -> TreeLayout:
+    """``base`` with its lumped segments in composite bodies (:func:`compile_tree`)."""
+    bt = base.tree
+    nb = bt.parent.size
+    host = list(range(nb))
+    for i in range(1, nb):
+        if bt.free_coordinate[i] < 0:
+            host[i] = host[bt.parent[i]]
+    kept = [i for i in range(nb) if host[i] == i]
+    body = {s: k for k, s in enumerate(kept)}
+    entries: list[tuple[int, str, tuple]] = []
+    col = 0
+
+    def take(width: int, kind: str, what: tuple) -> int:
+        nonlocal col
+        entries.append((col, kind, what))
+        col += width
+        return col - width
+
+    nk = len(kept)
+    offset_col = np.full(nk, -1, dtype=np.int64)
+    angle_col = np.full(nk, -1, dtype=np.int64)
+    for k, s in enumerate(kept[1:], start=1):
+        offset_col[k] = take(POINT_COLUMNS, "offset", (s,))
+        if host[bt.parent[s]] != bt.parent[s]:  # its joint is on a lumped segment: that segment's turn
+            angle_col[k] = take(3, "turn", (bt.parent[s],))
+    com_col = np.array([take(POINT_COLUMNS, "com", (s,)) for s in kept], dtype=np.int64)
+    inertia_col = np.array([take(INERTIA_COLUMNS, "inertia", (s,)) for s in kept], dtype=np.int64)
+    point_col = np.array([take(POINT_COLUMNS, "point", (p,)) for p in range(bt.point_segment.size)], dtype=np.int64)
+    point_rate_col = np.array([take(1, "spin", (int(s),)) if host[s] != s else -1 for s in bt.point_segment],
+                              dtype=np.int64)
+    pivot = np.array([[body[int(v)] if v >= 0 else -1 for v in row] for row in bt.chain_pivot[kept]], dtype=np.int64)
+    tree = bt._replace(
+        parent=np.array([-1] + [body[host[bt.parent[s]]] for s in kept[1:]], dtype=np.int64),
+        free_coordinate=bt.free_coordinate[kept].copy(), angle_col=angle_col, offset_col=offset_col, com_col=com_col,
+        inertia_col=inertia_col, mass=np.array([bt.mass[[i for i in range(nb) if host[i] == s]].sum() for s in kept]),
+        chain_coordinate=bt.chain_coordinate[kept].copy(), chain_pivot=pivot, chain_length=bt.chain_length[kept].copy(),
+        point_segment=np.array([body[host[s]] for s in bt.point_segment], dtype=np.int64), point_col=point_col,
+        point_rate_col=point_rate_col, free_segment=np.array([body[s] for s in bt.free_segment], dtype=np.int64))
+    return TreeLayout(tree, base.free_joints, col, tuple(entries), Lumping(base, tuple(host), tuple(kept)))
+
+
+def _in_frame(turn: np.ndarray, origin: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """A point given in a frame (``local``: x, y, their rates and accelerations, a row per
+    time) in the frame of a body, from the frame's turn from the body's (angle, rate,
+    acceleration) and its origin (as ``local``, in the body's frame)."""
+    c, s = np.cos(turn[:, 0]), np.sin(turn[:, 0])
+    w, al = turn[:, 1], turn[:, 2]
+    dx, dy = c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]
+    ddx, ddy = c * local[:, 2] - s * local[:, 3], s * local[:, 2] + c * local[:, 3]
+    out = np.empty_like(local)
+    out[:, 0], out[:, 1] = origin[:, 0] + dx, origin[:, 1] + dy
+    out[:, 2], out[:, 3] = origin[:, 2] + ddx - w * dy, origin[:, 3] + ddy + w * dx
+    out[:, 4] = origin[:, 4] + (c * local[:, 4] - s * local[:, 5]) - 2.0 * w * ddy - al * dy - w * w * dx
+    out[:, 5] = origin[:, 5] + (s * local[:, 4] + c * local[:, 5]) + 2.0 * w * ddx + al * dx - w * w * dy
+    return out
+
+
+def _composite_table(layout: TreeLayout, base_table: np.ndarray) -> np.ndarray:
+    """The table of a composite ``layout`` from its base layout's (:func:`_composite_tree`).
+
+    Each segment's pose in its body's frame follows its prescribed joints; a composite body
+    of parts ``i`` (mass ``m_i``, mass centre ``r_i``, inertia ``I_i``, turning at ``w_i``,
+    ``a_i`` relative to the body) has ``m = sum m_i``, ``r = sum m_i r_i / m``,
+    ``I = sum (I_i + m_i |d_i|^2)`` with ``d_i = r_i - r``, its rate, and the rate of the
+    parts' angular momentum about ``r`` relative to the body's frame,
+    ``H = sum (m_i d_i x d_i'' + I_i a_i + I_i' w_i)``: with them the body's share of the
+    mass matrix and the bias is its parts' sum (docs/model.md, "Composite bodies")."""
+    lump = layout.lumping
+    bt, ct = lump.base.tree, layout.tree
+    n = base_table.shape[0]
+    turn: list[np.ndarray] = []
+    origin: list[np.ndarray] = []
+    for s in range(bt.parent.size):
+        if lump.host[s] == s:
+            turn.append(np.zeros((n, 3)))
+            origin.append(np.zeros((n, POINT_COLUMNS)))
+            continue
+        p, a, o = bt.parent[s], bt.angle_col[s], bt.offset_col[s]
+        turn.append(turn[p] + base_table[:, a:a + 3])
+        origin.append(_in_frame(turn[p], origin[p], base_table[:, o:o + POINT_COLUMNS]))
+    table = np.zeros((n, layout.columns))
+    for k, s in enumerate(lump.kept):
+        if k > 0:
+            p, o = bt.parent[s], bt.offset_col[s]
+            table[:, ct.offset_col[k]:ct.offset_col[k] + POINT_COLUMNS] = _in_frame(
+                turn[p], origin[p], base_table[:, o:o + POINT_COLUMNS])
+            if ct.angle_col[k] >= 0:
+                table[:, ct.angle_col[k]:ct.angle_col[k] + 3] = turn[p]
+        parts = [i for i in range(bt.parent.size) if lump.host[i] == s]
+        coms = [_in_frame(turn[i], origin[i], base_table[:, bt.com_col[i]:bt.com_col[i] + POINT_COLUMNS])
+                for i in parts]
+        mass = ct.mass[k]
+        centre = sum(bt.mass[i] * r for i, r in zip(parts, coms)) / (mass if mass > 0.0 else 1.0)
+        inertia, rate, inner = np.zeros(n), np.zeros(n), np.zeros(n)
+        for i, r in zip(parts, coms):
+            d = r - centre
+            m, c = bt.mass[i], bt.inertia_col[i]
+            inertia += base_table[:, c] + m * (d[:, 0] ** 2 + d[:, 1] ** 2)
+            rate += base_table[:, c + 1] + 2.0 * m * (d[:, 0] * d[:, 2] + d[:, 1] * d[:, 3])
+            inner += (base_table[:, c + 2] + m * (d[:, 0] * d[:, 5] - d[:, 1] * d[:, 4])
+                      + base_table[:, c] * turn[i][:, 2] + base_table[:, c + 1] * turn[i][:, 1])
+        c = ct.com_col[k]
+        table[:, c:c + POINT_COLUMNS] = centre
+        c = ct.inertia_col[k]
+        table[:, c], table[:, c + 1], table[:, c + 2] = inertia, rate, inner
+    for p, s in enumerate(bt.point_segment):
+        c = bt.point_col[p]
+        table[:, ct.point_col[p]:ct.point_col[p] + POINT_COLUMNS] = _in_frame(turn[s], origin[s],
+                                                                              base_table[:, c:c + POINT_COLUMNS])
+        if ct.point_rate_col[p] >= 0:
+            table[:, ct.point_rate_col[p]] = turn[s][:, 1]
+    return table
 
 
 def _joint_offset(model: ModelDescription, variant: str, joint_name: str, channels, n: int) -> Vec:
@@ -163,6 +306,8 @@ def _joint_offset(model: ModelDescription, variant: str, joint_name: str, channe
 
 def tree_table(model: ModelDescription, variant: str, layout: TreeLayout, drive: Drive, t: np.ndarray) -> np.ndarray:
     """The drive table of ``layout`` at times ``t`` (s): a row per time (module docstring)."""
+    if layout.lumping is not None:
+        return _composite_table(layout, tree_table(model, variant, layout.lumping.base, drive, t))
     t = np.asarray(t, dtype=float)
     n = t.size
     check_drive(drive, model.drive_channels(variant), float(t[0]), float(t[-1]), f"model {model.name!r} {variant}")

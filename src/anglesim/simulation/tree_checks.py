@@ -4,11 +4,12 @@ dynamics alone (:func:`tree_dynamics`, for biorbd) and the mechanical energy of 
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from anglesim.model.parameters import S5
-from anglesim.simulation.multibody import (ROOT_COORDINATES, cholesky_solve, joint_torques, kinematics, mass_matrix,
-                                           segment_point, work_arrays)
+from anglesim.simulation.multibody import (ROOT_COORDINATES, activations_at, cholesky_solve, joint_torques, kinematics,
+                                           mass_matrix, segment_point, work_arrays)
 
 
 @njit(cache=True)
@@ -23,7 +24,9 @@ def tree_dynamics(tree, data, row, t, y, m_out, qdd_out):
     for a in range(nq):
         for b in range(nq):
             m_out[a, b] = ws.m[max(a, b), min(a, b)]
-    joint_torques(tree, data, row, t, y, nq, ws.torque, ws.act, ws.share)
+    a = np.zeros(data.initial_activation.shape[0])
+    activations_at(data, t, a)
+    joint_torques(tree, data, ws.constants, a, row, y, nq, ws.torque, ws.act, ws.share)
     for a in range(nq):
         ws.q_force[a] = -ws.h[a]
     for j in range(tree.free_segment.shape[0]):
