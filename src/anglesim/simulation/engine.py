@@ -32,6 +32,7 @@ from numba import njit
 
 from anglesim.model.compiled import FORCE, GVX, GVY, GX, GY, OMEGA, PVX, PVY, PX, PY, THETA, KernelModel
 from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5  # the columns of the parameter arrays
+from anglesim.simulation.interpolation import interpolate_row
 from anglesim.simulation.laws import (FASTMATH, foot_ground_force, implement_force, rate_seen, touch_down_fraction,
                                      touch_down_x, wobbling_force)
 
@@ -278,30 +279,6 @@ def derivatives(model: KernelModel, data: KernelData, row: np.ndarray, y: np.nda
     _rhs(model, data, row, y, held, dy)
 
 
-@njit(cache=True, error_model="numpy")
-def _interpolate_row(table, s, out):
-    """The shape at fractional row ``s``: degree-5 Lagrange interpolation on 6 rows.
-
-    The rows are half a step apart and the shape is smooth, so the interpolation error
-    (of order (h/2)^6 times the sixth derivative) is far below the integration error.
-    """
-    n = table.shape[0]
-    base = int(math.floor(s)) - 2
-    if base < 0:
-        base = 0
-    if base > n - 6:
-        base = n - 6
-    for c in range(table.shape[1]):
-        out[c] = 0.0
-    for i in range(6):
-        wi = 1.0
-        for j in range(6):
-            if j != i:
-                wi *= (s - (base + j)) / (i - j)
-        for c in range(table.shape[1]):
-            out[c] += wi * table[base + i, c]
-
-
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _rk4_step(m, d, r0, r_mid, r1, h, held, k1_ready):
     """One RK4 step of ``d.y``; ``k1_ready``: ``d.k1`` already holds the derivative at ``(r0, y)``."""
@@ -438,9 +415,9 @@ def _steps(m, d, h, n_steps, out_every):
             h1 = release - t
             h2 = h - h1
             s0 = 2.0 * step
-            _interpolate_row(table, s0 + h1 / h, rows[0])
-            _interpolate_row(table, s0 + 2.0 * h1 / h, rows[1])
-            _interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, rows[2])
+            interpolate_row(table, s0 + h1 / h, rows[0])
+            interpolate_row(table, s0 + 2.0 * h1 / h, rows[1])
+            interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, rows[2])
         for part in range(2 if split else 1):
             if not split:
                 r0, r_mid, r1, hp, held = table[2 * step], table[2 * step + 1], table[2 * step + 2], h, t < release

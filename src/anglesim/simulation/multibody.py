@@ -131,7 +131,7 @@ def _frame_point(row, col, ox, oy, vx, vy, ax, ay, c, s, w, al):
     return px, py, pvx, pvy, pax, pay
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def kinematics(tree, row, y, nq, phi, w, al, o):
     """Every segment's orientation, angular velocity and bias angular acceleration, and its
     origin's position, velocity and bias acceleration (``o[i]``: x, y, vx, vy, ax, ay,
@@ -180,7 +180,7 @@ def _apply_force(tree, i, px, py, fx, fy, o, q_force):
             q_force[c] += -(py - o[pv, 1]) * fx + (px - o[pv, 0]) * fy
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
     """``M`` and the bias ``h`` (gravity, prescribed accelerations, velocity products) of the
     rigid bodies; ``com`` gets the bodies' mass-weighted position and velocity sums."""
@@ -221,7 +221,7 @@ def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
                 m_out[c, d] += m * (jx[a] * jx[b] + jy[a] * jy[b]) + inertia * jw[a] * jw[b]
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def cholesky_solve(m, rhs, n, x):
     """``x = m^-1 rhs`` by Cholesky (``m`` symmetric positive definite, overwritten)."""
     for j in range(n):
@@ -247,7 +247,7 @@ def cholesky_solve(m, rhs, n, x):
         x[i] = s / m[i, i]
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def joint_torques(tree, data, constants, a, row, y, nq, torque, act, share):
     """The torque on each torque-driven joint (generators and passive limits), N m, with the
     generators' activations ``a`` (the stage's, :func:`~anglesim.simulation.generators.stage_activations`)
@@ -322,10 +322,10 @@ class Work(NamedTuple):
     point: np.ndarray  # (np, 4) each force point's position and velocity at the last evaluation
     constants: np.ndarray  # (2k, CONSTANT_COLUMNS) each generator's derived constants
     stage_act: np.ndarray  # (rows, 2k) each generator's activation at each row's time
-    split_act: np.ndarray  # (3, 2k) the same at the stages of a step split at release
+    split_act: np.ndarray  # (5, 2k) the same at the stages of a step split at release
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def _dynamics(tree, data, ws, row, a, y, held, dy, forces):
     """The state's derivatives (module docstring) into ``dy``, after :func:`kinematics` at
     ``(row, y)`` (in ``ws``); ``a``: the generators' activations. ``forces`` gets each
@@ -408,7 +408,7 @@ def _dynamics(tree, data, ws, row, a, y, held, dy, forces):
     dy[w0 + 2] = damper_power
 
 
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def _rhs(tree, data, ws, row, a, y, held, dy, forces):
     """:func:`_dynamics` with its :func:`kinematics`."""
     kinematics(tree, row, y, ROOT_COORDINATES + tree.free_segment.shape[0], ws.phi, ws.w, ws.al, ws.o)
@@ -425,27 +425,6 @@ def derivatives(tree: Tree, data: TreeData, ws: Work, row: np.ndarray, t: float,
     a = np.zeros(data.initial_activation.shape[0])
     activations_at(data, t, a)
     _rhs(tree, data, ws, row, a, y, held, dy, forces)
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _rk4_step(tree, data, ws, rows, acts, h, y, held, ks, forces):
-    """One RK4 step over ``h`` with the rows at its start, middle and end (``rows``: 3 x
-    columns) and the activations there (``acts``: 3 x generators); ``ks``: 5 x n scratch
-    (four stages and a trial state). ``ks[0]`` already holds the first stage, evaluated at
-    ``(rows[0], y)``."""
-    n = y.shape[0]
-    k1, k2, k3, k4, tmp = ks[0], ks[1], ks[2], ks[3], ks[4]
-    for i in range(n):
-        tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(tree, data, ws, rows[1], acts[1], tmp, held, k2, forces)
-    for i in range(n):
-        tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(tree, data, ws, rows[1], acts[1], tmp, held, k3, forces)
-    for i in range(n):
-        tmp[i] = y[i] + h * k3[i]
-    _rhs(tree, data, ws, rows[2], acts[2], tmp, held, k4, forces)
-    for i in range(n):
-        y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -517,7 +496,7 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
     y = y0.copy()
     ks = np.empty((5, n))
     forces = np.empty(out.forces.shape[1])
-    rows = np.empty((3, table.shape[1]))
+    rows = np.empty((5, table.shape[1]))  # a split step's: its start, the release's and its end with midpoints
     kinematics(tree, table[0], y, nq, ws.phi, ws.w, ws.al, ws.o)
     for i in range(nc):
         out.touch_x[i] = np.nan
@@ -534,37 +513,60 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
     n_out = out.y.shape[0]
     written = 0
     status = COMPLETED
+    n_rows = table.shape[0]
+    k1, tmp = ks[0], ks[4]
     for step in range(n_steps + 1):
         t = step * h
         r0 = 2 * step
-        # ws holds the kinematics at (table[r0], y) (the last step's end): the first stage's
-        _dynamics(tree, data, ws, table[r0], act[r0], y, t < release, ks[0], forces)
-        if step % out_every == 0 and written < n_out:
-            _write(tree, data, ws, y, ks[0], forces, out, written, athlete_mass)
-            written += 1
-        if step == n_steps:
-            break
-        if t < release < t + h:
+        last = step == n_steps
+        # a step over the release is split there so that the ball's force switches off
+        # exactly then: two RK4 steps on rows interpolated within it
+        split = not last and t < release < t + h
+        if split:
             h1 = release - t
             h2 = h - h1
             s0 = 2.0 * step
             rows[0, :] = table[r0]
             interpolate_row(table, s0 + h1 / h, rows[1])
             interpolate_row(table, s0 + 2.0 * h1 / h, rows[2])
+            interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, rows[3])
+            rows[4, :] = table[r0 + 2]
             split_act[0, :] = act[r0]
             activations_at(data, t + 0.5 * h1, split_act[1])
-            activations_at(data, t + h1, split_act[2])
-            _rk4_step(tree, data, ws, rows, split_act, h1, y, True, ks, forces)
-            rows[0, :] = rows[2]
-            interpolate_row(table, s0 + 2.0 * h1 / h + h2 / h, rows[1])
-            rows[2, :] = table[r0 + 2]
-            activations_at(data, release, split_act[0])
-            activations_at(data, release + 0.5 * h2, split_act[1])
-            split_act[2, :] = act[r0 + 2]
-            _rhs(tree, data, ws, rows[0], split_act[0], y, False, ks[0], forces)
-            _rk4_step(tree, data, ws, rows, split_act, h2, y, False, ks, forces)
-        else:
-            _rk4_step(tree, data, ws, table[r0:r0 + 3], act[r0:r0 + 3], h, y, t < release, ks, forces)
+            activations_at(data, release, split_act[2])
+            activations_at(data, release + 0.5 * h2, split_act[3])
+            split_act[4, :] = act[r0 + 2]
+        # one call site of each right-hand side (the stages' and the first), so that each is
+        # inlined once: a call with the model's and the run's tuples costs more than the call
+        for part in range(2 if split else 1):
+            if split:
+                stage_rows, stage_act = rows[2 * part:2 * part + 3], split_act[2 * part:2 * part + 3]
+                hp = h1 if part == 0 else h2
+                held = part == 0
+            else:
+                stage_rows, stage_act = table[r0:min(r0 + 3, n_rows)], act[r0:min(r0 + 3, n_rows)]
+                hp = h
+                held = t < release
+            if part == 1:
+                kinematics(tree, stage_rows[0], y, nq, ws.phi, ws.w, ws.al, ws.o)
+            # else ws holds the kinematics at (table[r0], y) (the last step's end)
+            _dynamics(tree, data, ws, stage_rows[0], stage_act[0], y, held, k1, forces)
+            if part == 0 and step % out_every == 0 and written < n_out:
+                _write(tree, data, ws, y, k1, forces, out, written, athlete_mass)
+                written += 1
+            if last:
+                break
+            for stage in range(3):
+                c = hp if stage == 2 else 0.5 * hp
+                previous = ks[stage]
+                for i in range(n):
+                    tmp[i] = y[i] + c * previous[i]
+                at = 1 if stage < 2 else 2
+                _rhs(tree, data, ws, stage_rows[at], stage_act[at], tmp, held, ks[stage + 1], forces)
+            for i in range(n):
+                y[i] += hp / 6.0 * (k1[i] + 2.0 * ks[1][i] + 2.0 * ks[2][i] + ks[3][i])
+        if last:
+            break
         ok = True
         for i in range(n):
             if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M * 1e3:
@@ -614,4 +616,4 @@ def work_arrays(tree, data, nq, rows=1):
                 np.zeros(nq), np.zeros(nq), np.zeros(depth), np.zeros(depth), np.zeros(depth), np.zeros(4),
                 np.zeros(k), np.zeros(2 * k), np.zeros(2 * k), np.zeros(nc, dtype=np.bool_), np.zeros(nc),
                 np.zeros(nc), np.zeros(nc), np.zeros((tree.point_segment.shape[0], 4)), generator_table(data),
-                np.zeros((rows, ng)), np.zeros((3, ng)))
+                np.zeros((rows, ng)), np.zeros((5, ng)))
