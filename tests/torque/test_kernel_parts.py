@@ -52,7 +52,7 @@ def _bodies(layout, table, r, y, nq):
                               np.zeros(0, dtype=np.int64), np.zeros(2), -1)
     ws = multibody.work_arrays(tree, data, nq)
     multibody.kinematics(tree, table[r], y, nq, ws.phi, ws.w, ws.al, ws.o)
-    multibody.mass_matrix(tree, table[r], nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
+    multibody.mass_matrix(tree, table[r], nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.com)
     points = np.array([multibody.segment_point(tree, table[r], tree.point_col[p], tree.point_segment[p], ws.phi, ws.w,
                                                ws.al, ws.o) for p in range(tree.point_col.size)])
     spin = np.array([ws.w[s] + (table[r, c] if c >= 0 else 0.0) for s, c in zip(tree.point_segment,

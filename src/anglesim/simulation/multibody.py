@@ -3,8 +3,9 @@
 Generalised coordinates ``q = [X, Y, theta, q_1 ... q_k]``: the root frame's origin (the
 bowler's mid-hip point, global, m), the root's orientation (rad) and the angle of each
 torque-driven joint (rad, in model order). Prescribed joints, massless segments and
-driven lengths follow their drive tables; their accelerations enter the bias. Each step
-solves ``M(q, t) qddot = Q - h`` by Cholesky (``M`` from the bodies' Jacobians, ``h`` the
+driven lengths follow their drive tables; their accelerations enter the bias. Each stage
+solves ``M(q, t) qddot = Q - h`` by a sparse Cholesky factorisation in the tree's order
+(``M`` from the bodies' Jacobians, ``h`` the
 bias of gravity, prescribed motion and velocity products, ``Q`` the generalised forces
 of the ground, the wobbling masses, the ball and the joint torques). Wobbling masses and
 the ball are free point masses (2 DOF each) coupled to their host segment by their laws.
@@ -65,6 +66,7 @@ class Tree(NamedTuple):
     chain_coordinate: np.ndarray  # (nb, depth) int: the coordinates that move a segment
     chain_pivot: np.ndarray  # (nb, depth) int: the segment whose origin each turns about (-1: a translation)
     chain_length: np.ndarray  # (nb,) int
+    coordinate_parent: np.ndarray  # (nq,) int: the coordinate before each in its chains (-1 for X)
     point_segment: np.ndarray  # (np,) int: contacts, then wobbling attachments, then the ball's seat
     point_col: np.ndarray  # (np,) int (POINT_COLUMNS, own frame)
     point_rate_col: np.ndarray  # (np,) int: the point's own segment's angular velocity relative to the body (-1: 0)
@@ -181,9 +183,11 @@ def _apply_force(tree, i, px, py, fx, fy, o, q_force):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
-    """``M`` and the bias ``h`` (gravity, prescribed accelerations, velocity products) of the
-    rigid bodies; ``com`` gets the bodies' mass-weighted position and velocity sums."""
+def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, com):
+    """``M`` (its lower triangle) and the bias ``h`` (gravity, prescribed accelerations,
+    velocity products) of the rigid bodies; ``com`` gets the bodies' mass-weighted position
+    and velocity sums. Every chain starts with ``X``, ``Y`` (translations: the Jacobian's
+    columns are constant) and the rest are rotations about the origins of ``chain_pivot``."""
     g = tree.gravity
     for a in range(nq):
         h_out[a] = 0.0
@@ -201,49 +205,60 @@ def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, jw, com):
         inertia = row[tree.inertia_col[i]]
         # d/dt of I w, but for the coordinates' accelerations, with a composite's inner motion
         spin = inertia * al[i] + row[tree.inertia_col[i] + 1] * w[i] + row[tree.inertia_col[i] + 2]
-        n = tree.chain_length[i]
-        for a in range(n):
+        fx = m * ax
+        fy = m * (ay + g)
+        h_out[0] += fx
+        h_out[1] += fy
+        m_out[0, 0] += m
+        m_out[1, 1] += m
+        for a in range(2, tree.chain_length[i]):
             pv = tree.chain_pivot[i, a]
             c = tree.chain_coordinate[i, a]
-            if pv < 0:
-                jx[a] = 1.0 if c == 0 else 0.0
-                jy[a] = 0.0 if c == 0 else 1.0
-                jw[a] = 0.0
-            else:
-                jx[a] = -(py - o[pv, 1])
-                jy[a] = px - o[pv, 0]
-                jw[a] = 1.0
-            h_out[c] += m * (jx[a] * ax + jy[a] * (ay + g)) + jw[a] * spin
-            for b in range(a + 1):
+            jx[a] = -(py - o[pv, 1])
+            jy[a] = px - o[pv, 0]
+            h_out[c] += jx[a] * fx + jy[a] * fy + spin
+            m_out[c, 0] += m * jx[a]
+            m_out[c, 1] += m * jy[a]
+            for b in range(2, a + 1):
                 d = tree.chain_coordinate[i, b]
-                # the lower triangle only (what the Cholesky reads): along a chain the
+                # the lower triangle only (what the factorisation reads): along a chain the
                 # coordinates grow from the root, so c >= d
-                m_out[c, d] += m * (jx[a] * jx[b] + jy[a] * jy[b]) + inertia * jw[a] * jw[b]
+                m_out[c, d] += m * (jx[a] * jx[b] + jy[a] * jy[b]) + inertia
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def cholesky_solve(m, rhs, n, x):
-    """``x = m^-1 rhs`` by Cholesky (``m`` symmetric positive definite, overwritten)."""
-    for j in range(n):
-        s = m[j, j]
-        for k in range(j):
-            s -= m[j, k] * m[j, k]
-        d = math.sqrt(s)
-        m[j, j] = d
-        for i in range(j + 1, n):
-            s = m[i, j]
-            for k in range(j):
-                s -= m[i, k] * m[j, k]
-            m[i, j] = s / d
-    for i in range(n):
-        s = rhs[i]
-        for k in range(i):
-            s -= m[i, k] * x[k]
-        x[i] = s / m[i, i]
-    for i in range(n - 1, -1, -1):
+def tree_solve(m, parent, rhs, n, x):
+    """``x = m^-1 rhs`` for a tree's mass matrix ``m`` (its lower triangle; overwritten, as is
+    ``rhs``) by the factorisation ``m = L^T L`` in the tree's order (Featherstone 2005,
+    Proc R Soc A 461:1089; Rigid Body Dynamics Algorithms, Table 6.3): ``m[i, j]`` is zero
+    unless coordinate ``j`` is ``i`` or before it in a chain (``parent``: the coordinate
+    before each), and ``L`` has no entries elsewhere, so two branches' coordinates never meet."""
+    for k in range(n - 1, -1, -1):
+        d = math.sqrt(m[k, k])
+        m[k, k] = d
+        i = parent[k]
+        while i >= 0:
+            m[k, i] /= d
+            i = parent[i]
+        i = parent[k]
+        while i >= 0:
+            j = i
+            while j >= 0:
+                m[i, j] -= m[k, i] * m[k, j]
+                j = parent[j]
+            i = parent[i]
+    for i in range(n - 1, -1, -1):  # L^T z = rhs
+        x[i] = rhs[i] / m[i, i]
+        j = parent[i]
+        while j >= 0:
+            rhs[j] -= m[i, j] * x[i]
+            j = parent[j]
+    for i in range(n):  # L x = z
         s = x[i]
-        for k in range(i + 1, n):
-            s -= m[k, i] * x[k]
+        j = parent[i]
+        while j >= 0:
+            s -= m[i, j] * x[j]
+            j = parent[j]
         x[i] = s / m[i, i]
 
 
@@ -310,7 +325,6 @@ class Work(NamedTuple):
     qdd: np.ndarray
     jx: np.ndarray
     jy: np.ndarray
-    jw: np.ndarray
     com: np.ndarray  # mass-weighted sums: bodies' x, y, vx, vy
     torque: np.ndarray
     act: np.ndarray
@@ -334,7 +348,7 @@ def _dynamics(tree, data, ws, row, a, y, held, dy, forces):
     nc = data.contact.shape[0]
     nw = tree.wobbling_mass.shape[0]
     g = tree.gravity
-    mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
+    mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.com)
     qf = ws.q_force
     for a_ in range(nq):
         qf[a_] = 0.0
@@ -398,7 +412,7 @@ def _dynamics(tree, data, ws, row, a, y, held, dy, forces):
         torque_power += ws.torque[j] * y[nq + ROOT_COORDINATES + j]
     for a_ in range(nq):
         qf[a_] -= ws.h[a_]
-    cholesky_solve(ws.m, qf, nq, ws.qdd)
+    tree_solve(ws.m, tree.coordinate_parent, qf, nq, ws.qdd)
     for a_ in range(nq):
         dy[a_] = y[nq + a_]
         dy[nq + a_] = ws.qdd[a_]
@@ -613,7 +627,7 @@ def work_arrays(tree, data, nq, rows=1):
     depth = tree.chain_coordinate.shape[1]
     ng = data.initial_activation.shape[0]
     return Work(np.zeros(nb), np.zeros(nb), np.zeros(nb), np.zeros((nb, 8)), np.zeros((nq, nq)), np.zeros(nq),
-                np.zeros(nq), np.zeros(nq), np.zeros(depth), np.zeros(depth), np.zeros(depth), np.zeros(4),
+                np.zeros(nq), np.zeros(nq), np.zeros(depth), np.zeros(depth), np.zeros(4),
                 np.zeros(k), np.zeros(2 * k), np.zeros(2 * k), np.zeros(nc, dtype=np.bool_), np.zeros(nc),
                 np.zeros(nc), np.zeros(nc), np.zeros((tree.point_segment.shape[0], 4)), generator_table(data),
                 np.zeros((rows, ng)), np.zeros((5, ng)))

@@ -161,9 +161,15 @@ def _segment_tree(model: ModelDescription, variant: str) -> TreeLayout:
     for i, chain in enumerate(chains):
         for a, (c, p) in enumerate(chain):
             chain_coordinate[i, a], chain_pivot[i, a] = c, p
+    coordinate_parent = np.full(ROOT_COORDINATES + len(free), -1, dtype=np.int64)
+    coordinate_parent[1:ROOT_COORDINATES] = np.arange(ROOT_COORDINATES - 1)
+    for chain in chains:
+        for (before, _), (c, _) in zip(chain[:-1], chain[1:]):
+            coordinate_parent[c] = before
     wob_mass = np.array([model.segments[w.segment].mass_kg * w.fraction for w in model.wobbling_masses])
     tree = Tree(parent, free_coordinate, angle_col, offset_col, com_col, inertia_col, mass, chain_coordinate,
-                chain_pivot, np.array([len(c) for c in chains], dtype=np.int64), point_segment, point_col,
+                chain_pivot, np.array([len(c) for c in chains], dtype=np.int64), coordinate_parent, point_segment,
+                point_col,
                 np.full(point_col.size, -1, dtype=np.int64),
                 np.array(free_segment, dtype=np.int64), np.array(limits, dtype=float).reshape(-1, 2), wob_mass,
                 compiled.wobbling_laws, int(compiled.implement_law), float(imp.mass_kg if imp is not None else 1.0),

@@ -8,8 +8,8 @@ import numpy as np
 from numba import njit
 
 from anglesim.model.parameters import S5
-from anglesim.simulation.multibody import (ROOT_COORDINATES, activations_at, cholesky_solve, joint_torques, kinematics,
-                                           mass_matrix, segment_point, work_arrays)
+from anglesim.simulation.multibody import (ROOT_COORDINATES, activations_at, joint_torques, kinematics, mass_matrix,
+                                           segment_point, tree_solve, work_arrays)
 
 
 @njit(cache=True)
@@ -20,7 +20,7 @@ def tree_dynamics(tree, data, row, t, y, m_out, qdd_out):
     nq = ROOT_COORDINATES + tree.free_segment.shape[0]
     ws = work_arrays(tree, data, nq)
     kinematics(tree, row, y, nq, ws.phi, ws.w, ws.al, ws.o)
-    mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
+    mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.com)
     for a in range(nq):
         for b in range(nq):
             m_out[a, b] = ws.m[max(a, b), min(a, b)]
@@ -31,7 +31,7 @@ def tree_dynamics(tree, data, row, t, y, m_out, qdd_out):
         ws.q_force[a] = -ws.h[a]
     for j in range(tree.free_segment.shape[0]):
         ws.q_force[ROOT_COORDINATES + j] += ws.torque[j]
-    cholesky_solve(ws.m, ws.q_force, nq, qdd_out)
+    tree_solve(ws.m, tree.coordinate_parent, ws.q_force, nq, qdd_out)
 
 
 @njit(cache=True, error_model="numpy")
