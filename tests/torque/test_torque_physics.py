@@ -63,7 +63,10 @@ def test_work_of_torques_ground_and_dampers_is_the_change_of_mechanical_energy()
     change = energy["total"] - energy["total"][0]
     work = sum(result.work_J.values())
     scale = np.abs(energy["kinetic"]).max()
-    assert np.abs(change - work).max() < 1e-6 * scale
+    # what is left is RK4's truncation (work and state integrated together): measured 4.9e-10
+    # of the scale at these 0.1 ms steps, 2.4e-11 at 0.05 ms, 1.3e-12 at 0.025 ms (h^4); a
+    # work term missing or integrated to lower order than the state stands far above 1e-8
+    assert np.abs(change - work).max() < 1e-8 * scale
 
 
 def test_newtons_impulse_law_at_a_fine_output_rate(playback_tm):

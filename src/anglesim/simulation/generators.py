@@ -191,6 +191,56 @@ def stage_activations(h: float, n_steps: int, initial: np.ndarray, ramps: np.nda
             out[r, g] = activation(t, initial[g], ramps[g], n_ramps[g])
 
 
+@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def joint_torques(tree, data, constants, a, row, y, nq, torque, act, share):
+    """The torque on each torque-driven joint (generators and passive limits), N m, with the
+    generators' activations ``a`` (the stage's, :func:`~anglesim.simulation.generators.stage_activations`)
+    and derived constants (``constants``, :func:`generator_constants`);
+    each generator's activation and its torque over its ``Tmax`` into ``act`` and ``share``."""
+    k = tree.free_segment.shape[0]
+    use_generators = data.generators.shape[0] == 2 * k
+    for j in range(k):
+        f = nq - k + j  # the joints' coordinates are the last
+        q = y[f]
+        qd = y[nq + f]
+        tau = 0.0
+        if use_generators:
+            sign = data.extension_sign[j]
+            for side in range(2):
+                gi = 2 * j + side
+                direction = 1.0 if side == 0 else -1.0  # the flexor shortens while the joint flexes
+                c = constants[gi]
+                tg = a[gi] * voluntary_torque(q, direction * sign * qd, c) if a[gi] > 0.0 else 0.0
+                act[gi] = a[gi]
+                share[gi] = tg / c[C_TMAX]
+                tau += direction * sign * tg
+        if data.torque_col >= 0:
+            tau += row[data.torque_col + j]
+        lo = tree.limits[j, 0]
+        hi = tree.limits[j, 1]
+        if q > hi:
+            tau -= data.passive[0] * (q - hi) + data.passive[1] * qd
+        elif q < lo:
+            tau -= data.passive[0] * (q - lo) + data.passive[1] * qd
+        torque[j] = tau
+
+
+@njit(cache=True)
+def generator_table(data):
+    """Each generator's derived constants (a row each), once a run."""
+    out = np.zeros((data.generators.shape[0], CONSTANT_COLUMNS))
+    for g in range(data.generators.shape[0]):
+        generator_constants(data.generators[g], out[g])
+    return out
+
+
+@njit(cache=True)
+def activations_at(data, t, out):
+    """Each generator's activation at ``t`` (s from the phase's start), into ``out``."""
+    for g in range(out.shape[0]):
+        out[g] = activation(t, data.initial_activation[g], data.ramps[g], data.n_ramps[g])
+
+
 def activation_series(t: np.ndarray, initial: float, ramps: np.ndarray) -> np.ndarray:
     """:func:`activation` at each time of ``t`` (s), for checks and plots."""
     ramps = np.asarray(ramps, dtype=float).reshape(-1, 3)

@@ -5,10 +5,12 @@ bowler's mid-hip point, global, m), the root's orientation (rad) and the angle o
 torque-driven joint (rad, in model order). Prescribed joints, massless segments and
 driven lengths follow their drive tables; their accelerations enter the bias. Each stage
 solves ``M(q, t) qddot = Q - h`` by a sparse Cholesky factorisation in the tree's order
-(``M`` from the bodies' Jacobians, ``h`` the
-bias of gravity, prescribed motion and velocity products, ``Q`` the generalised forces
-of the ground, the wobbling masses, the ball and the joint torques). Wobbling masses and
-the ball are free point masses (2 DOF each) coupled to their host segment by their laws.
+(``M`` from the bodies' Jacobians, ``h`` the bias of gravity, prescribed motion and velocity
+products, ``Q`` the generalised forces of the ground, the wobbling masses, the ball and the
+joint torques). Wobbling masses and the ball are free point masses (2 DOF each) coupled
+to their host segment by their laws. Segments that move with a torque-driven joint's child
+(or the root) but for prescribed joints are lumped into it (a composite body,
+:mod:`anglesim.simulation.tree`).
 
 State ``y = [q, qdot, (x, y, vx, vy) per wobbling mass, (x, y, vx, vy) of the ball,
 W_torque, W_ground, W_damper]``; the last three integrate the power of the joint torques,
@@ -31,8 +33,7 @@ from numba import njit
 
 from anglesim.model.parameters import D2, D4, D6, L0, S1, S3, S5
 from anglesim.simulation.engine import COMPLETED, DIVERGED
-from anglesim.simulation.generators import (C_TMAX, CONSTANT_COLUMNS, activation, generator_constants,
-                                            stage_activations, voluntary_torque)
+from anglesim.simulation.generators import activations_at, generator_table, joint_torques, stage_activations
 from anglesim.simulation.interpolation import interpolate_row
 from anglesim.simulation.laws import (FASTMATH, foot_ground_force, implement_force, rate_seen, touch_down_fraction,
                                       touch_down_x, wobbling_force)
@@ -262,56 +263,6 @@ def tree_solve(m, parent, rhs, n, x):
         x[i] = s / m[i, i]
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def joint_torques(tree, data, constants, a, row, y, nq, torque, act, share):
-    """The torque on each torque-driven joint (generators and passive limits), N m, with the
-    generators' activations ``a`` (the stage's, :func:`~anglesim.simulation.generators.stage_activations`)
-    and derived constants (``constants``, :func:`~anglesim.simulation.generators.generator_constants`);
-    each generator's activation and its torque over its ``Tmax`` into ``act`` and ``share``."""
-    k = tree.free_segment.shape[0]
-    use_generators = data.generators.shape[0] == 2 * k
-    for j in range(k):
-        f = ROOT_COORDINATES + j
-        q = y[f]
-        qd = y[nq + f]
-        tau = 0.0
-        if use_generators:
-            sign = data.extension_sign[j]
-            for side in range(2):
-                gi = 2 * j + side
-                direction = 1.0 if side == 0 else -1.0  # the flexor shortens while the joint flexes
-                c = constants[gi]
-                tg = a[gi] * voluntary_torque(q, direction * sign * qd, c) if a[gi] > 0.0 else 0.0
-                act[gi] = a[gi]
-                share[gi] = tg / c[C_TMAX]
-                tau += direction * sign * tg
-        if data.torque_col >= 0:
-            tau += row[data.torque_col + j]
-        lo = tree.limits[j, 0]
-        hi = tree.limits[j, 1]
-        if q > hi:
-            tau -= data.passive[0] * (q - hi) + data.passive[1] * qd
-        elif q < lo:
-            tau -= data.passive[0] * (q - lo) + data.passive[1] * qd
-        torque[j] = tau
-
-
-@njit(cache=True)
-def generator_table(data):
-    """Each generator's derived constants (a row each), once a run."""
-    out = np.zeros((data.generators.shape[0], CONSTANT_COLUMNS))
-    for g in range(data.generators.shape[0]):
-        generator_constants(data.generators[g], out[g])
-    return out
-
-
-@njit(cache=True)
-def activations_at(data, t, out):
-    """Each generator's activation at ``t`` (s from the phase's start), into ``out``."""
-    for g in range(out.shape[0]):
-        out[g] = activation(t, data.initial_activation[g], data.ramps[g], data.n_ramps[g])
-
-
 class Work(NamedTuple):
     """The scratch arrays of one integration (made once per run)."""
 
@@ -492,6 +443,53 @@ def _write(tree, data, ws, y, k1, forces, out, r, athlete_mass):
         out.seat[r, c] = ws.point[nc + nw, c]
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _start_contacts(tree, data, ws, row, y, out):
+    """Each contact point at the first row (after :func:`kinematics`): one already
+    compressed touched there."""
+    for i in range(data.contact.shape[0]):
+        out.touch_x[i] = np.nan
+        out.touch_time[i] = np.nan
+        out.contact_starts[i] = 0
+        x, yc = _contact_coordinates(tree, data, ws, row, y, i)
+        ws.x0[i], ws.yc0[i] = x, yc
+        if yc < 0.0:
+            ws.in_contact[i] = True
+            ws.x_touch[i] = x
+            out.touch_x[i] = x
+            out.touch_time[i] = 0.0
+            out.contact_starts[i] = 1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _end_step_contacts(tree, data, ws, row, y, out, t, h):
+    """Each contact point after a step from ``t`` over ``h`` ending at ``row`` (after
+    :func:`kinematics` there): one that landed in the step is anchored where it landed."""
+    for i in range(data.contact.shape[0]):
+        x, yc = _contact_coordinates(tree, data, ws, row, y, i)
+        if yc < 0.0 and not ws.in_contact[i]:
+            f = touch_down_fraction(ws.yc0[i], yc)
+            ws.x_touch[i] = touch_down_x(ws.x0[i], ws.yc0[i], x, yc)
+            out.contact_starts[i] += 1
+            if not math.isfinite(out.touch_x[i]):
+                out.touch_x[i] = ws.x_touch[i]
+                out.touch_time[i] = t + f * h
+        ws.in_contact[i] = yc < 0.0
+        ws.x0[i], ws.yc0[i] = x, yc
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _diverged(y, nq):
+    """The state is not finite or out of bounds (``_POSITION_LIMIT_M``, ``_ANGULAR_VELOCITY_LIMIT``)."""
+    for i in range(y.shape[0]):
+        if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M * 1e3:
+            return True
+    for a in range(nq):
+        if abs(y[nq + a]) > _POSITION_LIMIT_M or abs(y[a]) > _POSITION_LIMIT_M:
+            return True
+    return abs(y[nq + 2]) > _ANGULAR_VELOCITY_LIMIT
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def integrate(tree, data, h, n_steps, out_every, y0, out):
     """Integrate from row 0 for ``n_steps`` RK4 steps of ``h`` s, writing every
@@ -512,18 +510,7 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
     forces = np.empty(out.forces.shape[1])
     rows = np.empty((5, table.shape[1]))  # a split step's: its start, the release's and its end with midpoints
     kinematics(tree, table[0], y, nq, ws.phi, ws.w, ws.al, ws.o)
-    for i in range(nc):
-        out.touch_x[i] = np.nan
-        out.touch_time[i] = np.nan
-        out.contact_starts[i] = 0
-        x, yc = _contact_coordinates(tree, data, ws, table[0], y, i)
-        ws.x0[i], ws.yc0[i] = x, yc
-        if yc < 0.0:  # already compressed at the start: it touched here
-            ws.in_contact[i] = True
-            ws.x_touch[i] = x
-            out.touch_x[i] = x
-            out.touch_time[i] = 0.0
-            out.contact_starts[i] = 1
+    _start_contacts(tree, data, ws, table[0], y, out)
     n_out = out.y.shape[0]
     written = 0
     status = COMPLETED
@@ -581,31 +568,11 @@ def integrate(tree, data, h, n_steps, out_every, y0, out):
                 y[i] += hp / 6.0 * (k1[i] + 2.0 * ks[1][i] + 2.0 * ks[2][i] + ks[3][i])
         if last:
             break
-        ok = True
-        for i in range(n):
-            if not math.isfinite(y[i]) or abs(y[i]) > _POSITION_LIMIT_M * 1e3:
-                ok = False
-        for a in range(nq):
-            if abs(y[nq + a]) > _POSITION_LIMIT_M or abs(y[a]) > _POSITION_LIMIT_M:
-                ok = False
-        if abs(y[nq + 2]) > _ANGULAR_VELOCITY_LIMIT:
-            ok = False
-        if not ok:
+        if _diverged(y, nq):
             status = DIVERGED
             break
-        end = table[r0 + 2]
-        kinematics(tree, end, y, nq, ws.phi, ws.w, ws.al, ws.o)  # the contacts' and the next first stage's
-        for i in range(nc):
-            x, yc = _contact_coordinates(tree, data, ws, end, y, i)
-            if yc < 0.0 and not ws.in_contact[i]:  # landed in this step: anchor the spring there
-                f = touch_down_fraction(ws.yc0[i], yc)
-                ws.x_touch[i] = touch_down_x(ws.x0[i], ws.yc0[i], x, yc)
-                out.contact_starts[i] += 1
-                if not math.isfinite(out.touch_x[i]):
-                    out.touch_x[i] = ws.x_touch[i]
-                    out.touch_time[i] = t + f * h
-            ws.in_contact[i] = yc < 0.0
-            ws.x0[i], ws.yc0[i] = x, yc
+        kinematics(tree, table[r0 + 2], y, nq, ws.phi, ws.w, ws.al, ws.o)  # the contacts' and the next first stage's
+        _end_step_contacts(tree, data, ws, table[r0 + 2], y, out, t, h)
     for r in range(written, n_out):
         for i in range(n):
             out.y[r, i] = np.nan

@@ -8,8 +8,9 @@ import numpy as np
 from numba import njit
 
 from anglesim.model.parameters import S5
-from anglesim.simulation.multibody import (ROOT_COORDINATES, activations_at, joint_torques, kinematics, mass_matrix,
-                                           segment_point, tree_solve, work_arrays)
+from anglesim.simulation.generators import activations_at, joint_torques
+from anglesim.simulation.multibody import (ROOT_COORDINATES, kinematics, mass_matrix, segment_point, tree_solve,
+                                           work_arrays)
 
 
 @njit(cache=True)
