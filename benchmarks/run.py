@@ -22,7 +22,8 @@ front-foot-contact phase at 300 Hz) with the paper's Table 2 TM parameters:
 - ms_per_torque_simulation: one ``TorqueSimulator.run`` (CPU time, one thread, median) of
   the same trial with the front leg (left hip, knee, ankle, MTP: the trunk turns on the hip
   generators) and the bowling arm (right shoulder, elbow, wrist) torque-driven, the
-  bundled activation set ``fast_bowler_front_leg_arm.toml``;
+  bundled activation set ``fast_bowler_front_leg_arm.toml``; ``ms_per_torque_simulation_least``
+  the least of its 60 timings (a neighbour's load on a shared machine inflates even CPU time);
 - simulations_per_second with 1 and 2 threads for 256 parameter sets of one trial, and
   two_core_speedup_simulations_only, their ratio: what two threads of simulations alone
   get from the machine at that moment (a shared or throttled machine lowers it, and
@@ -73,7 +74,16 @@ def _torque_figures(model, trial, shared) -> None:
     first = time.perf_counter() - t0
     print(f"torque-driven: {', '.join(tsim.free_joints)}; {result.n_steps} RK4 steps, first call {first:.2f} s, "
           f"{result.message}")
-    print(f"ms_per_torque_simulation: {_median_ms(lambda: tsim.run(acts, shared), 60, time.thread_time):.3f}")
+    times = []
+    for _ in range(60):
+        t0 = time.thread_time()
+        tsim.run(acts, shared)
+        times.append((time.thread_time() - t0) * 1000.0)
+    print(f"ms_per_torque_simulation: {statistics.median(times):.3f}")
+    # on a shared 2-core virtual machine a neighbour on the other core inflates even CPU time
+    # (measured: 12 to 23 ms within one minute at load 8.7); the least is the nearest to an idle machine's figure
+    print(f"ms_per_torque_simulation_least: {min(times):.3f} (the least of the 60; quartiles "
+          f"{statistics.quantiles(times, n=4)[0]:.3f}-{statistics.quantiles(times, n=4)[2]:.3f})")
 
 
 def main() -> int:
