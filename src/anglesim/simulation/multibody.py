@@ -230,10 +230,10 @@ def mass_matrix(tree, row, nq, phi, w, al, o, m_out, h_out, jx, jy, com):
 @njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def tree_solve(m, parent, rhs, n, x):
     """``x = m^-1 rhs`` for a tree's mass matrix ``m`` (its lower triangle; overwritten, as is
-    ``rhs``) by the factorisation ``m = L^T L`` in the tree's order (Featherstone 2005,
-    Proc R Soc A 461:1089; Rigid Body Dynamics Algorithms, Table 6.3): ``m[i, j]`` is zero
-    unless coordinate ``j`` is ``i`` or before it in a chain (``parent``: the coordinate
-    before each), and ``L`` has no entries elsewhere, so two branches' coordinates never meet."""
+    ``rhs``) by the factorisation ``m = L^T L`` in the tree's order (Featherstone 2005, Int J
+    Robotics Research 24:487; Rigid Body Dynamics Algorithms, 2008, section 6.5):
+    ``m[i, j]`` is zero unless ``j`` is ``i`` or before it in a chain (``parent``: the
+    coordinate before each), and so is ``L``: two branches' coordinates never meet."""
     for k in range(n - 1, -1, -1):
         d = math.sqrt(m[k, k])
         m[k, k] = d
