@@ -4,11 +4,13 @@ dynamics alone (:func:`tree_dynamics`, for biorbd) and the mechanical energy of 
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from anglesim.model.parameters import S5
-from anglesim.simulation.multibody import (ROOT_COORDINATES, cholesky_solve, joint_torques, kinematics, mass_matrix,
-                                           segment_point, work_arrays)
+from anglesim.simulation.generators import activations_at, joint_torques
+from anglesim.simulation.multibody import (ROOT_COORDINATES, kinematics, mass_matrix, segment_point, tree_solve,
+                                           work_arrays)
 
 
 @njit(cache=True)
@@ -19,16 +21,18 @@ def tree_dynamics(tree, data, row, t, y, m_out, qdd_out):
     nq = ROOT_COORDINATES + tree.free_segment.shape[0]
     ws = work_arrays(tree, data, nq)
     kinematics(tree, row, y, nq, ws.phi, ws.w, ws.al, ws.o)
-    mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.jw, ws.com)
+    mass_matrix(tree, row, nq, ws.phi, ws.w, ws.al, ws.o, ws.m, ws.h, ws.jx, ws.jy, ws.com)
     for a in range(nq):
         for b in range(nq):
             m_out[a, b] = ws.m[max(a, b), min(a, b)]
-    joint_torques(tree, data, row, t, y, nq, ws.torque, ws.act, ws.share)
+    a = np.zeros(data.initial_activation.shape[0])
+    activations_at(data, t, a)
+    joint_torques(tree, data, ws.constants, a, row, y, nq, ws.torque, ws.act, ws.share)
     for a in range(nq):
         ws.q_force[a] = -ws.h[a]
     for j in range(tree.free_segment.shape[0]):
         ws.q_force[ROOT_COORDINATES + j] += ws.torque[j]
-    cholesky_solve(ws.m, ws.q_force, nq, qdd_out)
+    tree_solve(ws.m, tree.coordinate_parent, ws.q_force, nq, qdd_out)
 
 
 @njit(cache=True, error_model="numpy")
