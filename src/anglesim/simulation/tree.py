@@ -61,6 +61,21 @@ class TreeLayout:
         return ROOT_COORDINATES + len(self.free_joints)
 
 
+class _Columns:
+    """The drive table's columns as they are handed out: each entry's first column, kind and
+    what it is of (one allocator for the tree and its composite)."""
+
+    def __init__(self) -> None:
+        self.entries: list[tuple[int, str, tuple]] = []
+        self.width = 0
+
+    def take(self, width: int, kind: str, what: tuple) -> int:
+        """The first of ``width`` new columns for ``kind`` of ``what``."""
+        self.entries.append((self.width, kind, what))
+        self.width += width
+        return self.width - width
+
+
 def _local_point(model: ModelDescription, variant: str, segment: str, local: tuple[float, float],
                  channels: Mapping[str, tuple], n: int) -> Vec:
     """A point fixed in its segment's frame, in that frame, with its rates (a driven-length
@@ -97,14 +112,8 @@ def _segment_tree(model: ModelDescription, variant: str) -> TreeLayout:
     index = {s: i for i, s in enumerate(order)}
     nb = len(order)
     free = [j.name for j in model.joints if j.drive == "torque"]
-    entries: list[tuple[int, str, tuple]] = []
-    col = 0
-
-    def take(width: int, kind: str, what: tuple) -> int:
-        nonlocal col
-        entries.append((col, kind, what))
-        col += width
-        return col - width
+    columns = _Columns()
+    take = columns.take
 
     parent = np.full(nb, -1, dtype=np.int64)
     free_coordinate = np.full(nb, -1, dtype=np.int64)
@@ -174,7 +183,7 @@ def _segment_tree(model: ModelDescription, variant: str) -> TreeLayout:
                 np.array(free_segment, dtype=np.int64), np.array(limits, dtype=float).reshape(-1, 2), wob_mass,
                 compiled.wobbling_laws, int(compiled.implement_law), float(imp.mass_kg if imp is not None else 1.0),
                 float(model.gravity_m_per_s2))
-    return TreeLayout(tree, tuple(free), col, tuple(entries))
+    return TreeLayout(tree, tuple(free), columns.width, tuple(columns.entries))
 
 
 def _composite_tree(base: TreeLayout) -> TreeLayout:
@@ -187,14 +196,8 @@ def _composite_tree(base: TreeLayout) -> TreeLayout:
             host[i] = host[bt.parent[i]]
     kept = [i for i in range(nb) if host[i] == i]
     body = {s: k for k, s in enumerate(kept)}
-    entries: list[tuple[int, str, tuple]] = []
-    col = 0
-
-    def take(width: int, kind: str, what: tuple) -> int:
-        nonlocal col
-        entries.append((col, kind, what))
-        col += width
-        return col - width
+    columns = _Columns()
+    take = columns.take
 
     nk = len(kept)
     offset_col = np.full(nk, -1, dtype=np.int64)
@@ -216,7 +219,8 @@ def _composite_tree(base: TreeLayout) -> TreeLayout:
         chain_coordinate=bt.chain_coordinate[kept].copy(), chain_pivot=pivot, chain_length=bt.chain_length[kept].copy(),
         point_segment=np.array([body[host[s]] for s in bt.point_segment], dtype=np.int64), point_col=point_col,
         point_rate_col=point_rate_col, free_segment=np.array([body[s] for s in bt.free_segment], dtype=np.int64))
-    return TreeLayout(tree, base.free_joints, col, tuple(entries), Lumping(base, tuple(host), tuple(kept)))
+    return TreeLayout(tree, base.free_joints, columns.width, tuple(columns.entries),
+                      Lumping(base, tuple(host), tuple(kept)))
 
 
 def _in_frame(turn: np.ndarray, origin: np.ndarray, local: np.ndarray) -> np.ndarray:
