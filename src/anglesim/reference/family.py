@@ -36,11 +36,13 @@ delivery better there.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial.transform import Rotation as Rot
 
+from .hold import HOLD_TOLERANCES, SEARCHED, SEARCHED_SERVO, hold_score, search_member
+from .metrics import loaded_minimum_bw
 from .model import SEQ_DEFAULT, BodyVariant
 from .simulate import SIM_START_S, ContactLaw, ServoSettings, TrialResult, simulate_trial
 from .technique import GirdleTurns, LegGeometry, TrialParameters
@@ -56,6 +58,15 @@ CORRECTION_GAIN = 1.6
 #: issue allows at K = 0, twice the marker noise.
 TOLERANCE_M = 0.002
 GIRDLES = (("LHJC", "RHJC"), ("LSJC", "RSJC"))
+#: The names of :func:`held_figures` that are separations (held by the corrections, not the search).
+SEPARATION_FIGURES = ("_range_ratio", "_max_m")
+#: How the front leg reaches from its turned hip centre (:class:`LegGeometry`'s ``front``).
+FRONT_LEG = "reach"
+#: Whether a member that misses item 5's figures is corrected by a search of its technique
+#: (:mod:`anglesim.reference.hold`).
+SEARCH = True
+#: Corrections of the turns after the search (the searched technique moves the girdles a little).
+RECORRECTIONS = 8
 
 
 def girdle_lines(markers: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -147,6 +158,13 @@ def _yaw(angle: float) -> Rot:
     return Rot.from_euler("z", angle)
 
 
+def separation_bound(k: float) -> float:
+    """The largest per-frame separation error (m) a searched member may keep: the tolerance
+    and 3 mm more for K <= 1 (the whole-orientation corrections stop short of it), 1 cm for
+    widened girdles (K > 1; 2-4 % of their 24-51 cm separations)."""
+    return TOLERANCE_M + 0.003 if k <= 1.0 else 0.010
+
+
 def separation_error(lines: tuple[np.ndarray, np.ndarray], targets: tuple[np.ndarray, np.ndarray],
                      widths: tuple[float, float], half_widths: tuple[float, float]) -> float:
     """Largest distance (m), any frame, hips or shoulders, between the projected separations
@@ -157,16 +175,6 @@ def separation_error(lines: tuple[np.ndarray, np.ndarray], targets: tuple[np.nda
         d = 2.0 * c * hw * (line - target)[:, [0, 2]]
         worst = max(worst, float(np.max(np.hypot(d[:, 0], d[:, 1]))))
     return worst
-
-
-#: Issue 18's tolerances for a member against the same delivery at K = 1: peak forces
-#: (ratio), their times (s), the mean vertical force 40-80 ms after contact (BW), the
-#: projected trunk angle's RMS difference (rad), the mass centre's velocity at contact
-#: and at release (m/s); separations: ranges within K +- 0.05 of K = 1's, under 1 cm at K = 0.
-HOLD_TOLERANCES = {"peak_vertical_ratio": (0.9, 1.1), "peak_braking_ratio": (0.9, 1.1),
-                   "peak_vertical_dt": (-0.003, 0.003), "peak_braking_dt": (-0.003, 0.003),
-                   "mean_vertical_diff_bw": (-0.3, 0.3), "trunk_angle_rms": (0.0, np.radians(2.0)),
-                   "v_ffc_diff": (0.0, 0.1), "v_release_diff": (0.0, 0.1)}
 
 
 def _in_plane(r: TrialResult, v: np.ndarray) -> np.ndarray:
@@ -264,7 +272,7 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
     ath = load_athlete(None)
     half = (ath.hip_half_width, ath.shoulder_half_width)
     legs = LegGeometry(ath.hip_half_width, body.hip_scale * ath.hip_half_width,
-                       ath.bodies["thigh_l"].length, ath.bodies["shank_l"].length)
+                       ath.bodies["thigh_l"].length, ath.bodies["shank_l"].length, FRONT_LEG)
     # the K = 1 delivery in the coordinates of its plane (x forward, y lateral, z up)
     psi1 = delivery_heading(ref)
     to_plane = _yaw(-psi1)
@@ -272,20 +280,77 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
     goal = [scaled_orientation(to_plane * o, line) for o, line in zip(girdle_orientations(ref), targets)]
     t = design_times(ref)
     turn = [_yaw(psi1) * g * o.inv() for g, o in zip(goal, girdle_orientations(ref))]
-    best: tuple[float, TrialResult, int, float] | None = None
-    for n in range(MAX_CORRECTIONS + 1):
+
+    def correct(q: TrialParameters, sv: ServoSettings, turn: list[Rot], most: int) -> list[_Corrected]:
+        return _correct(q, plate_target_xy, k, law, sv, body, legs, t, turn, targets, goal, widths, half, most)
+
+    best = min(correct(pk, servo, turn, MAX_CORRECTIONS), key=lambda c: c.error)
+    held, misses = held_figures(best.result, ref, k)
+    info: dict[str, object] = {}
+    missed = [m for m in misses if not m.endswith(SEPARATION_FIGURES)]
+    if SEARCH and (missed or loaded_minimum_bw(best.result) < 0.5):
+        first = hold_score(held, loaded_minimum_bw(best.result))
+        held_turns = best.turns
+
+        def simulate(q: TrialParameters, sv: ServoSettings, stop_after_release: float) -> TrialResult:
+            return simulate_trial(q, plate_target_xy, law, sv, turns=held_turns, body=body,
+                                  stop_after_release=stop_after_release)
+
+        q, sv, info = search_member(pk, servo, simulate,
+                                    lambda r: hold_score(held_figures(r, ref, k)[0], loaded_minimum_bw(r)))
+        # of the corrections after the search, the one that holds the delivery best among
+        # those whose separations are as the family promises (the closest if none is)
+        tried = []
+        for c in correct(q, sv, best.turn, RECORRECTIONS):
+            h, ms = held_figures(c.result, ref, k)
+            seps_ok = not [m for m in ms if m.endswith(SEPARATION_FIGURES)] and c.error <= separation_bound(k)
+            tried.append((not seps_ok, hold_score(h, loaded_minimum_bw(c.result)) if seps_ok else c.error, c, h, ms))
+        bad, score2, again, held2, misses2 = min(tried, key=lambda x: (x[0], x[1]))
+        info["search_score_corrected"] = None if bad else float(score2)
+        info["corrections_before_search"] = best.corrections
+        info["search_score_uncorrected_first"] = first
+        info["search_kept"] = bool(not bad and score2 < first)
+        if info["search_kept"]:
+            best, held, misses = again, held2, misses2
+            info["searched_params"] = {**{n: float(getattr(q, n)) for n in SEARCHED},
+                                       **{n: float(getattr(sv, n)) for n in SEARCHED_SERVO}}
+    return best.result, {"hip_width_scale": widths[0], "shoulder_width_scale": widths[1],
+                         "separation_error_m": best.error, "heading_deg": float(np.degrees(best.heading)),
+                         "reference_heading_deg": float(np.degrees(psi1)), "corrections": best.corrections,
+                         "held": held, "held_misses": misses, **info}
+
+
+@dataclass
+class _Corrected:
+    """The closest member found by :func:`_correct`."""
+
+    error: float
+    result: TrialResult
+    corrections: int
+    heading: float
+    turn: list[Rot]
+    turns: GirdleTurns
+
+
+def _correct(pk: TrialParameters, plate_target_xy: np.ndarray, k: float, law: ContactLaw, servo: ServoSettings,
+             body: BodyVariant, legs: LegGeometry, t: np.ndarray, turn: list[Rot], targets: tuple, goal: list[Rot],
+             widths: tuple[float, float], half: tuple[float, float], most: int) -> list[_Corrected]:
+    """Simulate ``pk`` with the girdle ``turn`` and correct the turn from each record (at most
+    ``most`` times) until the projected separations are within :data:`TOLERANCE_M` of the
+    ``targets``; every member simulated, in order."""
+    out: list[_Corrected] = []
+    for n in range(most + 1):
         turns = GirdleTurns(t=t, pelvis=turn[0].as_rotvec(), thorax=turn[1].as_rotvec(), legs=legs)
         try:
             r = simulate_trial(pk, plate_target_xy, law, servo, turns=turns, body=body)
         except FloatingPointError:
-            if best is None:
+            if not out:
                 raise
             break  # a correction that makes the servos diverge: keep the closest so far
         psi = delivery_heading(r)  # the member's own plane of the delivery
         now = tuple(_yaw(-psi).apply(line) for line in girdle_lines(r.markers))
         err = separation_error(now, targets, widths, half)
-        if best is None or err < best[0]:
-            best = (err, r, n, psi)
+        out.append(_Corrected(err, r, n, psi, list(turn), turns))
         if err <= TOLERANCE_M:
             break
         # the whole orientation, not only the line: a front-on girdle's tilt is a rotation
@@ -296,9 +361,4 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
         miss = [goal[i] * rec[i].inv() if k <= 1.0 else turn_between(now[i], targets[i]) for i in (0, 1)]
         turn = [_yaw(psi) * Rot.from_rotvec(CORRECTION_GAIN * miss[i].as_rotvec()) * _yaw(-psi) * turn[i]
                 for i in (0, 1)]
-    assert best is not None
-    held, misses = held_figures(best[1], ref, k)
-    return best[1], {"hip_width_scale": widths[0], "shoulder_width_scale": widths[1],
-                     "separation_error_m": best[0], "heading_deg": float(np.degrees(best[3])),
-                     "reference_heading_deg": float(np.degrees(psi1)), "corrections": best[2],
-                     "held": held, "held_misses": misses}
+    return out

@@ -149,6 +149,14 @@ def braking_second_hump(braking: np.ndarray) -> float:
     return float(np.max(b - np.minimum.accumulate(b)))
 
 
+def loaded_minimum_bw(r: TrialResult) -> float:
+    """The plate's least vertical force (BW) from :data:`LOADED_FROM_S` after the true contact
+    to the true release (issue 18: the foot loaded from the end of the landing to release)."""
+    F = r.point_forces.sum(axis=1)[:, 2]
+    loaded = (r.t_analog >= r.ffc_time + LOADED_FROM_S) & (r.t_analog <= r.release_time + 1e-9)
+    return float(F[loaded].min() / (r.mass * G))
+
+
 def trial_metrics(r: TrialResult) -> dict[str, float]:
     """Realism figures of a trial from its truth, over the phase from the true contact (FFC)
     to the true release: peak forces (BW) and their times (s after FFC), front-foot
@@ -195,12 +203,11 @@ def trial_metrics(r: TrialResult) -> dict[str, float]:
     on = F[:, 2] > 25.0
     trunk = trunk_angles(mk)
     k_ffc, k_rel = np.nonzero(ph)[0][[0, -1]]
-    loaded = (r.t_analog >= r.ffc_time + LOADED_FROM_S) & (r.t_analog <= r.release_time + 1e-9)
     rate = np.gradient(trunk["lumbar_flexion"], 1.0 / POINT_RATE_HZ)
     figures = landmark_figures(mk, r.t_points, r.com, r.com_vel, r.t_analog, F, r.mass, r.ffc_time, r.release_time,
                                landmark_models())
     return {**figures,
-        "fz_min_loaded_bw": float(F[loaded, 2].min() / bw),
+        "fz_min_loaded_bw": loaded_minimum_bw(r),
         "thorax_tilt_ffc": float(trunk["thorax_tilt"][k_ffc]),
         "thorax_tilt_change": float(trunk["thorax_tilt"][k_rel] - trunk["thorax_tilt"][k_ffc]),
         "pelvis_tilt_change": float(trunk["pelvis_tilt"][k_rel] - trunk["pelvis_tilt"][k_ffc]),

@@ -203,10 +203,16 @@ class LegGeometry:
     member_hip_half_width: float
     thigh: float
     shank: float
+    #: How the front (loaded) leg reaches: "reach" (the ankle's designed path, the knee
+    #: from the distance), "knee" (the designed knee angle, pointed at the designed ankle),
+    #: "level" (the designed knee angle and the ankle's designed horizontal path; the
+    #: ankle's height relative to the mid-hip follows from the leg's length), "hip" (the
+    #: designed thigh orientation and knee: the ankle's path kept from the hip centre).
+    front: str = "reach"
 
 
 def leg_reaching(pel1: Rot, thigh1: Rot, knee1: np.ndarray, pel: Rot, y1: float, y: float,
-                 g: LegGeometry) -> tuple[Rot, np.ndarray]:
+                 g: LegGeometry, mode: str = "reach", stance: np.ndarray | None = None) -> tuple[Rot, np.ndarray]:
     """Thigh lab orientations and knee angles (rad) that put the ankle where the design puts
     it relative to the mid-hip, with the hip centre at ``y`` (m, pelvis frame) of the
     turned pelvis ``pel`` instead of ``y1`` of the designed ``pel1``.
@@ -226,9 +232,26 @@ def leg_reaching(pel1: Rot, thigh1: Rot, knee1: np.ndarray, pel: Rot, y1: float,
     ankle = hip1 + thigh1.apply(down + shank_vec)
     hip = pel.apply([0.0, y, 0.0])
     d1, d = ankle - hip1, ankle - hip
+    if mode == "hip":
+        return thigh1, knee1
+    if mode == "lift":
+        # the whole ankle path raised by the least height that lets the leg reach it with
+        # the knee at least as flexed as designed at every frame of ``stance``
+        reach = np.linalg.norm(d1, axis=1)
+        horiz = np.sum(d[:, :2] ** 2, axis=1)
+        need = -d[:, 2] - np.sqrt(np.clip(reach**2 - horiz, 0.0, None))
+        w = np.ones(len(d), dtype=bool) if stance is None else stance
+        d = d + np.array([0.0, 0.0, max(0.0, float(need[w].max()))])
+    if mode == "level":
+        reach = np.linalg.norm(d1, axis=1)
+        d = d.copy()
+        d[:, 2] = -np.sqrt(np.clip(reach**2 - d[:, 0] ** 2 - d[:, 1] ** 2, 1e-6, None))
     dist = np.linalg.norm(d, axis=1)
-    c = np.clip((dist**2 - lt**2 - ls**2) / (2.0 * lt * ls), -1.0, 1.0)
-    knee = np.arccos(c)
+    if mode in ("knee", "level"):
+        knee = np.asarray(knee1, dtype=float)
+    else:
+        c = np.clip((dist**2 - lt**2 - ls**2) / (2.0 * lt * ls), -1.0, 1.0)
+        knee = np.arccos(c)
     n = _least_turn(d1, d).apply(thigh1.apply([0.0, 1.0, 0.0]))
     e_d = d / dist[:, None]
     n = n - np.sum(n * e_d, axis=1, keepdims=True) * e_d
@@ -353,7 +376,7 @@ def design(p: TrialParameters, t_end: float, dt: float = 0.001, turns: GirdleTur
          p.knee_release - 3])(t))
     if legs is not None:
         thigh_l, knee_l = leg_reaching(pel1, thigh_l, knee_l, pel, legs.hip_half_width,
-                                       legs.member_hip_half_width, legs)
+                                       legs.member_hip_half_width, legs, legs.front, (t >= 0.0) & (t <= tr))
     shank_l = thigh_l * _ry(knee_l)
     foot_l = _rz(np.radians(-12.0) * np.ones_like(t)) * _ry(  # ...the foot lands a little open
         -key([T0, 0.0, p.foot_flat_time, 0.5 * tr, tr, T1],
