@@ -3,8 +3,9 @@ that the projected hip and shoulder separations of the same deliveries are K tim
 bundled ones (issue 13 item 2).
 
 The first bundled delivery is rebuilt at K = 0, 0.5 and 1.5 (each some 10 corrections of
-the turns, one simulation each: about 35 s on one core) and the figures are read back
-from the written truth and C3D files.
+the turns, one simulation each, and where the member misses issue 18 item 5 a search of 48
+simulations and up to 9 corrections more: about 3.5 min on one core, 9 min on the shared
+machine) and the figures are read back from the written truth and C3D files.
 """
 
 from __future__ import annotations
@@ -23,6 +24,10 @@ DATA = Path(str(resources.files("anglesim.data") / "reference"))
 MANIFEST = json.loads((DATA / "manifest.json").read_text())
 FIRST = MANIFEST["trials"][:1]
 SCALES = (0.0, 0.5, 1.5)
+#: The members are built in the module's fixture, which counts against the first test's
+#: time (s): on the shared machine (load ~11 on 2 cores) K = 0 and 0.5 took 7 min each with
+#: their searches, K = 1.5 9.5 min (the suite's 900 s stopped the fixture).
+pytestmark = pytest.mark.timeout(3000)
 
 
 def _plane_vectors(truth_path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -99,20 +104,21 @@ def test_every_frame_is_k_times_the_bundled_separation(family: dict[float, Path]
     """Not only the ranges: the projected separation vectors (forward, up; each delivery in
     its own plane) are K times the bundled ones at every frame within the family's
     tolerance (2 mm) and 3 mm more for the corrections that stop short of it (at most 14;
-    at K > 1, 1 cm),
+    at K > 1 or for a member corrected by the search of its technique, 1 cm),
     and the manifest's ``separation_error_m`` is the largest error at any frame."""
     from anglesim.reference.family import TOLERANCE_M
 
     (v1, ph), (vk, _) = _plane_vectors(DATA / row["truth"]), _plane_vectors(family[k] / row["truth"])
     assert vk.shape == v1.shape
     err = np.linalg.norm(vk - k * v1, axis=-1)
-    # issue 18's set: with the girdles widened (K > 1) the corrections stop at their limit
-    # up to 9.5 mm short (bowl_36; 2-4 % of the 24-51 cm separations), as the manifest says
     # K <= 1: the corrections hold the girdles' whole orientation (issue 18 item 5), which
-    # brings the lines in less tightly: up to 3.9 mm (bowl_36, K = 0.5), still under the 1 cm
-    # that the issue allows at K = 0
-    assert err.max() <= (TOLERANCE_M + 0.003 if k <= 1.0 else 0.010)
+    # brings the lines in less tightly than the 2 mm goal (up to 3.9 mm on bowl_36 before the
+    # search); with the girdles widened (K > 1), or after the search of a member's technique,
+    # within 1 cm (bowl_36: 7.5 mm at K = 0, 4.6 at 0.5, 8.8 at 1.5)
     info = json.loads((family[k] / "manifest.json").read_text())["trials"][0]["family"]
+    # a member corrected by the search (issue 18 item 5) keeps its separations within 1 cm
+    # (SEARCHED_SEPARATION_M: the issue's bound at K = 0; its ranges are tested above)
+    assert err.max() <= (TOLERANCE_M + 0.003 if k <= 1.0 and not info.get("search_kept") else 0.010)
     assert info["separation_error_m"] == pytest.approx(err.max(), abs=1e-5)  # unit lines x width
     # the girdles keep the athlete's widths but where K times the projection exceeds them
     assert (info["hip_width_scale"] == 1.0) == (k <= 1.0)
@@ -186,15 +192,14 @@ def test_what_a_member_holds_of_the_delivery_is_reported_as_the_files_show(famil
 #: Issue 18 item 5's figures that the first bundled delivery's members still miss, measured
 #: (docs/reference-bowler.md, the family's table): strict, so that a member that comes to
 #: hold a figure, or a figure that comes to be missed, fails the test until this is updated.
-_FRONT_ON = "front-on girdles: the straight front leg cannot reach the designed ankle path"
+_FRONT_ON = "front-on girdles: the hip line stays level, so the front hip cannot drop as at K = 1"
 KNOWN_MISSES = {
-    0.0: {"peak_vertical_ratio": f"1.31 of K = 1's ({_FRONT_ON})", "peak_braking_dt": "-4.2 ms",
-          "mean_vertical_diff_bw": "-0.51 BW", "v_release_diff": "0.27 m/s", "foot_loaded": "the foot leaves the plate"},
-    0.5: {"peak_vertical_ratio": "1.17 of K = 1's", "mean_vertical_diff_bw": "-0.45 BW",
-          "v_release_diff": "0.41 m/s", "foot_loaded": "the foot leaves the plate"},
-    1.5: {"peak_vertical_ratio": "0.62 of K = 1's (widened girdles; the first, uncorrected turn held 0.97)",
-          "peak_braking_ratio": "0.68", "peak_vertical_dt": "+10 ms", "peak_braking_dt": "+11 ms",
-          "v_release_diff": "0.13 m/s", "separations": "hip range 1.4498 of K = 1's (1.45 the bound)"},
+    0.0: {"peak_vertical_ratio": f"1.26 of K = 1's, searched ({_FRONT_ON})", "peak_vertical_dt": "+4.2 ms",
+          "v_release_diff": "0.24 m/s", "foot_loaded": "0.005 BW at the least: the foot leaves the plate"},
+    0.5: {"peak_vertical_dt": "+8.3 ms (searched)", "peak_braking_dt": "+8.3 ms", "v_release_diff": "0.20 m/s",
+          "foot_loaded": "0.05 BW at the least"},
+    1.5: {"mean_vertical_diff_bw": "-0.33 BW (searched)", "v_release_diff": "0.14 m/s",
+          "foot_loaded": "0.33 BW at the least"},
 }
 HELD = ("peak_vertical_ratio", "peak_braking_ratio", "peak_vertical_dt", "peak_braking_dt",
         "mean_vertical_diff_bw", "trunk_angle_rms", "v_ffc_diff", "v_release_diff", "separations", "foot_loaded")

@@ -158,11 +158,11 @@ def _yaw(angle: float) -> Rot:
     return Rot.from_euler("z", angle)
 
 
-def separation_bound(k: float) -> float:
-    """The largest per-frame separation error (m) a searched member may keep: the tolerance
-    and 3 mm more for K <= 1 (the whole-orientation corrections stop short of it), 1 cm for
-    widened girdles (K > 1; 2-4 % of their 24-51 cm separations)."""
-    return TOLERANCE_M + 0.003 if k <= 1.0 else 0.010
+#: The largest per-frame separation error (m) that a member corrected by the search may keep:
+#: the 1 cm the issue allows at K = 0 (the technique found by the search moves the girdles,
+#: and on bowl_36 at K = 0 none of the :data:`RECORRECTIONS` corrections after it came within
+#: the 5 mm that the unsearched members keep); the ranges are held to K +- 0.05 of K = 1's besides.
+SEARCHED_SEPARATION_M = 0.010
 
 
 def separation_error(lines: tuple[np.ndarray, np.ndarray], targets: tuple[np.ndarray, np.ndarray],
@@ -303,7 +303,7 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
         tried = []
         for c in correct(q, sv, best.turn, RECORRECTIONS):
             h, ms = held_figures(c.result, ref, k)
-            seps_ok = not [m for m in ms if m.endswith(SEPARATION_FIGURES)] and c.error <= separation_bound(k)
+            seps_ok = not [m for m in ms if m.endswith(SEPARATION_FIGURES)] and c.error <= SEARCHED_SEPARATION_M
             tried.append((not seps_ok, hold_score(h, loaded_minimum_bw(c.result)) if seps_ok else c.error, c, h, ms))
         bad, score2, again, held2, misses2 = min(tried, key=lambda x: (x[0], x[1]))
         info["search_score_corrected"] = None if bad else float(score2)
