@@ -4,8 +4,8 @@ bundled ones (issue 13 item 2).
 
 The first bundled delivery is rebuilt at K = 0, 0.5 and 1.5 (each some 10 corrections of
 the turns, one simulation each, and where the member misses issue 18 item 5 a search of 48
-simulations and up to 9 corrections more: about 3.5 min on one core, 9 min on the shared
-machine) and the figures are read back from the written truth and C3D files.
+simulations and up to 9 corrections more: 7-9.5 min each on the shared machine) and the
+figures are read back from the written truth and C3D files.
 """
 
 from __future__ import annotations

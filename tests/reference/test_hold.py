@@ -32,7 +32,8 @@ def test_the_score_is_zero_only_for_the_delivery_itself_with_the_foot_loaded() -
     figure moved by one half of its tolerance adds exactly 1."""
     from anglesim.reference.build import HEEL_AIM_M
     from anglesim.reference.family import held_figures
-    from anglesim.reference.hold import HOLD_TOLERANCES, LOADED_AIM_BW, hold_score, loaded_minimum_bw
+    from anglesim.reference.hold import HOLD_TOLERANCES, LOADED_AIM_BW, hold_score
+    from anglesim.reference.metrics import loaded_minimum_bw
     from anglesim.reference.recording import PLATE_CENTRE_M
     from anglesim.reference.simulate import simulate_trial
     from anglesim.reference.technique import sample_trials
