@@ -32,6 +32,12 @@ its own line, which a correction of the line alone left to drift, the free pelvi
 pitched and the front heel grazed the plate for 30 ms at K = 0); for K > 1 (widened
 girdles, lines held at K = 1's) by the smallest rotation of the line, which held the
 delivery better there.
+
+A member that then misses issue 18 item 5's figures (:func:`held_figures`) or leaves the
+foot unloaded is corrected by a search of its technique (:mod:`anglesim.reference.hold`:
+the front leg's angles, the foot's landing and the front ankle, the girdle turns held),
+followed by up to :data:`RECORRECTIONS` corrections of the turns; of those whose
+separations hold, the one that holds the delivery best is kept if it beats the first.
 """
 
 from __future__ import annotations
@@ -257,7 +263,12 @@ def simulate_member_trial(p: TrialParameters, plate_target_xy: np.ndarray, k: fl
         target (m); ``heading_deg`` and ``reference_heading_deg``, the planes of the
         member's and of the K = 1 delivery (:func:`delivery_heading`, deg); and
         ``corrections`` (simulations after the first); ``held`` and ``held_misses``, how far
-        it holds the K = 1 delivery (:func:`held_figures`). The corrections stop at
+        it holds the K = 1 delivery (:func:`held_figures`); where the search ran,
+        ``search_evals``, ``search_score_start`` (the first stage's
+        :func:`~anglesim.reference.hold.hold_score`), ``search_score`` (its best candidate),
+        ``search_score_corrected`` (the best corrected member whose separations hold, None if
+        none), ``corrections_before_search``, ``search_kept`` and, if kept, ``searched_params``
+        (``corrections`` is then the kept one's among the corrections after the search). The corrections stop at
         :data:`TOLERANCE_M`, after :data:`MAX_CORRECTIONS` or at a simulation that
         diverges, keeping the closest.
     """
