@@ -126,3 +126,30 @@ def test_the_recordings_and_the_reference_bowlers_figures_leave_the_backend_too(
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split()[:3] == ["ok", "svg", "True"] and int(run.stdout.split()[3]) == 3, run.stdout
+
+
+def test_no_module_of_the_package_picks_a_backend_on_import():
+    """Importing every module of anglesim (the technique figures, the study's report, the
+    plots) leaves the backend the session chose: only a command picks Agg when it runs.
+    A module whose optional dependency is absent is passed over by name."""
+    script = textwrap.dedent("""
+        import importlib, pkgutil
+        import matplotlib
+        matplotlib.use("svg")
+        import anglesim
+        skipped = []
+        for info in pkgutil.walk_packages(anglesim.__path__, "anglesim."):
+            if info.name.endswith("__main__"):  # the command line itself: it runs, and picks Agg
+                continue
+            try:
+                importlib.import_module(info.name)
+            except ModuleNotFoundError as error:  # an optional extra (mujoco, dask, cma) not installed
+                skipped.append(f"{info.name} ({error.name})")
+            assert matplotlib.get_backend() == "svg", (info.name, matplotlib.get_backend())
+        print("ok", matplotlib.get_backend(), len(skipped))
+    """)
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2] / "src")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split()[:2] == ["ok", "svg"], run.stdout

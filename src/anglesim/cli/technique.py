@@ -29,6 +29,9 @@ def _config(args: argparse.Namespace):  # noqa: ANN202
 
 
 def _run(args: argparse.Namespace, optimise_too: bool) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line only writes figures: no display needed
     from anglesim.study.run import StudyInterrupted
     from anglesim.study.technique import TechniqueInterrupted, run_technique
     from anglesim.study.technique_report import write_technique_report

@@ -8,14 +8,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Mapping, Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
-
-from anglesim.files import atomic_path  # noqa: E402
+from anglesim.files import atomic_path
 
 #: The deliveries' colours: recorded black, matched and optimised.
 COLOURS = {"recorded": "k", "matched": "#1b9e77", "optimised": "#d95f02"}
