@@ -18,6 +18,11 @@ from anglesim.study.dose import member_config, member_dir, member_is_built, pars
 
 from tests.study.helpers import fit_failures
 
+# The module's fixture builds its family members (K = 0 with the per-member technique
+# search) and runs their studies before its first test: 645 s measured under load, near
+# the suite's 900 s.
+pytestmark = pytest.mark.timeout(3000)
+
 SCALES = (0.0, 1.0)
 
 
