@@ -48,6 +48,18 @@ def momentum_rate(P: np.ndarray, t: np.ndarray, kinks: np.ndarray) -> np.ndarray
     return rate
 
 
+def newton_residual(sim, r, gravity: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """Each sample's largest |d(momentum)/dt - external force| (N) of athlete and ball, the
+    peak vertical ground force (N), and the samples beside a touch-down or lift-off."""
+    momentum = mechanics.system_momentum(sim, r)
+    kinks = np.zeros(r.time_s.size, dtype=bool)
+    for on in r.in_contact.values():
+        kinks[:-1] |= on[1:] != on[:-1]
+    dPdt = momentum_rate(momentum["linear"], r.time_s, kinks)
+    external = r.grf_N - np.outer(momentum["mass"], [0.0, gravity])
+    return np.abs(dPdt - external).max(axis=1), float(np.max(r.grf_N[:, 1])), kinks
+
+
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_newton_for_the_whole_system_at_every_sample(bowler, drive, variant):
     """External force = d(momentum)/dt of athlete and ball, to 0.5 % of peak vertical force.
@@ -63,16 +75,9 @@ def test_newton_for_the_whole_system_at_every_sample(bowler, drive, variant):
     sim = _simulator(bowler, drive, variant, shared, rate_hz=10000.0)
     r = sim.run(shared, {"ball_release_time": RELEASE_S})
     assert r.success
-    momentum = mechanics.system_momentum(sim, r)
-    kinks = np.zeros(r.time_s.size, dtype=bool)
-    for on in r.in_contact.values():
-        kinks[:-1] |= on[1:] != on[:-1]
-    dPdt = momentum_rate(momentum["linear"], r.time_s, kinks)
-    external = r.grf_N - np.outer(momentum["mass"], [0.0, bowler.gravity_m_per_s2])
-    peak = np.max(r.grf_N[:, 1])
+    error, peak, kinks = newton_residual(sim, r, bowler.gravity_m_per_s2)
     assert peak > 3 * bowler.athlete_mass_kg * 9.81  # the check is made under real load
     assert kinks.sum() >= 3  # and across the touch-downs
-    error = np.abs(dPdt - external).max(axis=1)
     assert np.all(error < 0.005 * peak), f"worst {error.max():.1f} N at t = {r.time_s[error.argmax()]:.4f} s"
 
 

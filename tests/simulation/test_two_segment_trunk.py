@@ -18,7 +18,7 @@ from anglesim.simulation.kinematics import shape
 from anglesim.simulation.synthetic import RELEASE_S, synthetic_drive
 
 from .conftest import conservative
-from .test_physics import _simulator, momentum_rate
+from .test_physics import _simulator, newton_residual
 
 VARIANTS = ("PM", "HM", "TM")
 
@@ -108,15 +108,8 @@ def test_newton_for_the_whole_system(two_segment, split_drive, variant):
     sim = _simulator(two_segment, split_drive, variant, shared, rate_hz=10000.0)
     r = sim.run(shared, {"ball_release_time": RELEASE_S})
     assert r.success
-    momentum = mechanics.system_momentum(sim, r)
-    kinks = np.zeros(r.time_s.size, dtype=bool)
-    for on in r.in_contact.values():
-        kinks[:-1] |= on[1:] != on[:-1]
-    dPdt = momentum_rate(momentum["linear"], r.time_s, kinks)
-    external = r.grf_N - np.outer(momentum["mass"], [0.0, two_segment.gravity_m_per_s2])
-    peak = np.max(r.grf_N[:, 1])
+    error, peak, _ = newton_residual(sim, r, two_segment.gravity_m_per_s2)
     assert peak > 3 * two_segment.athlete_mass_kg * 9.81
-    error = np.abs(dPdt - external).max(axis=1)
     assert np.all(error < 0.005 * peak), f"worst {error.max():.1f} N at t = {r.time_s[error.argmax()]:.4f} s"
 
 
